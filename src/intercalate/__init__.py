@@ -1,0 +1,10 @@
+"""intercalate: mechanics of confluent tissues.
+
+Periodic Voronoi tissues, the vertex-model energy, minimisation with exact edge
+constraints, T1 energy barriers, and the trap / SGR models of cell migration
+(Bi, Lopez, Schwarz & Manning, Soft Matter 2014).
+"""
+
+from __future__ import annotations
+
+__version__ = "0.1.0"

@@ -1,0 +1,429 @@
+"""`T1Path`: the energy barrier of a T1 transition, computed as Bi et al. (2014) did.
+
+Protocol, from the relaxed state A:
+
+1. shrink the chosen edge (shared by cells E1 and E2, ends in S1 and S2) from its length
+   ``L`` to 0 in ``K`` equal steps, relaxing every other degree of freedom at each step
+   under the exact constraint ``|edge| = l``;
+2. at ``l = 0`` the two vertices are merged into one four-fold vertex (no zero-length edge
+   is ever evaluated) and the tissue is relaxed with that vertex kept four-fold;
+3. the four-fold vertex is split the other way, so that S1 and S2 share a new edge, which
+   is grown back to ``L`` in ``K`` steps;
+4. the constraint is released and the tissue relaxes freely into state C.
+
+The trace is recorded against the signed length: ``-l`` before the flip, ``+l`` after.
+
+Which maximum is the barrier
+----------------------------
+The paper defines the barrier as the least energy needed to leave A for C. Forcing the new
+edge all the way to ``L`` can raise the energy above the four-fold value whenever the new
+edge's relaxed length is shorter than ``L``: that excess belongs to the protocol, not to the
+landscape. So two numbers are reported:
+
+* ``barrier`` (default): the highest energy from A up to the first post-flip state from which
+  a free relaxation falls into C (the saddle side of the path), minus ``U_A``;
+* ``protocol_barrier``: the highest energy over the whole forced path, minus ``U_A``.
+
+Other edges that close on the way are handled exactly by the minimiser (merged while their
+tension holds them shut, split along the force when it does not) and recorded in
+``T1Result.events``; a path with any is ``flagged``.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import topology as topo
+from .energy import VertexModel
+from .minimize import EdgeLength, Minimizer, State
+from .tissue import Tissue
+
+__all__ = ["T1Path", "T1Result"]
+
+
+@dataclass
+class PathEvent:
+    """An edge other than the chosen one closing (merge) or opening (split) on the path."""
+
+    step: int
+    length: float
+    kind: str
+    cells: tuple
+    passive_t1: bool
+
+
+@dataclass
+class T1Result:
+    """Everything a T1 path produced.
+
+    Attributes
+    ----------
+    lengths : ndarray, shape (S,)
+        Signed edge length at each recorded state (negative before the flip).
+    energies : ndarray, shape (S,)
+        Total energy of each state.
+    states : list of State
+        Every state along the path (``tissue(i)`` gives a :class:`Tissue`).
+    roles : dict
+        ``E1, E2, S1, S2``: cell ids.
+    z : dict
+        Number of sides of each of the four cells before the flip.
+    q_s : int
+        ``(6 - Z_S1) + (6 - Z_S2)``.
+    L : float
+        Initial length of the edge (the length the new edge is grown to).
+    u_a, u_c : float
+        Energies of the starting minimum A and the final relaxed state C.
+    barrier, barrier_length : float
+        Saddle barrier ``max(E) - U_A`` from A up to the saddle, and where it sits.
+    protocol_barrier, protocol_length : float
+        Maximum over the whole forced protocol.
+    saddle_step : int or None
+        Index of the first post-flip state whose free relaxation falls into C.
+    c_stable : bool
+        Whether C keeps the new edge (False: the new edge collapsed back).
+    converged : bool
+        Every constrained relaxation converged.
+    reason : str
+    events : list of PathEvent
+    iterations, evaluations : int
+    seconds : float
+    """
+
+    lengths: np.ndarray
+    energies: np.ndarray
+    states: list
+    roles: dict
+    z: dict
+    q_s: int
+    L: float
+    u_a: float
+    u_c: float
+    barrier: float
+    barrier_length: float
+    protocol_barrier: float
+    protocol_length: float
+    saddle_step: int | None
+    c_stable: bool
+    converged: bool
+    reason: str
+    events: list = field(default_factory=list)
+    iterations: int = 0
+    evaluations: int = 0
+    seconds: float = 0.0
+    flip_index: int = 0
+    final_state: State | None = None
+    edge_start_length: float = 0.0
+
+    @property
+    def flagged(self) -> bool:
+        """Whether another edge reached zero length somewhere along the path."""
+        return any(e.kind == "merge" for e in self.events)
+
+    @property
+    def passive_t1(self) -> int:
+        return sum(1 for e in self.events if e.passive_t1)
+
+    @property
+    def collapsed(self) -> list[tuple]:
+        """Cell pairs of other edges that reached zero length, with the signed length."""
+        return [(e.cells, e.length) for e in self.events if e.kind == "merge"]
+
+    def tissue(self, i: int) -> Tissue:
+        """State ``i`` of the path as a :class:`Tissue`."""
+        return self.states[i].to_tissue(validate=False)[0]
+
+    @property
+    def final(self) -> Tissue:
+        """State C as a :class:`Tissue`."""
+        return self.final_state.to_tissue(validate=False)[0]
+
+    def summary(self) -> dict:
+        """Scalar results (one survey row)."""
+        r = self.roles
+        return {
+            "E1": r["E1"], "E2": r["E2"], "S1": r["S1"], "S2": r["S2"],
+            "Z_E1": self.z["E1"], "Z_E2": self.z["E2"], "Z_S1": self.z["S1"],
+            "Z_S2": self.z["S2"], "Q_S": self.q_s, "L": self.L, "barrier": self.barrier,
+            "barrier_length": self.barrier_length, "protocol_barrier": self.protocol_barrier,
+            "protocol_length": self.protocol_length, "U_A": self.u_a, "U_C": self.u_c,
+            "c_stable": self.c_stable, "converged": self.converged, "flagged": self.flagged,
+            "passive_t1": self.passive_t1, "n_collapsed": len(self.collapsed),
+            "iterations": self.iterations, "evaluations": self.evaluations,
+            "seconds": self.seconds, "reason": self.reason,
+        }
+
+
+class T1Path:
+    """Compute T1 energy barriers by the shrink-flip-grow protocol.
+
+    Parameters
+    ----------
+    model : VertexModel
+    K : int, default 20
+        Number of steps from ``L`` to 0 (and from 0 back to ``L``).
+    minimizer : Minimizer, optional
+        Default: L-BFGS with ``ftol=1e-9`` at fixed topology.
+    passive_t1 : bool, default False
+        Allow other edges that close on the way to reopen the other way (passive T1s).
+        By default they may only reopen as they were (they stay merged while their tension
+        holds them shut).
+    relax_start : bool, default True
+        Relax the starting tissue first (at fixed topology) so that A is a minimum.
+    find_saddle : bool, default True
+        Release post-flip states to find the saddle side (the default ``barrier``); without
+        it, ``barrier`` is the maximum up to and including the four-fold state.
+
+    Examples
+    --------
+    >>> from intercalate.generate import honeycomb
+    >>> from intercalate.energy import VertexModel
+    >>> res = T1Path(VertexModel(p0=3.6), K=8).run(honeycomb(4, 4), 0)
+    >>> res.barrier > 0, res.converged
+    (True, True)
+    """
+
+    def __init__(self, model: VertexModel, K: int = 20, minimizer: Minimizer | None = None, *,
+                 passive_t1: bool = False, relax_start: bool = True, find_saddle: bool = True):
+        if not isinstance(model, VertexModel):
+            raise ValueError(f"model must be a VertexModel, got {type(model).__name__}")
+        if int(K) != K or K < 1:
+            raise ValueError(f"K must be a positive integer, got {K}")
+        self.model = model
+        self.K = int(K)
+        self.minimizer = minimizer or Minimizer(model, topology="fixed")
+        if self.minimizer.model is not model:
+            self.minimizer.model = model
+        self.passive_t1 = bool(passive_t1)
+        self.relax_start = bool(relax_start)
+        self.find_saddle = bool(find_saddle)
+
+    def settings(self) -> dict:
+        return {"K": self.K, "passive_t1": self.passive_t1, "relax_start": self.relax_start,
+                "find_saddle": self.find_saddle, **self.minimizer.settings()}
+
+    # ---------------------------------------------------------------------------------
+    def run(self, tissue: Tissue, edge) -> T1Result:
+        """Run the protocol on one edge (an index or the pair of cells sharing it).
+
+        Raises
+        ------
+        ValueError
+            If the edge is not in the tissue.
+        TopologyError
+            If the T1 is not allowed: an end vertex is not three-fold, E1 or E2 is a triangle,
+            or S1 and S2 already share an edge.
+        """
+        t_start = time.perf_counter()
+        self.model.check_cells(tissue.n_cells)
+        e = tissue.resolve_edge(edge)
+        a, b = (int(v) for v in tissue.edges[e])
+        cells = tissue.cells
+        roles = topo.t1_roles(cells, a, b)
+        e1, e2, s1, s2 = roles["E1"], roles["E2"], roles["S1"], roles["S2"]
+        for c in (e1, e2):
+            if len(cells[c]) <= 3:
+                raise topo.TopologyError(f"T1 refused: cell {c} is a triangle and would lose a side")
+        if topo.cells_share_edge(cells, s1, s2):
+            raise topo.TopologyError(
+                f"T1 refused: cells {s1} and {s2} already share an edge and would share two")
+        z = {k: len(cells[v]) for k, v in roles.items()}
+        q_s = (6 - z["S1"]) + (6 - z["S2"])
+        mini = self.minimizer
+        pair_e, pair_s = (min(e1, e2), max(e1, e2)), (min(s1, s2), max(s1, s2))
+        ref = topo.adjacency_pairs(cells)
+        ref_after = (ref - {pair_e}) | {pair_s}
+        allowed = None if self.passive_t1 else ref
+        allowed_after = None if self.passive_t1 else ref_after
+        state = State.from_tissue(tissue)
+        L_in = float(np.linalg.norm(state.edge_vector(a, b)))
+
+        lengths, energies, states = [], [], []
+        events: list[PathEvent] = []
+        iters = evals = 0
+        ok = True
+        reason = "ok"
+
+        def record(res, signed, step):
+            nonlocal iters, evals, ok, reason
+            iters += res.iterations
+            evals += res.evaluations
+            for ev in res.events:
+                events.append(PathEvent(step, signed, ev.kind, ev.cells, ev.passive_t1))
+            if not res.converged and ok:
+                ok = False
+                reason = f"step {step} (l = {signed:+.4g}): {res.reason}"
+            lengths.append(signed)
+            energies.append(res.energy)
+            states.append(State(res.state.x.copy(), list(res.state.cells), res.state.box))
+
+        # --- A -----------------------------------------------------------------------
+        closed_at_start = False
+        if self.relax_start:
+            res = mini.minimize(state, allowed_pairs=allowed, reference_pairs=ref)
+            if any(ev.kind == "merge" and tuple(sorted(ev.cells)) == pair_e for ev in res.events):
+                closed_at_start = True
+            elif not _shares(state.cells, a, b):
+                closed_at_start = True
+        else:
+            res = _evaluate(mini, state)
+        if closed_at_start:
+            # the edge closed while relaxing A: A is the four-fold state itself
+            v = _merged_vertex(state, e1, e2, s1, s2)
+            L = 0.0
+            res = mini.minimize(state, allowed_pairs=allowed, reference_pairs=ref, pinned={v})
+            record(res, 0.0, 0)
+            a = v
+        else:
+            L = float(np.linalg.norm(state.edge_vector(a, b)))
+            record(res, -L, 0)
+            # --- shrink --------------------------------------------------------------
+            for k in range(1, self.K):
+                lk = L * (1.0 - k / self.K)
+                _set_length(state, a, b, lk)
+                res = mini.minimize(state, constraint=EdgeLength(a, b, lk), allowed_pairs=allowed,
+                                    reference_pairs=ref)
+                record(res, -lk, k)
+            # --- the four-fold vertex --------------------------------------------------
+            state.x[a] = state.x[a] + 0.5 * state.edge_vector(a, b)
+            state.set_cells(topo.merge_edge(state.cells, a, b))
+            res = mini.minimize(state, allowed_pairs=allowed, reference_pairs=ref, pinned={a})
+            record(res, 0.0, self.K)
+        u_a = energies[0]
+        flip_index = len(energies) - 1
+        v = a
+        grow_to = L if L > 0 else L_in
+        # --- flip: split the four-fold vertex so that S1 and S2 share the new edge ---------
+        step0 = grow_to / self.K
+        b = _split_for(mini, state, v, pair_s, step0, (s1, s2))
+        # --- grow -----------------------------------------------------------------------
+        for k in range(1, self.K + 1):
+            lk = grow_to * k / self.K
+            _set_length(state, v, b, lk)
+            res = mini.minimize(state, constraint=EdgeLength(v, b, lk), allowed_pairs=allowed_after,
+                                reference_pairs=ref_after)
+            record(res, lk, flip_index + k)
+        # --- release into C --------------------------------------------------------------
+        release_allowed = None if allowed_after is None else allowed_after | {pair_e}
+        cstate = state.copy()
+        res_c = mini.minimize(cstate, allowed_pairs=release_allowed, reference_pairs=ref_after)
+        iters += res_c.iterations
+        evals += res_c.evaluations
+        if not res_c.converged and ok:
+            ok = False
+            reason = f"release: {res_c.reason}"
+        u_c = res_c.energy
+        c_stable = _has_pair(cstate.cells, s1, s2)
+        # --- the saddle side --------------------------------------------------------------
+        energies_a = np.asarray(energies)
+        lengths_a = np.asarray(lengths)
+        saddle_step = None
+        if c_stable and self.find_saddle:
+            x_c = cstate.x
+            for k in range(flip_index + 1, len(states)):
+                trial = states[k].copy()
+                r = mini.minimize(trial, allowed_pairs=release_allowed, reference_pairs=ref_after)
+                iters += r.iterations
+                evals += r.evaluations
+                if (r.converged and _has_pair(trial.cells, s1, s2)
+                        and abs(r.energy - u_c) <= 1e-7 * max(1.0, abs(u_c))
+                        and _same_positions(trial, cstate, x_c)):
+                    saddle_step = k
+                    break
+            if saddle_step is None:
+                saddle_step = len(states) - 1
+            upto = saddle_step
+        else:
+            upto = flip_index if not c_stable else len(states) - 1
+        i_b = int(np.argmax(energies_a[: upto + 1]))
+        i_p = int(np.argmax(energies_a))
+        return T1Result(
+            lengths=lengths_a, energies=energies_a, states=states, roles=roles, z=z, q_s=q_s,
+            L=float(grow_to), u_a=float(u_a), u_c=float(u_c),
+            barrier=float(max(energies_a[i_b] - u_a, 0.0)), barrier_length=float(lengths_a[i_b]),
+            protocol_barrier=float(max(energies_a[i_p] - u_a, 0.0)),
+            protocol_length=float(lengths_a[i_p]), saddle_step=saddle_step, c_stable=c_stable,
+            converged=ok, reason=reason if ok or reason != "ok" else "ok",
+            events=events, iterations=iters, evaluations=evals,
+            seconds=time.perf_counter() - t_start, flip_index=flip_index, final_state=cstate,
+            edge_start_length=L_in,
+        )
+
+
+# --------------------------------------------------------------------------- helpers
+def _evaluate(mini: Minimizer, state: State):
+    from .minimize import MinimizeResult
+
+    e, _ = mini._eval(state.x, state)
+    return MinimizeResult(state, float(e), np.nan, 0, 1, True, "not relaxed")
+
+
+def _shares(cells, a, b) -> bool:
+    n = 0
+    for verts in cells:
+        if a in verts and b in verts:
+            n += 1
+    return n == 2
+
+
+def _has_pair(cells, c1, c2) -> bool:
+    return topo.cells_share_edge(cells, c1, c2)
+
+
+def _same_positions(s1: State, s2: State, x2, tol: float = 1e-4) -> bool:
+    live1, live2 = s1.live(), s2.live()
+    if len(live1) != len(live2) or np.any(live1 != live2):
+        return False
+    d = s1.x[live1] - x2[live2]
+    d -= s1.box * np.round(d / s1.box)
+    # allow a rigid translation (the energy's zero mode)
+    d -= d.mean(axis=0)
+    return bool(np.max(np.abs(d)) < tol)
+
+
+def _set_length(state: State, a: int, b: int, length: float) -> None:
+    """Move ``a`` and ``b`` symmetrically about their midpoint to the given separation."""
+    d = state.edge_vector(a, b)
+    n = np.linalg.norm(d)
+    m = state.x[a] + 0.5 * d
+    u = d / n
+    state.x[a] = m - 0.5 * length * u
+    state.x[b] = m + 0.5 * length * u
+
+
+def _merged_vertex(state: State, e1, e2, s1, s2) -> int:
+    """The vertex shared by all four cells (the four-fold point)."""
+    common = set(state.cells[e1].tolist()) & set(state.cells[e2].tolist())
+    common &= set(state.cells[s1].tolist()) & set(state.cells[s2].tolist())
+    if len(common) != 1:
+        raise topo.TopologyError("the edge closed but its four cells do not meet at one vertex")
+    return int(common.pop())
+
+
+def _split_for(mini: Minimizer, state: State, v: int, pair, delta: float, cells_s) -> int:
+    """Split the four-fold vertex so that ``pair`` share a new edge of length ``delta``."""
+    options = mini._split_rates(state, v)
+    tried = []
+    for rate, p, u in options:
+        if (min(p), max(p)) == pair and u is not None:
+            tried.append(u)
+    # fall back to the two directions perpendicular to the line joining the S-cells' centres
+    for sign in (1.0, -1.0):
+        for base in tried[:1]:
+            tried.append(sign * np.array([-base[1], base[0]]))
+    tried += [np.array([1.0, 0.0]), np.array([0.0, 1.0]), np.array([-1.0, 0.0]),
+              np.array([0.0, -1.0])]
+    p_order = None
+    for c, _, _ in topo.ring(state.cells, v):
+        if c in pair:
+            p_order = c if p_order is None else p_order
+    for u in tried:
+        for d in (delta, delta * 1e-2, delta * 1e-4):
+            try:
+                return mini.split(state, v, (p_order, pair[0] + pair[1] - p_order), u, d)
+            except topo.TopologyError:
+                continue
+    raise topo.TopologyError(f"could not split the four-fold vertex {v} towards cells {cells_s}")
