@@ -43,6 +43,7 @@ __all__ = [
     "VertexModel",
     "cell_geometry",
     "energy_and_gradient",
+    "energy_gradient_geometry",
     "HEXAGON_SHAPE_INDEX",
 ]
 
@@ -299,6 +300,19 @@ def cell_geometry(x: np.ndarray, corners, box: np.ndarray):
 
 
 def energy_and_gradient(model: VertexModel, x: np.ndarray, corners, box: np.ndarray):
+    """Total energy and its gradient (numpy reference kernel); see
+    :func:`energy_gradient_geometry`.
+
+    Returns
+    -------
+    energy : float
+    gradient : ndarray, shape (V, 2)
+    """
+    e, g, _, _, _, _ = energy_gradient_geometry(model, x, corners, box)
+    return e, g
+
+
+def energy_gradient_geometry(model: VertexModel, x: np.ndarray, corners, box: np.ndarray):
     """Total energy and its gradient (numpy reference kernel).
 
     At a corner ``k`` with incoming edge ``d_prev`` and outgoing edge ``d``:
@@ -310,6 +324,10 @@ def energy_and_gradient(model: VertexModel, x: np.ndarray, corners, box: np.ndar
     -------
     energy : float
     gradient : ndarray, shape (V, 2)
+    d : ndarray, shape (C, 2)
+        Edge vectors from each corner to the next.
+    length : ndarray, shape (C,)
+    area, perimeter : ndarray, shape (F,)
     """
     cv, cc, _, cp, _ = corners
     d, length, area, perimeter = cell_geometry(x, corners, box)
@@ -324,4 +342,4 @@ def energy_and_gradient(model: VertexModel, x: np.ndarray, corners, box: np.ndar
     g = np.empty((nv, 2))
     g[:, 0] = np.bincount(cv, gx, minlength=nv)
     g[:, 1] = np.bincount(cv, gy, minlength=nv)
-    return float(u.sum()), g
+    return float(u.sum()), g, d, length, area, perimeter

@@ -160,6 +160,11 @@ def periodic_voronoi(points, box, *, merge_tol: float = 1e-9) -> Tissue:
         ids = ids[keep]
         if len(ids) < 3:
             raise ValueError("a Voronoi cell degenerated to fewer than 3 vertices")
+        if len(np.unique(ids)) != len(ids):
+            raise ValueError(
+                f"the Voronoi cell of point {len(cells)} touches its own periodic image at a "
+                f"vertex: the box is too small for {n} cells (use at least 4 cells)"
+            )
         cells.append(ids)
     try:
         return Tissue(verts, cells, box)

@@ -15,8 +15,8 @@ Vanishing edges
 ---------------
 The energy depends on an edge's length, not its square, so it has a kink where an edge closes
 and a gradient minimiser stalls there above the true minimum. Edges that reach zero length
-(shorter than ``merge_length`` while their tension pulls them shut, or that turn through
-zero during a step) are **merged**: their two vertices become one multi-fold vertex, whose
+(shorter than ``merge_length`` while their tension pulls them shut; a step that would turn
+an edge through zero is refused and the line search backs off) are **merged**: their two vertices become one multi-fold vertex, whose
 energy is smooth. After convergence every multi-fold vertex is tested for **splitting**:
 for each way of cutting its fan of cells into two arcs, the first-order energy change of
 opening a new edge of length ``delta`` in direction ``u`` is::
@@ -47,7 +47,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import topology as topo
-from .energy import VertexModel, cell_geometry, energy_and_gradient
+from .energy import VertexModel, cell_geometry, energy_gradient_geometry
 from .geometry import minimum_image, segments_intersect
 from .tissue import Tissue
 
@@ -295,7 +295,8 @@ class Minimizer:
         self.max_step = float(max_step)
         self.max_events = int(max_events)
         self.memory = int(memory)
-        self.kernel = _select_kernel(kernel)
+        self.kernel_name, self.kernel = _select_kernel(kernel)
+        self._coeffs = None
 
     def settings(self) -> dict:
         """The settings that change results (for cache keys and reports)."""
@@ -351,6 +352,7 @@ class Minimizer:
             allowed_pairs = set(reference_pairs)
         total_it = 0
         total_ev = 0
+        split_history: dict = {}
         reason = ""
         converged = False
         energy = np.nan
@@ -371,7 +373,7 @@ class Minimizer:
                         events.append(ev)
             elif status == "converged":
                 ev = self._try_splits(state, pinned, allowed_pairs, reference_pairs, constraint,
-                                      total_it)
+                                      total_it, split_history)
                 if ev is None:
                     converged = True
                     reason = "converged"
@@ -403,33 +405,63 @@ class Minimizer:
                               reason, events)
 
     # ----------------------------------------------------------------- energy
-    def _eval(self, x: np.ndarray, state: State):
+    def _full(self, x: np.ndarray, state: State):
+        """Energy, gradient, edge vectors, lengths, areas, perimeters of positions ``x``."""
+        if self.kernel_name == "numba":
+            nf = len(state.cells)
+            if self._coeffs is None or self._coeffs[0] is not self.model or self._coeffs[1] != nf:
+                qf = tuple(np.ascontiguousarray(a, dtype=np.float64) * np.ones(nf)
+                           for a in self.model.quadratic_form(nf))
+                self._coeffs = (self.model, nf, qf)
+            return self.kernel(self._coeffs[2], x, state.corners, state.box)
         return self.kernel(self.model, x, state.corners, state.box)
+
+    def _eval(self, x: np.ndarray, state: State):
+        r = self._full(x, state)
+        return r[0], r[1]
 
     def _geometry(self, x, state):
         return cell_geometry(x, state.corners, state.box)
 
     # ----------------------------------------------------------------- algorithms
-    def _closing_edges(self, state, d_old, d_new, length_new, g, protect):
-        """Corners whose outgoing edge closed: short and pulled shut, or turned through zero."""
+    @staticmethod
+    def _protect_mask(state, protect) -> np.ndarray:
+        """Corners whose outgoing edge is protected (never merged, may turn freely)."""
         cv, _, cn, _, _ = state.corners
+        mask = np.zeros(len(cv), dtype=bool)
+        if protect:
+            a, b = cv, cv[cn]
+            lo, hi = np.minimum(a, b), np.maximum(a, b)
+            for p, q in protect:
+                mask |= (lo == p) & (hi == q)
+        return mask
+
+    @staticmethod
+    def _reverses(d_old, d_new, mask) -> bool:
+        """Whether an unprotected edge turned through zero length during a step.
+
+        Such a step is refused (the line search backs off), so an edge approaches its kink
+        continuously and closes only by :meth:`_closing_edges`.
+        """
         dot = np.einsum("ij,ij->i", d_old, d_new)
-        short = length_new < self.merge_length
-        cand = np.flatnonzero(short | (dot <= 0))
+        return bool(np.any((dot <= 0) & ~mask))
+
+    def _closing_edges(self, state, d_new, length_new, g, mask):
+        """Edges shorter than ``merge_length`` that their tension pulls shut, shortest first."""
+        cv, _, cn, _, _ = state.corners
+        cand = np.flatnonzero((length_new < self.merge_length) & ~mask)
         out = []
         seen = set()
         for k in cand:
             a, b = int(cv[k]), int(cv[cn[k]])
             key = (min(a, b), max(a, b))
-            if key in seen or key in protect:
+            if key in seen:
                 continue
             seen.add(key)
-            if dot[k] > 0:
-                t = d_new[k] / max(length_new[k], 1e-300)
-                pull = 0.5 * np.dot(g[b] - g[a], t)
-                if pull <= 0:
-                    continue
-            out.append((length_new[k], key))
+            t = d_new[k] / max(length_new[k], 1e-300)
+            pull = 0.5 * np.dot(g[b] - g[a], t)
+            if pull > 0:
+                out.append((length_new[k], key))
         out.sort()
         return [k for _, k in out]
 
@@ -437,15 +469,15 @@ class Minimizer:
         x0 = state.x
         z = coords.pack(state)
         nev = 0
+        mask = self._protect_mask(state, protect)
 
         def fg(zz):
             nonlocal nev
             nev += 1
             xx = coords.unpack(zz, x0)
-            d, length, area, _ = self._geometry(xx, state)
-            if np.any(area <= 0) or np.any(length == 0):
+            e, g, d, length, area, _ = self._full(xx, state)
+            if area.min() <= 0 or length.min() == 0 or not np.isfinite(e):
                 return np.inf, None, xx, d, length
-            e, g = self._eval(xx, state)
             return e, g, xx, d, length
 
         f, g, x, d, length = fg(z)
@@ -487,7 +519,7 @@ class Minimizer:
             for _ in range(40):
                 zn = z + step * p
                 fn, gn, xn, dn, ln = fg(zn)
-                if gn is not None:
+                if gn is not None and not self._reverses(d, dn, mask):
                     if fn <= f + 1e-4 * step * slope:
                         accepted = True
                         break
@@ -518,7 +550,7 @@ class Minimizer:
                     s_hist.pop(0)
                     y_hist.pop(0)
                     rho.pop(0)
-            closing = self._closing_edges(state, d, dn, ln, gn, protect)
+            closing = self._closing_edges(state, dn, ln, gn, mask)
             z, f, g, gz, x, d, length = zn, fn, gn, gzn, xn, dn, ln
             fmax = float(np.max(np.abs(gz)))
             if closing:
@@ -527,15 +559,15 @@ class Minimizer:
 
     def _fire(self, state: State, coords: _Coords, protect):
         x0 = state.x
+        mask = self._protect_mask(state, protect)
         z = coords.pack(state)
         v = np.zeros_like(z)
         dt, dt_max = 0.02, 0.2
         alpha, n_pos = 0.1, 0
         nev = 0
         xx = coords.unpack(z, x0)
-        f, g = self._eval(xx, state)
+        f, g, d, length, _, _ = self._full(xx, state)
         nev += 1
-        d, length, _, _ = self._geometry(xx, state)
         gz = coords.pull(g, z)
         fmax = float(np.max(np.abs(gz), initial=0.0))
         for it in range(self.maxiter):
@@ -565,18 +597,18 @@ class Minimizer:
                 dz *= self.max_step / dmax
             zn = z + dz
             xn = coords.unpack(zn, x0)
-            dn, ln, area, _ = self._geometry(xn, state)
-            if np.any(area <= 0) or np.any(ln == 0):
+            fn_, gn, dn, ln, area, _ = self._full(xn, state)
+            nev += 1
+            if (area.min() <= 0 or ln.min() == 0 or not np.isfinite(fn_)
+                    or self._reverses(d, dn, mask)):
                 v[:] = 0
                 dt *= 0.5
                 if dt < 1e-12:
                     state.x = xx
                     return "stalled", f, fmax, it, nev, []
                 continue
-            fn_, gn = self._eval(xn, state)
-            nev += 1
             gzn = coords.pull(gn, zn)
-            closing = self._closing_edges(state, d, dn, ln, gn, protect)
+            closing = self._closing_edges(state, dn, ln, gn, mask)
             z, xx, f, g, gz, d, length = zn, xn, fn_, gn, gzn, dn, ln
             fmax = float(np.max(np.abs(gz)))
             if closing:
@@ -608,12 +640,26 @@ class Minimizer:
         state.set_cells(cells)
         return Event("merge", shared, a, iteration=it)
 
-    def _split_rates(self, state: State, v: int):
-        """For each way of splitting vertex ``v``: (rate, pair, direction A->B)."""
+    def _split_rates(self, state: State, v: int, constraint: EdgeLength | None = None):
+        """For each way of splitting vertex ``v``: (rate, pair, direction A->B).
+
+        If ``v`` is an end of a constrained edge, the constraint's reaction force (the
+        Lagrange multiplier times the constraint gradient) goes with the half that keeps
+        the constrained edge.
+        """
         _, length, area, perim = self._geometry(state.x, state)
         _, ua, up = self.model.coefficients(area, perim)
         fan = topo.ring(state.cells, v)
         order = [c for c, _, _ in fan]
+        reaction, w_cell = None, None
+        if constraint is not None and v in (constraint.a, constraint.b) and constraint.length > 0:
+            w = constraint.b if v == constraint.a else constraint.a
+            _, g = self._eval(state.x, state)
+            t = state.edge_vector(v, w)
+            t = t / np.linalg.norm(t)
+            mu = 0.5 * (np.dot(g[v], t) - np.dot(g[w], t))
+            reaction = -mu * t
+            w_cell = next((c for c, prv, _ in fan if prv == w), None)
         parts = {}
         for c, prv, nxt in fan:
             din = state.edge_vector(prv, v)
@@ -632,6 +678,11 @@ class Minimizer:
             gb = sum((parts[c][0] + parts[c][1] for c in arc_y), np.zeros(2))
             ga = ga + parts[p][0] + parts[q][1]
             gb = gb + parts[p][1] + parts[q][0]
+            if reaction is not None:
+                if w_cell in arc_x or w_cell == p:
+                    ga = ga + reaction
+                else:
+                    gb = gb + reaction
             dvec = 0.5 * (gb - ga)
             nd = np.linalg.norm(dvec)
             tension = up[p] + up[q]
@@ -640,11 +691,16 @@ class Minimizer:
         out.sort(key=lambda r: r[0])
         return out
 
-    def split(self, state: State, v: int, pair, u, delta: float) -> int:
+    def split(self, state: State, v: int, pair, u, delta: float, keep_with: int | None = None
+              ) -> int:
         """Split multi-fold vertex ``v`` along ``u`` into ``v`` and a new vertex.
 
         The new edge (shared by ``pair``) has length ``delta``; ``v`` moves to
         ``x - delta*u/2`` and the new vertex sits at ``x + delta*u/2``.
+
+        ``keep_with``: a vertex that must stay joined to ``v`` by an edge (the other end of a
+        constrained edge); if the split would give that edge to the new vertex, the two
+        halves swap ids.
 
         Returns
         -------
@@ -656,10 +712,16 @@ class Minimizer:
         TopologyError
             If the split is not allowed or leaves crossing edges.
         """
-        cells = topo.split_vertex(state.cells, v, len(state.x), pair)
+        nb = len(state.x)
+        cells = topo.split_vertex(state.cells, v, nb, pair)
         x = state.x[v].copy()
         newx = np.vstack([state.x, x + 0.5 * delta * u])
         newx[v] = x - 0.5 * delta * u
+        if keep_with is not None and not _joined(cells, v, keep_with):
+            swap = np.arange(nb + 1)
+            swap[v], swap[nb] = nb, v
+            cells = [swap[c] for c in cells]
+            newx[[v, nb]] = newx[[nb, v]]
         old_x, old_cells = state.x, state.cells
         state.x = newx
         state.set_cells(cells)
@@ -694,31 +756,41 @@ class Minimizer:
                     return False
         return True
 
-    def _try_splits(self, state, pinned, allowed_pairs, reference_pairs, constraint, it):
+    def _try_splits(self, state, pinned, allowed_pairs, reference_pairs, constraint, it,
+                    history=None):
         deg = topo.vertex_degrees(state.cells, len(state.x))
         e0 = None
+        history = {} if history is None else history
         for v in np.flatnonzero(deg > 3):
             v = int(v)
             if v in pinned:
                 continue
-            for rate, pair, u in self._split_rates(state, v):
+            for rate, pair, u in self._split_rates(state, v, constraint):
                 if rate >= -self.split_tol or u is None:
                     break
                 key = (min(pair), max(pair))
                 if allowed_pairs is not None and key not in allowed_pairs:
                     continue
+                # Hysteresis: an edge that was opened and closed again twice in this
+                # minimisation reopens only if it can open by at least 1e-5 (an energy that
+                # falls over so short a distance is no minimum the minimiser can resolve).
+                cycling = history.get(key, 0) >= 2
                 if e0 is None:
                     e0 = self._eval(state.x, state)[0]
                 delta = 1e-4
-                while delta > 1e-10:
+                while delta > (1e-6 if cycling else 1e-10):
                     saved = (state.x.copy(), [c.copy() for c in state.cells])
+                    keep = None
+                    if constraint is not None and v in (constraint.a, constraint.b):
+                        keep = constraint.b if v == constraint.a else constraint.a
                     try:
-                        nb = self.split(state, v, pair, u, delta)
+                        nb = self.split(state, v, pair, u, delta, keep_with=keep)
                     except topo.TopologyError:
                         delta *= 0.1
                         continue
                     e1 = self._eval(state.x, state)[0]
                     if e1 < e0:
+                        history[key] = history.get(key, 0) + 1
                         passive = key not in reference_pairs
                         return Event("split", key, v, passive_t1=passive, iteration=it)
                     state.x, cells = saved
@@ -749,13 +821,25 @@ class Minimizer:
 
 def _select_kernel(name: str):
     if name == "numpy":
-        return energy_and_gradient
+        return "numpy", energy_gradient_geometry
     if name in ("auto", "numba"):
         try:
-            from ._kernels import numba_energy_and_gradient
+            from ._kernels import numba_energy_gradient_geometry
         except ImportError:
             if name == "numba":
                 raise ValueError("kernel='numba' needs numba installed (pip install numba)") from None
-            return energy_and_gradient
-        return numba_energy_and_gradient
+            return "numpy", energy_gradient_geometry
+        return "numba", numba_energy_gradient_geometry
     raise ValueError(f"kernel must be 'auto', 'numpy' or 'numba', got {name!r}")
+
+
+def _joined(cells, a: int, b: int) -> bool:
+    """Whether vertices ``a`` and ``b`` are consecutive in some cell."""
+    for verts in cells:
+        n = len(verts)
+        idx = np.flatnonzero(verts == a)
+        if len(idx):
+            i = int(idx[0])
+            if verts[(i + 1) % n] == b or verts[i - 1] == b:
+                return True
+    return False

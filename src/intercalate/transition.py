@@ -82,7 +82,9 @@ class T1Result:
     protocol_barrier, protocol_length : float
         Maximum over the whole forced protocol.
     saddle_step : int or None
-        Index of the first post-flip state whose free relaxation falls into C.
+        Index of the first state whose free relaxation falls into C: ``flip_index`` when the
+        four-fold state opened the new way by a hair (``1e-4 L``) already falls into C (the
+        saddle is the four-fold point), else the first post-flip state that does.
     c_stable : bool
         Whether C keeps the new edge (False: the new edge collapsed back).
     converged : bool
@@ -296,6 +298,12 @@ class T1Path:
         flip_index = len(energies) - 1
         v = a
         grow_to = L if L > 0 else L_in
+        # the four-fold state opened the new way by a hair, for the saddle test below
+        hair = state.copy()
+        try:
+            _split_for(mini, hair, v, pair_s, 1e-4 * max(grow_to, 1e-3), (s1, s2))
+        except topo.TopologyError:
+            hair = None
         # --- flip: split the four-fold vertex so that S1 and S2 share the new edge ---------
         step0 = grow_to / self.K
         b = _split_for(mini, state, v, pair_s, step0, (s1, s2))
@@ -323,8 +331,10 @@ class T1Path:
         saddle_step = None
         if c_stable and self.find_saddle:
             x_c = cstate.x
-            for k in range(flip_index + 1, len(states)):
-                trial = states[k].copy()
+            candidates = [(flip_index, hair)] if hair is not None else []
+            candidates += [(k, None) for k in range(flip_index + 1, len(states))]
+            for k, trial in candidates:
+                trial = states[k].copy() if trial is None else trial
                 r = mini.minimize(trial, allowed_pairs=release_allowed, reference_pairs=ref_after)
                 iters += r.iterations
                 evals += r.evaluations

@@ -1,0 +1,82 @@
+import numpy as np
+import pytest
+
+from intercalate import generate as gen
+from intercalate.geometry import minimum_image
+
+
+def test_rsa_points_respect_the_hard_core_and_are_seeded():
+    box = gen.square_box(100)
+    p = gen.rsa_points(100, box, packing_fraction=0.45, seed=7)
+    r = np.sqrt(0.45 * box.prod() / (100 * np.pi))
+    d = minimum_image(p[:, None, :] - p[None, :, :], box)
+    dist = np.linalg.norm(d, axis=-1) + np.eye(100) * 10
+    assert dist.min() >= 2 * r
+    assert np.array_equal(p, gen.rsa_points(100, box, packing_fraction=0.45, seed=7))
+    assert not np.array_equal(p, gen.rsa_points(100, box, packing_fraction=0.45, seed=8))
+
+
+def test_rsa_refuses_impossible_packing():
+    with pytest.raises(ValueError, match="jams"):
+        gen.rsa_points(10, (3, 3), packing_fraction=0.6)
+
+
+@pytest.mark.parametrize("method", ["rsa", "poisson"])
+def test_voronoi_tissue_is_a_valid_torus_tiling(method):
+    t = gen.voronoi_tissue(64, seed=2, method=method)
+    t.check(allow_multifold=False)
+    assert t.n_cells == 64
+    assert t.areas().sum() == pytest.approx(64.0, rel=1e-12)
+    assert t.areas().mean() == pytest.approx(1.0)
+    assert t.neighbour_counts().mean() == pytest.approx(6.0)  # Euler on the torus
+    t2 = gen.voronoi_tissue(64, seed=2, method=method)
+    assert np.array_equal(t.vertices, t2.vertices)
+
+
+def test_voronoi_cells_contain_their_points():
+    box = gen.square_box(25)
+    p = gen.poisson_points(25, box, seed=4)
+    t = gen.periodic_voronoi(p, box)
+    c = t.centroids()
+    # each point's nearest centroid (periodic) is its own cell's, for most cells
+    d = np.linalg.norm(minimum_image(p[:, None] - c[None], box), axis=-1)
+    assert np.mean(np.argmin(d, axis=1) == np.arange(25)) > 0.8
+
+
+def test_co_circular_points_give_four_fold_vertices_not_a_crash():
+    pts = np.array([(i + 0.5, j + 0.5) for i in range(4) for j in range(4)], float)
+    t = gen.periodic_voronoi(pts, (4, 4))
+    assert np.all(t.vertex_degrees() == 4)
+    assert np.allclose(t.areas(), 1.0)
+
+
+def test_coincident_points_are_refused():
+    pts = gen.poisson_points(10, (3, 3), seed=1)
+    pts[3] = pts[7]
+    with pytest.raises(ValueError, match="coincide"):
+        gen.periodic_voronoi(pts, (3, 3))
+
+
+@pytest.mark.parametrize("bad", [dict(n_cells=0), dict(n_cells=10, method="lattice")])
+def test_bad_generator_arguments(bad):
+    with pytest.raises(ValueError):
+        gen.voronoi_tissue(**bad)
+
+
+def test_tiny_boxes():
+    for seed in range(5):
+        t = gen.voronoi_tissue(4, seed=seed)
+        t.check()
+        assert t.areas().sum() == pytest.approx(4)
+    for n in (2, 3):
+        with pytest.raises(ValueError, match="too small"):
+            gen.voronoi_tissue(n, seed=0)
+    t = gen.honeycomb(2, 2)
+    assert t.n_cells == 4 and np.allclose(t.areas(), 1.0)
+
+
+def test_honeycomb_box_and_refusals():
+    t = gen.honeycomb(8, 8)
+    assert t.box.prod() == pytest.approx(64.0)
+    with pytest.raises(ValueError, match="even"):
+        gen.honeycomb(3, 3)
