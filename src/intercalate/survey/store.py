@@ -1,0 +1,815 @@
+"""What identifies a survey row, and the SQLite store that keeps the rows.
+
+A row of a survey is one T1 transition: one edge of one tissue, computed with one set of
+settings by one task function. It is identified by four keys:
+
+``task``
+    the task function's name (``module:qualname``, or its ``task_name`` attribute, which a task
+    can set to carry a version, e.g. ``"barrier/v2"``);
+``tissue_key``
+    :attr:`TissueSpec.key`, a hash of the spec's canonical JSON (the tissue id);
+``settings_key``
+    :attr:`SurveySettings.key`, a hash of the settings' canonical JSON;
+``edge_id``
+    the edge's index in the relaxed tissue; ``-1`` marks a row for the whole tissue (the
+    tissue could not be built, so none of its edges could be listed).
+
+Rows made with different settings or tasks therefore never mix, and a re-run finds the rows
+it already has by key. Rows are written by one process only (the survey's parent), one
+transaction per finished chunk, in WAL mode: a kill at any moment leaves every committed row
+in place and the database consistent.
+
+``seconds``, ``host`` and ``finished_at`` are stored but are not part of what makes two rows
+equal (:data:`NONDETERMINISTIC_FIELDS`, :func:`comparable`).
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import hashlib
+import json
+import math
+import os
+import socket
+import sqlite3
+import time
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Any
+
+import numpy as np
+
+__all__ = [
+    "METHODS",
+    "NONDETERMINISTIC_FIELDS",
+    "RESULT_FIELDS",
+    "STATUSES",
+    "SurveySettings",
+    "SurveyStore",
+    "Table",
+    "TissueSpec",
+    "canonical_json",
+    "comparable",
+    "stable_key",
+]
+
+SCHEMA_VERSION = 1
+
+#: Generation methods a :class:`TissueSpec` accepts.
+METHODS = ("rsa", "poisson", "honeycomb")
+
+#: Values of the ``status`` column.
+STATUSES = ("ok", "failed", "flagged")
+
+# --------------------------------------------------------------------------------------------
+# canonical JSON and keys
+# --------------------------------------------------------------------------------------------
+
+
+def _canon(x: Any) -> Any:
+    """Plain JSON data for ``x``, with equal values mapped to equal data.
+
+    Mappings get sorted string keys, tuples become lists, numpy scalars and arrays become
+    Python numbers and lists, and a float with an integral value becomes an int, so that
+    ``{"kappa": 1}`` and ``{"kappa": 1.0}`` (which compare equal) hash equal.
+    """
+    if x is None or isinstance(x, (bool, str)):
+        return x
+    if isinstance(x, np.generic):
+        return _canon(x.item())
+    if isinstance(x, int):
+        return int(x)
+    if isinstance(x, float):
+        if math.isfinite(x) and x.is_integer() and abs(x) < 2.0**53:
+            return int(x)
+        return float(x)
+    if isinstance(x, Mapping):
+        out = {}
+        for k, v in x.items():
+            if not isinstance(k, str):
+                raise TypeError(f"keys must be strings to be hashed, got {k!r}")
+            out[k] = _canon(v)
+        return dict(sorted(out.items()))
+    if isinstance(x, np.ndarray):
+        return _canon(x.tolist())
+    if isinstance(x, (list, tuple)):
+        return [_canon(v) for v in x]
+    if dataclasses.is_dataclass(x) and not isinstance(x, type):
+        return _canon(x.to_dict() if hasattr(x, "to_dict") else dataclasses.asdict(x))
+    raise TypeError(f"cannot put a {type(x).__name__} into a survey key: {x!r}")
+
+
+def canonical_json(obj: Any) -> str:
+    """The canonical JSON text of ``obj``: sorted keys, no spaces, equal values equal text."""
+    return json.dumps(_canon(obj), sort_keys=True, separators=(",", ":"))
+
+
+def stable_key(obj: Any, length: int = 16) -> str:
+    """A stable hex key of ``obj``: the first ``length`` hex digits of SHA-256 of its
+    canonical JSON. The same on every machine, Python version and run (unlike ``hash``)."""
+    return hashlib.sha256(canonical_json(obj).encode()).hexdigest()[:length]
+
+
+def _plain(x: Any) -> Any:
+    """JSON-able copy of ``x`` that keeps the user's types (used for storage, not keys)."""
+    if isinstance(x, np.generic):
+        return x.item()
+    if isinstance(x, np.ndarray):
+        return x.tolist()
+    if isinstance(x, Mapping):
+        return {str(k): _plain(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_plain(v) for v in x]
+    return x
+
+
+# --------------------------------------------------------------------------------------------
+# specs and settings
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, eq=True)
+class TissueSpec:
+    """Everything that determines one tissue of a survey.
+
+    Parameters
+    ----------
+    n_cells : int
+        Number of cells.
+    seed : int
+        Seed of the point process (and of anything random the task does for this tissue).
+    method : {"rsa", "poisson", "honeycomb"}
+        How the seed points are generated.
+    packing_fraction : float, optional
+        RSA packing fraction; ``None`` lets the generator use its default.
+    params : dict
+        Model parameters, e.g. ``{"p0": 3.8, "kappa": 1.0}``.
+    extra : dict
+        Free-form further settings of the tissue (JSON-able), hashed into the key too.
+
+    Notes
+    -----
+    The spec is hashable and its hash and equality follow :attr:`key`, so a task can cache
+    the relaxed tissue of a spec per worker process with ``functools.lru_cache``. Do not
+    mutate ``params`` or ``extra`` after construction (they are copied in, and the key is
+    computed once).
+
+    Examples
+    --------
+    >>> s = TissueSpec(64, seed=1, params={"p0": 3.8})
+    >>> s.key == TissueSpec(64, seed=1, params={"p0": 3.8}).key
+    True
+    >>> s.key == TissueSpec(64, seed=2, params={"p0": 3.8}).key
+    False
+    """
+
+    n_cells: int
+    seed: int = 0
+    method: str = "rsa"
+    packing_fraction: float | None = None
+    params: dict = field(default_factory=dict)
+    extra: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        if isinstance(self.n_cells, bool) or not isinstance(self.n_cells, (int, np.integer)):
+            raise TypeError(f"n_cells must be an int, got {self.n_cells!r}")
+        if self.n_cells < 1:
+            raise ValueError(f"n_cells must be positive, got {self.n_cells}")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)):
+            raise TypeError(f"seed must be an int, got {self.seed!r}")
+        if self.method not in METHODS:
+            raise ValueError(f"method must be one of {METHODS}, got {self.method!r}")
+        if self.packing_fraction is not None and not 0.0 < float(self.packing_fraction) < 1.0:
+            raise ValueError(f"packing_fraction must lie in (0, 1), got {self.packing_fraction}")
+        object.__setattr__(self, "n_cells", int(self.n_cells))
+        object.__setattr__(self, "seed", int(self.seed))
+        if self.packing_fraction is not None:
+            object.__setattr__(self, "packing_fraction", float(self.packing_fraction))
+        object.__setattr__(self, "params", _plain(dict(self.params)))
+        object.__setattr__(self, "extra", _plain(dict(self.extra)))
+        canonical_json(self.to_dict())  # fail now, not in the middle of a survey
+
+    def to_dict(self) -> dict:
+        """The spec as plain JSON-able data (the inverse of :meth:`from_dict`)."""
+        return {
+            "n_cells": self.n_cells,
+            "seed": self.seed,
+            "method": self.method,
+            "packing_fraction": self.packing_fraction,
+            "params": dict(self.params),
+            "extra": dict(self.extra),
+        }
+
+    @classmethod
+    def from_dict(cls, d: Mapping) -> TissueSpec:
+        """Build a spec from :meth:`to_dict` output (unknown keys are an error)."""
+        return cls(**dict(d))
+
+    @cached_property
+    def key(self) -> str:
+        """The tissue id: a stable hash of the spec's canonical JSON."""
+        return stable_key({"tissue": self.to_dict()})
+
+    @property
+    def label(self) -> str:
+        """A short human-readable name, e.g. ``N64-rsa-s1``."""
+        return f"N{self.n_cells}-{self.method}-s{self.seed}"
+
+    def __hash__(self) -> int:
+        return hash(self.key)
+
+    def __eq__(self, other):
+        if not isinstance(other, TissueSpec):
+            return NotImplemented
+        return self.key == other.key
+
+
+@dataclass(frozen=True, eq=True)
+class SurveySettings:
+    """Settings of the barrier computation shared by all tissues of a survey.
+
+    Every field goes into :attr:`key`, so rows computed with other settings are never taken
+    for these; changing a default changes the key, which is what should happen.
+
+    Parameters
+    ----------
+    K : int
+        Number of steps of the T1 path from ``L`` to 0 (and back), see
+        :class:`intercalate.transition.T1Path`.
+    tolerance : float
+        Convergence tolerance of the minimiser (largest force component).
+    max_iterations : int
+        Iteration cap of one minimisation stretch.
+    minimizer : str
+        Minimiser name, ``"lbfgs"`` or ``"fire"``.
+    passive_t1 : bool
+        Whether other edges that close along the path may reopen the other way.
+    extra : dict
+        Anything else the task reads (JSON-able), e.g. ``{"trace": False}``.
+    """
+
+    K: float = 20
+    tolerance: float = 1e-9
+    max_iterations: int = 20_000
+    minimizer: str = "lbfgs"
+    passive_t1: bool = False
+    extra: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        object.__setattr__(self, "extra", _plain(dict(self.extra)))
+        canonical_json(self.to_dict())
+
+    def to_dict(self) -> dict:
+        d = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        d["extra"] = dict(self.extra)
+        return d
+
+    @classmethod
+    def from_dict(cls, d: Mapping) -> SurveySettings:
+        return cls(**dict(d))
+
+    @cached_property
+    def key(self) -> str:
+        """A stable hash of the settings' canonical JSON."""
+        return stable_key({"settings": self.to_dict()})
+
+    def __hash__(self) -> int:
+        return hash(self.key)
+
+    def __eq__(self, other):
+        if not isinstance(other, SurveySettings):
+            return NotImplemented
+        return self.key == other.key
+
+
+# --------------------------------------------------------------------------------------------
+# row schema
+# --------------------------------------------------------------------------------------------
+
+# (name, kind) with kind one of "int", "float", "bool", "str", "json".
+KEY_FIELDS = (("task", "str"), ("tissue_key", "str"), ("settings_key", "str"), ("edge_id", "int"))
+TISSUE_FIELDS = (
+    ("n_cells", "int"),
+    ("seed", "int"),
+    ("method", "str"),
+    ("packing_fraction", "float"),
+    ("params", "json"),
+)
+#: The fields a task reports for a transition (anything else it reports goes into ``extra``).
+#: E1, E2 are the cells that share the edge (and lose contact), S1, S2 the cells at its ends
+#: (which gain contact); Z_* their numbers of neighbours; L the initial edge length; L_peak the
+#: signed edge length at which the energy peaked; U_A, U_C the energies of the two end states.
+RESULT_FIELDS = (
+    ("E1", "int"),
+    ("E2", "int"),
+    ("S1", "int"),
+    ("S2", "int"),
+    ("Z_E1", "int"),
+    ("Z_E2", "int"),
+    ("Z_S1", "int"),
+    ("Z_S2", "int"),
+    ("Q_S", "float"),
+    ("L", "float"),
+    ("barrier", "float"),
+    ("L_peak", "float"),
+    ("U_A", "float"),
+    ("U_C", "float"),
+    ("converged", "bool"),
+    ("iterations", "int"),
+    ("protocol_barrier", "float"),
+    ("protocol_length", "float"),
+    ("c_stable", "bool"),
+    ("flagged", "bool"),
+    ("n_collapsed", "int"),
+    ("passive_t1", "int"),
+    ("evaluations", "int"),
+)
+STATUS_FIELDS = (("status", "str"), ("reason", "str"), ("extra", "json"))
+RUN_FIELDS = (("seconds", "float"), ("host", "str"), ("finished_at", "float"))
+
+#: Fields that differ between two runs of the same inputs; excluded by :func:`comparable`.
+NONDETERMINISTIC_FIELDS = tuple(name for name, _ in RUN_FIELDS)
+
+ALL_FIELDS = KEY_FIELDS + TISSUE_FIELDS + RESULT_FIELDS + STATUS_FIELDS + RUN_FIELDS
+_KIND = dict(ALL_FIELDS)
+_SQL_TYPE = {"int": "INTEGER", "bool": "INTEGER", "float": "REAL", "str": "TEXT", "json": "TEXT"}
+_TASK_FIELDS = {name for name, _ in RESULT_FIELDS} | {"status", "reason", "seconds", "host"}
+
+
+def comparable(rows: Iterable[Mapping]) -> list[dict]:
+    """Rows without :data:`NONDETERMINISTIC_FIELDS`, for comparing two runs."""
+    return [{k: v for k, v in r.items() if k not in NONDETERMINISTIC_FIELDS} for r in rows]
+
+
+def _to_sql(name: str, value: Any) -> Any:
+    kind = _KIND[name]
+    if value is None:
+        return None
+    if isinstance(value, np.generic):
+        value = value.item()
+    if kind == "json":
+        return json.dumps(_plain(value), sort_keys=True, separators=(",", ":"))
+    if kind == "bool":
+        return int(bool(value))
+    if kind == "int":
+        if isinstance(value, float) and not value.is_integer():
+            raise ValueError(f"{name} must be an integer, got {value!r}")
+        return int(value)
+    if kind == "float":
+        value = float(value)
+        return None if math.isnan(value) else value  # SQLite has no NaN: it becomes NULL
+    return str(value)
+
+
+def _from_sql(name: str, value: Any) -> Any:
+    if value is None:
+        return None
+    kind = _KIND[name]
+    if kind == "json":
+        return json.loads(value)
+    if kind == "bool":
+        return bool(value)
+    if kind == "float":
+        return float(value)
+    return value
+
+
+# --------------------------------------------------------------------------------------------
+# table
+# --------------------------------------------------------------------------------------------
+
+
+class Table(dict):
+    """A column table: column name -> 1-d numpy array, all of one length.
+
+    Integer columns are ``int64`` with ``-1`` for a missing value, float columns ``float64``
+    with NaN, bool columns ``bool`` (missing is ``False``), text columns ``str``. ``params``
+    is spread into one ``param_<name>`` column per model parameter; ``extra`` stays JSON text.
+    No pandas needed; ``pandas.DataFrame(table)`` works where pandas is installed.
+    """
+
+    summary: Any = None  # set by survey()
+
+    @classmethod
+    def from_rows(cls, rows: Sequence[Mapping]) -> Table:
+        t = cls()
+        param_names = sorted({k for r in rows for k in (r.get("params") or {})})
+        for name, kind in ALL_FIELDS:
+            values = [r.get(name) for r in rows]
+            if name == "params":
+                for p in param_names:
+                    vals = [(r.get("params") or {}).get(p) for r in rows]
+                    numeric = all(
+                        v is None or (isinstance(v, (int, float)) and not isinstance(v, bool))
+                        for v in vals
+                    )
+                    if numeric:
+                        t[f"param_{p}"] = np.array(
+                            [np.nan if v is None else float(v) for v in vals], dtype=float
+                        )
+                    else:
+                        t[f"param_{p}"] = np.array(
+                            [json.dumps(v) if not isinstance(v, str) else v for v in vals],
+                            dtype=str,
+                        )
+                continue
+            if kind == "int":
+                t[name] = np.array([-1 if v is None else v for v in values], dtype=np.int64)
+            elif kind == "float":
+                t[name] = np.array([np.nan if v is None else v for v in values], dtype=float)
+            elif kind == "bool":
+                t[name] = np.array([bool(v) for v in values], dtype=bool)
+            elif kind == "json":
+                t[name] = np.array(
+                    ["" if v is None else json.dumps(v, sort_keys=True) for v in values],
+                    dtype=str,
+                )
+            else:
+                t[name] = np.array(["" if v is None else str(v) for v in values], dtype=str)
+        return t
+
+    @property
+    def n_rows(self) -> int:
+        return len(next(iter(self.values()))) if self else 0
+
+    def records(self) -> list[dict]:
+        """The rows as a list of dicts of Python scalars (NaN as ``None``, so that equal
+        tables give equal records)."""
+        cols = list(self)
+
+        def py(v):
+            v = v.item()
+            return None if isinstance(v, float) and math.isnan(v) else v
+
+        return [{c: py(self[c][i]) for c in cols} for i in range(self.n_rows)]
+
+    def to_csv(self, path: str | os.PathLike) -> None:
+        """Write the table as CSV (floats in full precision, missing values empty)."""
+        _write_csv(path, list(self), self.records())
+
+    def to_parquet(self, path: str | os.PathLike) -> None:
+        """Write the table as Parquet; needs ``pyarrow``."""
+        try:
+            import pyarrow as pa
+            import pyarrow.parquet as pq
+        except ImportError as exc:
+            raise ImportError(
+                "Parquet export needs pyarrow, which is not installed "
+                "(pip install pyarrow); to_csv needs nothing"
+            ) from exc
+        pq.write_table(pa.table({k: pa.array(v) for k, v in self.items()}), os.fspath(path))
+
+    def __repr__(self) -> str:
+        return f"<Table {self.n_rows} rows x {len(self)} columns>"
+
+
+def _csv_cell(v: Any) -> Any:
+    if v is None:
+        return ""
+    if isinstance(v, float):
+        return "" if math.isnan(v) else repr(v)
+    if isinstance(v, (dict, list)):
+        return json.dumps(v, sort_keys=True)
+    return v
+
+
+def _write_csv(path, columns, records) -> None:
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(columns)
+        for r in records:
+            w.writerow([_csv_cell(r.get(c)) for c in columns])
+
+
+# --------------------------------------------------------------------------------------------
+# store
+# --------------------------------------------------------------------------------------------
+
+
+class SurveyStore:
+    """Persistent store of survey rows in one SQLite file.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The database file (created with its schema if missing); ``":memory:"`` for a store
+        that lives as long as the object.
+    timeout : float
+        Seconds to wait for a lock held by another connection (a reader, or a second survey
+        writing the same file) before giving up.
+
+    Notes
+    -----
+    Tables: ``transitions`` (one row per transition, primary key ``(task, tissue_key,
+    settings_key, edge_id)``), ``tissues`` (spec JSON by key), ``settings`` (settings JSON by
+    key), ``edge_sets`` (the edge ids of a tissue under a task and settings, once known) and
+    ``meta``. Each write is one transaction; WAL journaling with ``synchronous=NORMAL``
+    survives the death of the writing process at any point (not a power cut, which may lose
+    the last transactions but never corrupts the file).
+
+    Examples
+    --------
+    >>> st = SurveyStore(":memory:")
+    >>> spec, settings = TissueSpec(16, seed=3), SurveySettings()
+    >>> st.put_rows("demo", spec, settings, [{"edge_id": 0, "barrier": 0.1}])
+    1
+    >>> st.done_edges("demo", spec, settings)
+    {0}
+    >>> st.rows()[0]["barrier"]
+    0.1
+    """
+
+    def __init__(self, path: str | os.PathLike = ":memory:", timeout: float = 30.0):
+        self.path = os.fspath(path)
+        self._conn = sqlite3.connect(self.path, timeout=timeout, isolation_level=None)
+        self._conn.row_factory = sqlite3.Row
+        self._conn.execute(f"PRAGMA busy_timeout = {int(timeout * 1000)}")
+        if self.path != ":memory:":
+            self._conn.execute("PRAGMA journal_mode = WAL")
+            self._conn.execute("PRAGMA synchronous = NORMAL")
+        self._host = socket.gethostname()
+        self._create()
+
+    # -- housekeeping -------------------------------------------------------------------------
+
+    def _create(self) -> None:
+        cols = ",\n  ".join(
+            f"{name} {_SQL_TYPE[kind]}"
+            + (" NOT NULL" if name in ("task", "tissue_key", "settings_key", "edge_id") else "")
+            + (" NOT NULL DEFAULT 'ok'" if name == "status" else "")
+            for name, kind in ALL_FIELDS
+        )
+        with self._txn() as c:
+            c.execute("CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT)")
+            c.execute(
+                f"""CREATE TABLE IF NOT EXISTS transitions (
+  {cols},
+  PRIMARY KEY (task, tissue_key, settings_key, edge_id)
+) WITHOUT ROWID"""
+            )
+            c.execute("CREATE TABLE IF NOT EXISTS tissues (tissue_key TEXT PRIMARY KEY, spec TEXT)")
+            c.execute(
+                "CREATE TABLE IF NOT EXISTS settings (settings_key TEXT PRIMARY KEY, settings TEXT)"
+            )
+            c.execute(
+                """CREATE TABLE IF NOT EXISTS edge_sets (
+  task TEXT NOT NULL, tissue_key TEXT NOT NULL, settings_key TEXT NOT NULL, edge_ids TEXT,
+  PRIMARY KEY (task, tissue_key, settings_key)) WITHOUT ROWID"""
+            )
+            row = c.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone()
+            if row is None:
+                c.execute("INSERT INTO meta VALUES ('schema_version', ?)", (str(SCHEMA_VERSION),))
+            elif int(row[0]) != SCHEMA_VERSION:
+                raise RuntimeError(
+                    f"{self.path}: survey store schema {row[0]}, this code reads "
+                    f"{SCHEMA_VERSION}; export it with an older intercalate or start a new store"
+                )
+
+    class _Txn:
+        def __init__(self, conn):
+            self.conn = conn
+
+        def __enter__(self):
+            self.conn.execute("BEGIN IMMEDIATE")
+            return self.conn
+
+        def __exit__(self, exc_type, exc, tb):
+            self.conn.execute("COMMIT" if exc_type is None else "ROLLBACK")
+            return False
+
+    def _txn(self) -> SurveyStore._Txn:
+        return SurveyStore._Txn(self._conn)
+
+    def close(self) -> None:
+        """Close the connection (idempotent)."""
+        if self._conn is not None:
+            self._conn.close()
+            self._conn = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+        return False
+
+    def __repr__(self):
+        return f"SurveyStore({self.path!r})"
+
+    # -- specs and settings ---------------------------------------------------------------------
+
+    def register(self, specs: Iterable[TissueSpec], settings: SurveySettings) -> None:
+        """Record the specs and settings JSON, so the store explains its own keys."""
+        with self._txn() as c:
+            c.executemany(
+                "INSERT OR IGNORE INTO tissues VALUES (?, ?)",
+                [(s.key, json.dumps(s.to_dict(), sort_keys=True)) for s in specs],
+            )
+            c.execute(
+                "INSERT OR IGNORE INTO settings VALUES (?, ?)",
+                (settings.key, json.dumps(settings.to_dict(), sort_keys=True)),
+            )
+
+    def specs(self) -> list[TissueSpec]:
+        """The tissue specs this store has seen."""
+        rows = self._conn.execute("SELECT spec FROM tissues ORDER BY tissue_key").fetchall()
+        return [TissueSpec.from_dict(json.loads(r[0])) for r in rows]
+
+    def settings(self) -> list[SurveySettings]:
+        """The settings this store has seen."""
+        rows = self._conn.execute("SELECT settings FROM settings ORDER BY settings_key")
+        return [SurveySettings.from_dict(json.loads(r[0])) for r in rows.fetchall()]
+
+    # -- edge sets ------------------------------------------------------------------------------
+
+    def edge_set(self, task: str, spec: TissueSpec, settings: SurveySettings) -> list[int] | None:
+        """The edge ids of a tissue once a task has listed them, else ``None``."""
+        row = self._conn.execute(
+            "SELECT edge_ids FROM edge_sets WHERE task=? AND tissue_key=? AND settings_key=?",
+            (task, spec.key, settings.key),
+        ).fetchone()
+        return None if row is None else json.loads(row[0])
+
+    def put_edge_set(
+        self, task: str, spec: TissueSpec, settings: SurveySettings, edge_ids: Iterable[int]
+    ) -> None:
+        """Record a tissue's edge ids (and drop a whole-tissue failure row, now superseded)."""
+        ids = sorted({int(e) for e in edge_ids})
+        with self._txn() as c:
+            c.execute(
+                "INSERT OR REPLACE INTO edge_sets VALUES (?, ?, ?, ?)",
+                (task, spec.key, settings.key, json.dumps(ids)),
+            )
+            c.execute(
+                "DELETE FROM transitions WHERE task=? AND tissue_key=? AND settings_key=? "
+                "AND edge_id=-1",
+                (task, spec.key, settings.key),
+            )
+
+    # -- rows -----------------------------------------------------------------------------------
+
+    def put_rows(
+        self,
+        task: str,
+        spec: TissueSpec,
+        settings: SurveySettings,
+        rows: Iterable[Mapping],
+    ) -> int:
+        """Store the rows of one tissue in one transaction; returns how many.
+
+        Each row needs ``edge_id``; the :data:`RESULT_FIELDS`, ``status`` (default ``"ok"``),
+        ``reason``, ``seconds`` and ``host`` are taken as they are; any other key goes into
+        the row's JSON ``extra``. A row already stored under the same key is replaced.
+        """
+        now = time.time()
+        base = {
+            "task": task,
+            "tissue_key": spec.key,
+            "settings_key": settings.key,
+            "n_cells": spec.n_cells,
+            "seed": spec.seed,
+            "method": spec.method,
+            "packing_fraction": spec.packing_fraction,
+            "params": spec.params,
+        }
+        records = []
+        for row in rows:
+            row = dict(row)
+            if "edge_id" not in row:
+                raise ValueError(f"a survey row needs an edge_id: {row!r}")
+            rec = dict(base, edge_id=int(row.pop("edge_id")))
+            extra = dict(row.pop("extra", None) or {})
+            for k, v in row.items():
+                if k in _TASK_FIELDS:
+                    rec[k] = v
+                else:
+                    extra[k] = v
+            rec.setdefault("status", "ok")
+            if rec["status"] not in STATUSES:
+                raise ValueError(f"status must be one of {STATUSES}, got {rec['status']!r}")
+            rec["extra"] = extra or None
+            rec.setdefault("host", self._host)
+            rec["finished_at"] = now
+            records.append(tuple(_to_sql(name, rec.get(name)) for name, _ in ALL_FIELDS))
+        if not records:
+            return 0
+        names = ", ".join(name for name, _ in ALL_FIELDS)
+        marks = ", ".join("?" for _ in ALL_FIELDS)
+        with self._txn() as c:
+            c.executemany(f"INSERT OR REPLACE INTO transitions ({names}) VALUES ({marks})", records)
+        return len(records)
+
+    def _where(self, task=None, tissue_keys=None, settings_key=None, status=None):
+        clauses, args = [], []
+        if task is not None:
+            clauses.append("task = ?")
+            args.append(task)
+        if settings_key is not None:
+            clauses.append("settings_key = ?")
+            if isinstance(settings_key, SurveySettings):
+                settings_key = settings_key.key
+            args.append(settings_key)
+        if tissue_keys is not None:
+            keys = [k.key if isinstance(k, TissueSpec) else k for k in tissue_keys]
+            if not keys:
+                clauses.append("0")
+            else:
+                clauses.append(f"tissue_key IN ({', '.join('?' for _ in keys)})")
+                args.extend(keys)
+        if status is not None:
+            sts = [status] if isinstance(status, str) else list(status)
+            clauses.append(f"status IN ({', '.join('?' for _ in sts)})")
+            args.extend(sts)
+        return (" WHERE " + " AND ".join(clauses)) if clauses else "", args
+
+    def done_edges(
+        self,
+        task: str,
+        spec: TissueSpec,
+        settings: SurveySettings,
+        include_failed: bool = True,
+    ) -> set[int]:
+        """Edge ids of a tissue that have a stored row (``edge_id`` -1 included if present).
+
+        With ``include_failed=False``, failed rows do not count as done (so they are computed
+        again)."""
+        sql = "SELECT edge_id FROM transitions WHERE task=? AND tissue_key=? AND settings_key=?"
+        args: list = [task, spec.key, settings.key]
+        if not include_failed:
+            sql += " AND status != 'failed'"
+        return {r[0] for r in self._conn.execute(sql, args).fetchall()}
+
+    def missing(
+        self,
+        task: str,
+        specs: Iterable[TissueSpec],
+        settings: SurveySettings,
+        edges: Sequence[int] | None = None,
+        include_failed: bool = True,
+    ) -> dict[str, list[int] | None]:
+        """For each spec, the requested edge ids that have no row yet.
+
+        ``edges=None`` asks for all edges of each tissue: a tissue whose edges have not been
+        listed yet maps to ``None`` (nothing is known about it), one whose build failed (a
+        stored whole-tissue row) to ``[]``. Tissues with nothing missing map to ``[]``.
+        """
+        out: dict[str, list[int] | None] = {}
+        for spec in specs:
+            done = self.done_edges(task, spec, settings, include_failed=include_failed)
+            wanted = None if edges is None else sorted({int(e) for e in edges})
+            if wanted is None:
+                wanted = self.edge_set(task, spec, settings)
+                if wanted is None:
+                    out[spec.key] = [] if -1 in done else None
+                    continue
+            out[spec.key] = [e for e in wanted if e not in done]
+        return out
+
+    def rows(
+        self,
+        task: str | None = None,
+        tissue_keys: Iterable[str | TissueSpec] | None = None,
+        settings_key: str | SurveySettings | None = None,
+        status: str | Sequence[str] | None = None,
+    ) -> list[dict]:
+        """Stored rows as dicts (``None`` for missing values), ordered by key."""
+        where, args = self._where(task, tissue_keys, settings_key, status)
+        cur = self._conn.execute(
+            f"SELECT * FROM transitions{where} ORDER BY task, tissue_key, settings_key, edge_id",
+            args,
+        )
+        names = [d[0] for d in cur.description]
+        return [{n: _from_sql(n, v) for n, v in zip(names, r, strict=True)} for r in cur.fetchall()]
+
+    def count(self, **filters) -> int:
+        """Number of stored rows matching the filters of :meth:`rows`."""
+        where, args = self._where(**filters)
+        return self._conn.execute(f"SELECT COUNT(*) FROM transitions{where}", args).fetchone()[0]
+
+    def counts(self, **filters) -> dict[str, int]:
+        """Number of stored rows of each status."""
+        where, args = self._where(**filters)
+        cur = self._conn.execute(
+            f"SELECT status, COUNT(*) FROM transitions{where} GROUP BY status", args
+        )
+        out = dict.fromkeys(STATUSES, 0)
+        out.update({s: n for s, n in cur.fetchall()})
+        return out
+
+    def table(self, **filters) -> Table:
+        """Stored rows as a :class:`Table` (dict of numpy arrays)."""
+        return Table.from_rows(self.rows(**filters))
+
+    def to_csv(self, path: str | os.PathLike, **filters) -> None:
+        """Export rows (all, or those matching :meth:`rows` filters) to CSV."""
+        self.table(**filters).to_csv(path)
+
+    def to_parquet(self, path: str | os.PathLike, **filters) -> None:
+        """Export rows to Parquet; needs ``pyarrow``."""
+        self.table(**filters).to_parquet(path)
+
+    def integrity_check(self) -> str:
+        """SQLite's ``PRAGMA integrity_check`` (``"ok"`` when the file is sound)."""
+        return self._conn.execute("PRAGMA integrity_check").fetchone()[0]

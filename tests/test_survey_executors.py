@@ -1,0 +1,169 @@
+"""Executors: results stream back as they finish, the queue can grow, crashes are contained."""
+
+from __future__ import annotations
+
+import os
+import time
+from collections import deque
+
+import pytest
+
+from intercalate.survey.executors import (
+    DaskExecutor,
+    ProcessExecutor,
+    SerialExecutor,
+    WorkerCrashed,
+    available_cores,
+    make_executor,
+)
+
+# Module-level functions, so that worker processes can import them by name.
+
+
+def square(x):
+    return x * x
+
+
+def sleepy(item):
+    name, seconds = item
+    time.sleep(seconds)
+    return name
+
+
+def crash_on_13(x):
+    if x == 13:
+        os._exit(7)  # a worker dying without a Python exception (as a segfault would)
+    time.sleep(0.01)
+    return x * x
+
+
+def raises(x):
+    raise ValueError(f"bad {x}")
+
+
+def worker_pid(_):
+    time.sleep(0.05)
+    return os.getpid()
+
+
+def run_all(ex, fn, items):
+    return {o.item: (o.value, o.error) for o in ex.run(fn, deque(items))}
+
+
+@pytest.fixture(scope="module")
+def pool():
+    ex = ProcessExecutor(2)
+    yield ex
+    ex.close()
+
+
+def test_serial():
+    ex = SerialExecutor()
+    assert run_all(ex, square, range(5)) == {i: (i * i, None) for i in range(5)}
+    out = list(ex.run(raises, deque([1])))
+    assert isinstance(out[0].error, ValueError) and not out[0].ok
+
+
+def test_processes_run_everything_and_reuse_the_pool(pool):
+    assert pool.n_workers == 2
+    assert run_all(pool, square, range(20)) == {i: (i * i, None) for i in range(20)}
+    # the pool survives between runs
+    pids = {o.value for o in pool.run(worker_pid, deque(range(6)))}
+    pids2 = {o.value for o in pool.run(worker_pid, deque(range(6)))}
+    assert pids and pids2 <= pids | pids2 and len(pids | pids2) <= 2
+    out = list(pool.run(raises, deque([3])))
+    assert isinstance(out[0].error, ValueError)
+
+
+def test_results_stream_in_completion_order(pool):
+    items = [("slow", 1.0), ("fast1", 0.05), ("fast2", 0.05), ("fast3", 0.05)]
+    t0 = time.monotonic()
+    order, times = [], []
+    for o in pool.run(sleepy, deque(items)):
+        order.append(o.value)
+        times.append(time.monotonic() - t0)
+    assert order[-1] == "slow"
+    assert times[0] < 0.9  # the first result came back long before the slow one ended
+
+
+def test_queue_can_grow_while_running(pool):
+    queue = deque([1, 2])
+    seen = []
+    for o in pool.run(square, queue):
+        seen.append(o.item)
+        if o.item < 50:
+            queue.append(o.item * 10)  # like a tissue's chunks, once its edges are known
+    assert sorted(seen) == [1, 2, 10, 20, 100, 200]
+
+
+def test_a_dying_worker_is_pinned_to_its_item():
+    with ProcessExecutor(2) as ex:
+        got = run_all(ex, crash_on_13, range(10, 20))
+    assert set(got) == set(range(10, 20))
+    value, error = got[13]
+    assert value is None and isinstance(error, WorkerCrashed)
+    for i in set(range(10, 20)) - {13}:
+        assert got[i] == (i * i, None)
+    assert ex.crashes == 2  # once among others, once alone
+
+
+def test_closing_early_stops_the_workers():
+    ex = ProcessExecutor(2)
+    t0 = time.monotonic()
+    it = ex.run(sleepy, deque([("a", 0.05), ("b", 30.0), ("c", 30.0)]))
+    first = next(it)
+    assert first.value == "a"
+    procs = list(ex._pool._processes.values())
+    it.close()  # what an interrupt in the survey loop does
+    assert time.monotonic() - t0 < 10
+    for p in procs:
+        p.join(5)
+        assert not p.is_alive()
+    # and the executor still works afterwards
+    assert run_all(ex, square, [3]) == {3: (9, None)}
+    ex.close()
+
+
+def test_unpicklable_task_is_refused_up_front():
+    with pytest.raises(TypeError, match="module-level"):
+        ProcessExecutor(1).check(lambda x: x)
+    ProcessExecutor(1).check(square)
+
+
+def test_make_executor():
+    ex, owned = make_executor("serial")
+    assert isinstance(ex, SerialExecutor) and owned
+    ex, owned = make_executor(1)
+    assert isinstance(ex, SerialExecutor)
+    ex, owned = make_executor(None, n_jobs=3)
+    assert isinstance(ex, ProcessExecutor) and ex.n_workers == 3 and owned
+    ex, owned = make_executor()
+    assert ex.n_workers == available_cores()
+    mine = SerialExecutor()
+    assert make_executor(mine) == (mine, False)
+    with pytest.raises(ValueError):
+        make_executor("threads")
+    with pytest.raises(ValueError):
+        ProcessExecutor(0)
+    with pytest.raises(ValueError):
+        ProcessExecutor(2, start_method="fork")
+
+
+def test_dask_local_cluster():
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(
+        n_workers=1, threads_per_worker=2, processes=False, dashboard_address=None
+    ) as cluster:
+        with DaskExecutor(cluster) as ex:
+            assert ex.n_workers == 2
+            queue = deque([1, 2, 3])
+            seen = {}
+            for o in ex.run(square, queue):
+                seen[o.item] = o.value
+                if o.item == 2:
+                    queue.append(7)
+            assert seen == {1: 1, 2: 4, 3: 9, 7: 49}
+            (o,) = ex.run(raises, deque([5]))
+            assert isinstance(o.error, ValueError)
+        # the executor made a client for the cluster and closed only that
+        assert cluster.status.name == "running"

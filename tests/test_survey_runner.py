@@ -1,0 +1,589 @@
+"""The survey runner, exercised with a seeded stand-in for the barrier task.
+
+The stand-in computes seeded numbers per edge, so equal inputs give equal rows; its failure
+modes are switched on through the spec's ``extra``. The kill test runs a survey in a
+subprocess, SIGKILLs it mid-run, resumes it, and checks that the rows equal an uninterrupted
+run's and that no stored row was computed twice.
+"""
+
+from __future__ import annotations
+
+import io
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import textwrap
+import time
+
+import numpy as np
+import pytest
+
+from intercalate.survey import (
+    DaskExecutor,
+    ProcessExecutor,
+    Progress,
+    SerialExecutor,
+    SurveySettings,
+    SurveyStore,
+    TissueSpec,
+    comparable,
+    failed_row,
+    survey,
+)
+from intercalate.survey import runner as runner_mod
+from intercalate.survey.progress import format_duration
+
+# -- the stand-in task ---------------------------------------------------------------------
+
+CALLS: list[tuple[str, int]] = []  # (tissue key, edge) of every edge computed in this process
+
+
+def n_edges(spec):
+    return 3 * spec.n_cells  # a trivalent periodic tiling has 3N edges
+
+
+def _row(spec, e, settings):
+    rng = np.random.default_rng([spec.seed, e, spec.n_cells])
+    cells = rng.integers(0, spec.n_cells, size=4)
+    z = rng.integers(4, 9, size=4)
+    return {
+        "edge_id": e,
+        "E1": cells[0],
+        "E2": cells[1],
+        "S1": cells[2],
+        "S2": cells[3],
+        "Z_E1": z[0],
+        "Z_E2": z[1],
+        "Z_S1": z[2],
+        "Z_S2": z[3],
+        "Q_S": float(z[2] + z[3]) / 2.0,
+        "L": rng.random(),
+        "barrier": rng.random() * settings.K / 100.0,
+        "L_peak": rng.random() - 0.5,
+        "U_A": rng.random(),
+        "U_C": rng.random(),
+        "converged": True,
+        "iterations": int(rng.integers(10, 1000)),
+        "trace_len": 12,  # an extra field: kept in the row's JSON extra
+    }
+
+
+def seeded_task(spec, edge_ids, settings):
+    x = spec.extra
+    if x.get("broken"):
+        raise RuntimeError("cannot build this tissue")
+    for e in range(n_edges(spec)) if edge_ids is None else edge_ids:
+        CALLS.append((spec.key, e))
+        if e in x.get("raise_on", ()):
+            raise ValueError(f"edge {e} misbehaves")
+        if e in x.get("skip", ()):
+            continue
+        if e in x.get("fail_on", ()):
+            yield failed_row(e, "no convergence", iterations=100000)
+            continue
+        row = _row(spec, e, settings)
+        if e in x.get("flag_on", ()):
+            row.update(status="flagged", reason="passive T1 on a neighbour")
+        if e in x.get("garbage_on", ()):
+            row["barrier"] = "not a number"
+        yield row
+
+
+def _enumerate(spec, settings):
+    if spec.extra.get("broken"):
+        raise RuntimeError("cannot build this tissue")
+    return range(n_edges(spec))
+
+
+seeded_task.enumerate_edges = _enumerate
+
+
+def whole_tissue_task(spec, edge_ids, settings):
+    """The same task without enumerate_edges: 'all edges' runs per tissue."""
+    return list(seeded_task(spec, edge_ids, settings))
+
+
+def interrupting_task(spec, edge_ids, settings):
+    for e in edge_ids:
+        if e == 10:
+            raise KeyboardInterrupt
+        yield _row(spec, e, settings)
+
+
+interrupting_task.enumerate_edges = _enumerate
+
+TASK = f"{__name__}:seeded_task"
+
+
+def specs(n=2, cells=4, **extra):
+    return [TissueSpec(cells, seed=s, params={"p0": 3.8}, extra=extra) for s in range(1, n + 1)]
+
+
+def quiet(**kw):
+    return dict(progress=False, **kw)
+
+
+# -- basics --------------------------------------------------------------------------------
+
+
+def test_rows_and_table(tmp_path):
+    sp = specs(2, cells=4, fail_on=[2], flag_on=[3])
+    t = survey(sp, task_fn=seeded_task, store=tmp_path / "s.sqlite", executor="serial", **quiet())
+    assert t.n_rows == 24
+    assert list(t["seed"]) == [1] * 12 + [2] * 12  # ordered as the specs, then by edge
+    assert list(t["edge_id"][:12]) == list(range(12))
+    assert set(t["tissue_key"]) == {s.key for s in sp}
+    assert t["task"][0] == TASK
+    for col in ("E1", "Z_S2", "Q_S", "L", "barrier", "L_peak", "U_A", "U_C", "iterations"):
+        assert col in t
+    assert t["param_p0"][0] == 3.8
+    assert t["status"][2] == "failed" and t["reason"][2] == "no convergence"
+    assert t["status"][3] == "flagged"
+    assert t["extra"][0] == '{"trace_len": 12}'
+    s = t.summary
+    assert (s.rows, s.ok, s.failed, s.flagged, s.computed, s.reused) == (24, 20, 2, 2, 24, 0)
+    assert s.tissues == 2
+
+
+def test_processes_equal_serial(tmp_path):
+    sp = specs(2, cells=5, fail_on=[1])
+    a = survey(sp, task_fn=seeded_task, store=tmp_path / "a.sqlite", executor="serial", **quiet())
+    with ProcessExecutor(2) as ex:
+        b = survey(sp, task_fn=seeded_task, store=tmp_path / "b.sqlite", executor=ex, **quiet())
+    assert comparable(a.records()) == comparable(b.records())
+    assert b.summary.computed == 30
+
+
+def test_dask_local_cluster_equals_serial(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    sp = specs(2, cells=4, raise_on=[5])
+    local = survey(sp, task_fn=seeded_task, executor="serial", chunk_size=3, **quiet())
+    with distributed.LocalCluster(
+        n_workers=1, threads_per_worker=2, processes=False, dashboard_address=None
+    ) as cluster:
+        with DaskExecutor(cluster) as ex:
+            dask = survey(
+                sp,
+                task_fn=seeded_task,
+                store=tmp_path / "d.sqlite",
+                executor=ex,
+                chunk_size=3,
+                **quiet(),
+            )
+    assert dask.n_rows == local.n_rows == 24
+    assert comparable(dask.records()) == comparable(local.records())
+
+
+def test_the_same_inputs_give_the_same_rows():
+    a = survey(specs(1), task_fn=seeded_task, executor="serial", chunk_size=2, **quiet())
+    b = survey(specs(1), task_fn=seeded_task, executor="serial", chunk_size=5, **quiet())
+    assert comparable(a.records()) == comparable(b.records())
+
+
+def test_resume_computes_only_what_is_missing(tmp_path):
+    path = tmp_path / "s.sqlite"
+    sp = specs(2, cells=4)
+    CALLS.clear()
+    first = survey(sp, [0, 1, 2], task_fn=seeded_task, store=path, executor="serial", **quiet())
+    assert first.n_rows == 6 and len(CALLS) == 6
+    CALLS.clear()
+    full = survey(sp, task_fn=seeded_task, store=path, executor="serial", **quiet())
+    assert full.n_rows == 24
+    assert len(CALLS) == 18 and not {e for _, e in CALLS} & {0, 1, 2}
+    assert (full.summary.computed, full.summary.reused) == (18, 6)
+    CALLS.clear()
+    again = survey(sp, task_fn=seeded_task, store=path, executor="serial", **quiet())
+    assert CALLS == [] and again.summary.computed == 0
+    assert comparable(again.records()) == comparable(full.records())
+    ref = survey(sp, task_fn=seeded_task, executor="serial", **quiet())
+    assert comparable(ref.records()) == comparable(full.records())
+
+
+def test_settings_and_tasks_never_mix(tmp_path):
+    path = tmp_path / "s.sqlite"
+    sp = specs(1)
+    a = survey(sp, [0, 1], task_fn=seeded_task, store=path, executor="serial", **quiet())
+    b = survey(
+        sp, [0, 1], {"K": 50.0}, task_fn=seeded_task, store=path, executor="serial", **quiet()
+    )
+    assert b.summary.computed == 2  # other settings: computed afresh
+    assert np.allclose(b["barrier"], a["barrier"] * 50.0 / SurveySettings().K)
+    c = survey(sp, [0, 1], task_fn=whole_tissue_task, store=path, executor="serial", **quiet())
+    assert c.summary.computed == 2  # another task: computed afresh
+    assert SurveyStore(path).count() == 6
+
+
+def test_edge_selections():
+    sp = specs(2, cells=4)
+    t = survey(
+        sp, {sp[0]: [1, 2], sp[1].key: None}, task_fn=seeded_task, executor="serial", **quiet()
+    )
+    assert list(t["edge_id"]) == [1, 2] + list(range(12))
+    t = survey(sp, lambda s: [s.seed], task_fn=seeded_task, executor="serial", **quiet())
+    assert list(t["edge_id"]) == [1, 2]
+    with pytest.raises(ValueError):
+        survey(sp, [-3], task_fn=seeded_task, executor="serial", **quiet())
+
+
+# -- failures become rows ------------------------------------------------------------------------
+
+
+def test_an_exception_fails_only_its_edge():
+    sp = specs(1, cells=4, raise_on=[5], skip=[9], garbage_on=[2])
+    CALLS.clear()
+    t = survey(sp, task_fn=seeded_task, executor="serial", chunk_size=4, **quiet())
+    status = dict(zip(t["edge_id"], t["status"], strict=True))
+    reason = dict(zip(t["edge_id"], t["reason"], strict=True))
+    assert t.n_rows == 12
+    assert status[5] == "failed" and reason[5] == "ValueError: edge 5 misbehaves"
+    assert status[9] == "failed" and "no row" in reason[9]
+    assert status[2] == "failed" and reason[2].startswith("unstorable row: ValueError")
+    assert {e for e, s in status.items() if s == "ok"} == set(range(12)) - {2, 5, 9}
+    # the chunk [4, 5, 6, 7] raised at 5: 6 and 7 were computed one by one, 4 kept
+    assert CALLS.count((sp[0].key, 4)) == 1 and CALLS.count((sp[0].key, 6)) == 1
+
+
+def test_eager_task_that_raises():
+    sp = specs(1, cells=3, raise_on=[4])
+    t = survey(sp, task_fn=whole_tissue_task, executor="serial", **quiet())
+    # whole-tissue mode: the task raised before returning anything
+    assert list(t["edge_id"]) == [-1] and t["status"][0] == "failed"
+    t2 = survey(sp, list(range(9)), task_fn=whole_tissue_task, executor="serial", **quiet())
+    assert dict(zip(t2["edge_id"], t2["status"], strict=True))[4] == "failed"
+    assert (t2["status"] == "ok").sum() == 8
+
+
+def test_a_tissue_that_cannot_be_built(tmp_path):
+    path = tmp_path / "s.sqlite"
+    sp = specs(1, broken=True) + specs(1, cells=3)[:1]
+    t = survey(sp, task_fn=seeded_task, store=path, executor="serial", **quiet())
+    assert t.n_rows == 1 + 9
+    assert (
+        t["edge_id"][0] == -1
+        and t["reason"][0] == "tissue failed: RuntimeError: cannot build this tissue"
+    )
+    again = survey(sp, task_fn=seeded_task, store=path, executor="serial", **quiet())
+    assert again.summary.computed == 0  # a failure is a result: not retried...
+    retry = survey(
+        sp, task_fn=seeded_task, store=path, executor="serial", retry_failed=True, **quiet()
+    )
+    assert retry.summary.computed == 1 and retry.n_rows == 10  # ...unless asked
+
+
+def test_whole_tissue_mode_resumes_per_tissue(tmp_path):
+    path = tmp_path / "s.sqlite"
+    sp = specs(2, cells=3, fail_on=[4])
+    CALLS.clear()
+    t = survey(sp, task_fn=whole_tissue_task, store=path, executor="serial", **quiet())
+    assert t.n_rows == 18 and len(CALLS) == 18
+    CALLS.clear()
+    t2 = survey(sp, task_fn=whole_tissue_task, store=path, executor="serial", **quiet())
+    assert CALLS == [] and t2.n_rows == 18
+    t3 = survey(
+        sp, task_fn=whole_tissue_task, store=path, executor="serial", retry_failed=True, **quiet()
+    )
+    assert sorted(CALLS) == sorted((s.key, 4) for s in sp)  # only the failed rows, by edge
+    assert comparable(t3.records()) == comparable(t.records())
+
+
+def test_default_task_missing_is_a_clear_error(monkeypatch):
+    monkeypatch.setattr(
+        runner_mod, "DEFAULT_TASK", "intercalate.survey._no_such_module:barrier_task"
+    )
+    with pytest.raises(RuntimeError, match="pass task_fn"):
+        survey(specs(1), executor="serial", **quiet())
+
+
+def test_unpicklable_task_is_refused_before_any_work(tmp_path):
+    with pytest.raises(TypeError, match="module-level"):
+        survey(
+            specs(1), task_fn=lambda s, e, c: [], store=tmp_path / "s.sqlite", executor=2, **quiet()
+        )
+
+
+def test_interrupt_keeps_what_was_stored(tmp_path):
+    path = tmp_path / "s.sqlite"
+    with pytest.raises(KeyboardInterrupt):
+        survey(
+            specs(1),
+            task_fn=interrupting_task,
+            store=path,
+            executor="serial",
+            chunk_size=2,
+            **quiet(),
+        )
+    with SurveyStore(path) as st:
+        assert st.count() == 10  # edges 0..9, in five chunks
+    t = survey(specs(1), task_fn=seeded_task, store=path, executor="serial", **quiet())
+    assert t.summary.reused == 0  # another task name: nothing shared; but the file is sound
+
+
+# -- a kill in the middle ----------------------------------------------------------------------
+
+KILL_TASK = textwrap.dedent(
+    '''
+    """Stand-in task for the kill test: seeded rows, slow enough to be killed mid-run."""
+    import os, time
+    import numpy as np
+
+    def task(spec, edge_ids, settings):
+        for e in edge_ids:
+            time.sleep(float(os.environ.get("SURVEY_TEST_SLEEP", "0")))
+            rng = np.random.default_rng([spec.seed, e])
+            row = {"edge_id": e, "barrier": rng.random(), "L": rng.random(),
+                   "E1": int(rng.integers(0, 100)), "converged": True}
+            log = os.environ.get("SURVEY_TEST_LOG")
+            if log:
+                with open(log, "a") as fh:
+                    fh.write(f"{spec.key} {e}\\n")
+            yield row
+
+    def edges(spec, settings):
+        return range(3 * spec.n_cells)
+
+    task.enumerate_edges = edges
+    '''
+)
+
+
+@pytest.fixture(scope="module")
+def kill_task_dir(tmp_path_factory):
+    d = tmp_path_factory.mktemp("killtask")
+    (d / "survey_killtask.py").write_text(KILL_TASK)
+    return d
+
+
+def _cli(store, *extra):
+    code = "import sys; from intercalate.survey.runner import main; sys.exit(main(sys.argv[1:]))"
+    return [
+        sys.executable,
+        "-c",
+        code,
+        "--cells", "8",
+        "--seeds", "1-3",
+        "--param", "p0=3.8",
+        "--task", "survey_killtask:task",
+        "--store", str(store),
+        "--jobs", "2",
+        "--chunk-size", "2",
+        *extra,
+    ]  # fmt: skip
+
+
+def _env(task_dir, log, sleep):
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([str(task_dir), env.get("PYTHONPATH", "")])
+    env["SURVEY_TEST_LOG"] = str(log)
+    env["SURVEY_TEST_SLEEP"] = str(sleep)
+    return env
+
+
+def _wait_for_rows(store, n, proc, timeout=60):
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout:
+        if store.exists():
+            try:
+                with sqlite3.connect(store, timeout=5) as con:
+                    if con.execute("SELECT COUNT(*) FROM transitions").fetchone()[0] >= n:
+                        return
+            except sqlite3.OperationalError:
+                pass  # schema not created yet
+        assert proc.poll() is None, proc.communicate()
+        time.sleep(0.01)
+    raise AssertionError("the survey stored no rows in time")
+
+
+def _reap(proc):
+    """Kill what is left of the subprocess's session (its workers), by process group id."""
+    try:
+        os.killpg(proc.pid, signal.SIGKILL)
+    except ProcessLookupError:
+        pass
+    proc.wait(10)
+
+
+def test_store_survives_a_kill_and_resumes(tmp_path, kill_task_dir, monkeypatch):
+    store, log = tmp_path / "survey.sqlite", tmp_path / "calls.log"
+    total = 3 * 24
+    proc = subprocess.Popen(
+        _cli(store, "--quiet"),
+        env=_env(kill_task_dir, log, 0.03),
+        start_new_session=True,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
+    try:
+        _wait_for_rows(store, 8, proc)
+        os.kill(proc.pid, signal.SIGKILL)  # the parent, which alone writes the store
+        proc.wait(10)
+    finally:
+        _reap(proc)
+    with SurveyStore(store) as st:
+        assert st.integrity_check() == "ok"
+        stored = {(r["tissue_key"], r["edge_id"]) for r in st.rows()}
+    assert 8 <= len(stored) < total, "the kill did not land mid-run"
+    computed_before = log.read_text().splitlines()
+    assert {tuple(x.split()) for x in computed_before} >= {(k, str(e)) for k, e in stored}
+
+    res = subprocess.run(
+        _cli(store), env=_env(kill_task_dir, log, 0.0), capture_output=True, text=True, timeout=120
+    )
+    assert res.returncode == 0, res.stderr
+    assert "resuming" in res.stderr and "survey done" in res.stderr
+    resumed = [tuple(x.split()) for x in log.read_text().splitlines()[len(computed_before) :]]
+    resumed = [(k, int(e)) for k, e in resumed]
+    assert not set(resumed) & stored  # nothing that had been stored was computed again
+    assert len(resumed) == len(set(resumed)) == total - len(stored)
+
+    # the rows equal those of an uninterrupted run
+    monkeypatch.syspath_prepend(str(kill_task_dir))
+    monkeypatch.delenv("SURVEY_TEST_LOG", raising=False)
+    monkeypatch.delenv("SURVEY_TEST_SLEEP", raising=False)
+    import survey_killtask
+
+    sp = [TissueSpec(8, seed=s, params={"p0": 3.8}) for s in (1, 2, 3)]
+    ref = SurveyStore()
+    survey(sp, task_fn=survey_killtask.task, store=ref, executor="serial", **quiet())
+    with SurveyStore(store) as st:
+        got = st.rows()
+    assert len(got) == total
+    assert comparable(got) == comparable(ref.rows())  # both ordered by key
+
+
+def test_sigterm_cancels_cleanly(tmp_path, kill_task_dir):
+    store, log = tmp_path / "survey.sqlite", tmp_path / "calls.log"
+    proc = subprocess.Popen(
+        _cli(store),
+        env=_env(kill_task_dir, log, 0.05),
+        start_new_session=True,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        _wait_for_rows(store, 4, proc)
+        t0 = time.monotonic()
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=20)
+        assert time.monotonic() - t0 < 10
+        assert proc.returncode == 130, err
+        assert "interrupted" in err and "resume" in err
+        # the workers went with it: the session's process group empties by itself
+        for _ in range(100):
+            try:
+                os.killpg(proc.pid, 0)
+            except ProcessLookupError:
+                break
+            time.sleep(0.05)
+        else:
+            pytest.fail("worker processes outlived the interrupted survey")
+    finally:
+        _reap(proc)
+    with SurveyStore(store) as st:
+        assert st.integrity_check() == "ok"
+        assert 4 <= st.count() < 72
+
+
+# -- command line ------------------------------------------------------------------------------
+
+
+def test_command_line(tmp_path, capsys):
+    store, out = tmp_path / "s.sqlite", tmp_path / "rows.csv"
+    args = [
+        "--cells", "3",
+        "--seeds", "1-2",
+        "--param", "p0=3.7,3.9",
+        "--setting", "K=50",
+        "--setting", "steps=20",
+        "--edges", "0-2,5",
+        "--task", TASK,
+        "--store", str(store),
+        "--executor", "serial",
+        "--csv", str(out),
+    ]  # fmt: skip
+    assert runner_mod.main(args) == 0
+    err = capsys.readouterr().err
+    assert "survey done: 16 transitions of 4 tissues" in err
+    lines = out.read_text().splitlines()
+    assert len(lines) == 17 and "param_p0" in lines[0]
+    with SurveyStore(store) as st:
+        (cfg,) = st.settings()
+        assert cfg.K == 50 and cfg.extra == {"steps": 20}
+        assert {s.params["p0"] for s in st.specs()} == {3.7, 3.9}
+    assert runner_mod.main(args + ["--quiet"]) == 0  # resumed: nothing to do
+    assert capsys.readouterr().err == ""
+    spec_file = tmp_path / "specs.json"
+    spec_file.write_text(
+        '{"specs": [{"n_cells": 3, "seed": 9}], "settings": {"K": 50, "steps": 20}, "edges": [1]}'
+    )
+    args = [str(spec_file), "--task", TASK, "--store", str(store), "-j", "1", "-q"]
+    assert runner_mod.main(args) == 0
+    with pytest.raises(SystemExit):
+        runner_mod.main(["--store", str(store)])  # no tissues
+    assert (
+        runner_mod.main(["--cells", "3", "--store", str(store), "-q", "--task", "nope:nope"]) == 1
+    )
+
+
+def test_int_lists():
+    assert runner_mod._int_list("1-3,7, 9-10") == [1, 2, 3, 7, 9, 10]
+
+
+# -- progress ----------------------------------------------------------------------------------
+
+
+def test_progress_lines_when_not_a_terminal():
+    buf = io.StringIO()
+    p = Progress(10, stream=buf, interval=0.0, tty=False)
+    p.update(3, failed=1)
+    p.open_total = True
+    p.add_total(5)
+    p.update(2)
+    p.close()
+    lines = buf.getvalue().splitlines()
+    assert lines[0].startswith("survey  3/10") and "failed 1" in lines[0]
+    assert "/15+" in lines[-2] and "? left" in lines[-2]
+    assert "\r" not in buf.getvalue()
+    # with the default interval, a log gets no more than the first and the last line
+    buf = io.StringIO()
+    p = Progress(100, stream=buf, tty=False)
+    for _ in range(100):
+        p.update()
+    p.close()
+    assert len(buf.getvalue().splitlines()) == 2
+    assert "100/100" in buf.getvalue().splitlines()[-1]
+
+
+def test_progress_on_a_terminal():
+    buf = io.StringIO()
+    p = Progress(4, stream=buf, tty=True)
+    p.update(2)
+    p.message("hello")
+    p.update(2)
+    p.close()
+    text = buf.getvalue()
+    assert text.startswith("\r") and text.endswith("\n") and "hello\n" in text
+    assert "[" in text and "4/4" in text and "elapsed" in text
+
+
+def test_progress_rate_and_eta():
+    p = Progress(10, enabled=False)
+    p.start -= 10.0  # as if started 10 s ago
+    p.update(5)
+    assert p.rate == pytest.approx(0.5, rel=0.05)
+    assert p.remaining_seconds == pytest.approx(10.0, rel=0.05)
+    assert "/min" in p.line()
+    assert format_duration(3725) == "1:02:05" and format_duration(None) == "?"
+
+
+def test_survey_reports_progress_and_summary(capsys):
+    survey(specs(1, cells=2), task_fn=seeded_task, executor=SerialExecutor(), progress=True)
+    err = capsys.readouterr().err
+    assert "survey 6/6" in err and "survey done: 6 transitions of 1 tissues (ok 6" in err
+
+
+def test_settings_from_a_dict():
+    cfg = runner_mod._as_settings({"K": 10.0, "steps": 5, "extra": {"a": 1}})
+    assert cfg == SurveySettings(K=10.0, extra={"a": 1, "steps": 5})
