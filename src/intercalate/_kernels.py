@@ -11,7 +11,7 @@ import numpy as np
 from numba import njit
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=False, error_model="numpy")
 def _kernel(x, cv, cc, cn, cp, off, box, ka, a0, kp, p0, lam):
     nc = cv.shape[0]
     nf = off.shape[0] - 1

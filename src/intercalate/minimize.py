@@ -466,6 +466,15 @@ class Minimizer:
         return [k for _, k in out]
 
     def _lbfgs(self, state: State, coords: _Coords, protect):
+        if self.kernel_name == "numba":
+            # the same loop compiled (bitwise the same iterates, tests/test_lbfgs_numba.py)
+            from ._lbfgs_numba import numba_lbfgs
+
+            return numba_lbfgs(self, state, coords, protect)
+        return self._lbfgs_python(state, coords, protect)
+
+    def _lbfgs_python(self, state: State, coords: _Coords, protect):
+        """The reference L-BFGS stretch (numpy kernel)."""
         x0 = state.x
         z = coords.pack(state)
         nev = 0
