@@ -271,3 +271,23 @@ def test_four_fold_vertex_at_a_constrained_end_reopens_without_cycling():
     assert r.converged, r.reason
     assert any(e.kind == "split" for e in r.events)
     check_path(r, VertexModel())
+
+
+def test_other_edge_closes_into_a_stable_four_fold_vertex_and_reopens():
+    """On seed 3, edge 6: the edge between cells 14 and 26 closes at step 5 and stays a
+    four-fold vertex (its tension holds it shut) for the rest of the forced path; released,
+    it reopens."""
+    model = VertexModel()
+    t = Minimizer(model).relax(voronoi_tissue(64, seed=3)).tissue
+    r = T1Path(model, K=10).run(t, 6)
+    assert r.converged, r.reason
+    merges = [ev for ev in r.events if ev.kind == "merge" and ev.cells == (14, 26)]
+    assert merges and r.flagged
+    step = merges[0].step
+    for k in range(step, len(r.states)):
+        st = r.states[k]
+        assert not topo.cells_share_edge(st.cells, 14, 26)
+        assert topo.vertex_degrees(st.cells, len(st.x)).max() >= 4
+        assert np.isfinite(r.energies[k])
+    assert topo.cells_share_edge(r.final_state.cells, 14, 26)
+    r.final.check()

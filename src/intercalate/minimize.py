@@ -781,13 +781,16 @@ class Minimizer:
                 if allowed_pairs is not None and key not in allowed_pairs:
                     continue
                 # Hysteresis: an edge that was opened and closed again twice in this
-                # minimisation reopens only if it can open by at least 1e-5 (an energy that
-                # falls over so short a distance is no minimum the minimiser can resolve).
+                # minimisation reopens only if the energy falls at 100 merge lengths.
                 cycling = history.get(key, 0) >= 2
                 if e0 is None:
                     e0 = self._eval(state.x, state)[0]
-                delta = 1e-4
-                while delta > (1e-6 if cycling else 1e-10):
+                # Open by 100 and 10 merge lengths only: if the energy does not fall even at
+                # 10 * merge_length, the optimal opening is shorter than that, the merged
+                # vertex is the minimum to within |rate| * 10 * merge_length, and a shorter
+                # opening would only be pulled shut again (a merge/split cycle).
+                delta = 100.0 * self.merge_length
+                while delta > (100.0 if cycling else 10.0) * self.merge_length * 0.99:
                     saved = (state.x.copy(), [c.copy() for c in state.cells])
                     keep = None
                     if constraint is not None and v in (constraint.a, constraint.b):
