@@ -33,8 +33,9 @@ def main(argv=None):
     ap.add_argument("--quick", action="store_true", help="fewer edges")
     args = ap.parse_args(argv)
     model = VertexModel()
-    print(f"machine: {platform.processor() or platform.machine()}, python "
-          f"{platform.python_version()}")
+    print(
+        f"machine: {platform.processor() or platform.machine()}, python {platform.python_version()}"
+    )
     rows = []
     for n in (64, 1024):
         t = voronoi_tissue(n, seed=1)
@@ -55,11 +56,12 @@ def main(argv=None):
             r = path.run(relaxed, int(e))
             times.append(time.perf_counter() - t0)
             evals.append(r.evaluations)
-        rows.append((n, ev_np, ev_nb, t_relax, res.evaluations, np.median(times),
-                     np.median(evals)))
+        rows.append((n, ev_np, ev_nb, t_relax, res.evaluations, np.median(times), np.median(evals)))
     print()
-    print("| N | evals/s numpy | evals/s numba | relax fresh Voronoi (s) | relax evals "
-          "| s per T1 barrier (K=20) | evals per barrier |")
+    print(
+        "| N | evals/s numpy | evals/s numba | relax fresh Voronoi (s) | relax evals "
+        "| s per T1 barrier (K=20) | evals per barrier |"
+    )
     print("|---:|---:|---:|---:|---:|---:|---:|")
     for n, a, b, tr, re, tb, eb in rows:
         print(f"| {n} | {a:,.0f} | {b:,.0f} | {tr:.2f} | {re} | {tb:.2f} | {eb:,.0f} |")

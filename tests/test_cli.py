@@ -7,8 +7,21 @@ from intercalate.cli import main
 
 
 def test_barrier_command_writes_trace_and_summary(tmp_path, capsys):
-    rc = main(["barrier", "--cells", "16", "--seed", "3", "-K", "4", "--edge", "longest",
-               "-o", str(tmp_path)])
+    rc = main(
+        [
+            "barrier",
+            "--cells",
+            "16",
+            "--seed",
+            "3",
+            "-K",
+            "4",
+            "--edge",
+            "longest",
+            "-o",
+            str(tmp_path),
+        ]
+    )
     assert rc == 0
     rows = list(csv.DictReader(open(tmp_path / "trace.csv")))
     assert len(rows) == 2 * 4 + 1

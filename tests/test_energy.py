@@ -72,8 +72,9 @@ def test_dimensional_model_gradient_and_conversion():
     u_dim = dim.energy(t)
     u_nd = nd.energy(t)
     n = t.n_cells
-    assert u_dim == pytest.approx(conv["energy_unit"] * (u_nd + n * conv["offset_per_cell"]),
-                                  rel=1e-12)
+    assert u_dim == pytest.approx(
+        conv["energy_unit"] * (u_nd + n * conv["offset_per_cell"]), rel=1e-12
+    )
 
 
 def test_dimensional_conversion_with_non_unit_area():

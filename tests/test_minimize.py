@@ -99,8 +99,7 @@ def test_constrained_minimum_is_stationary_except_along_the_edge():
     a, b = (int(v) for v in t.edges[3])
     state = State.from_tissue(t)
     _set_length(state, a, b, 0.2)
-    Minimizer(m, topology="fixed", ftol=1e-10).minimize(state,
-                                                        constraint=EdgeLength(a, b, 0.2))
+    Minimizer(m, topology="fixed", ftol=1e-10).minimize(state, constraint=EdgeLength(a, b, 0.2))
     tt, keep = state.to_tissue()
     g = m.gradient(tt)
     ia, ib = (int(np.flatnonzero(keep == v)[0]) for v in (a, b))

@@ -13,7 +13,7 @@ def square_grid(n=3, side=1.0):
     cells = []
     for j in range(n):
         for i in range(n):
-            v = lambda a, b: ((b % n) * n + (a % n))  # noqa: E731
+            v = lambda a, b: (b % n) * n + (a % n)  # noqa: E731
             cells.append([v(i, j), v(i + 1, j), v(i + 1, j + 1), v(i, j + 1)])
     return verts, cells, (n * side, n * side)
 
@@ -88,8 +88,10 @@ def test_unwrapped_mesh_has_whole_cells():
 @pytest.mark.parametrize(
     "make, message",
     [
-        (lambda v, c, b: Tissue(np.where(np.arange(len(v))[:, None] == 2, np.nan, v), c, b),
-         "finite"),
+        (
+            lambda v, c, b: Tissue(np.where(np.arange(len(v))[:, None] == 2, np.nan, v), c, b),
+            "finite",
+        ),
         (lambda v, c, b: Tissue(v, c, (0.0, 3.0)), "positive"),
         (lambda v, c, b: Tissue(v, c, (-1.0, 3.0)), "positive"),
         (lambda v, c, b: Tissue(v, [cc[::-1] for cc in c], b), "counter-clockwise|non-positive"),

@@ -112,8 +112,7 @@ def test_random_tissue_barriers(relaxed64):
         a, b = relaxed64.edges[e]
         for i in range(1, r.flip_index):
             st = r.states[i]
-            assert np.linalg.norm(st.edge_vector(a, b)) == pytest.approx(-r.lengths[i],
-                                                                         rel=1e-12)
+            assert np.linalg.norm(st.edge_vector(a, b)) == pytest.approx(-r.lengths[i], rel=1e-12)
         assert r.q_s == (6 - r.z["S1"]) + (6 - r.z["S2"])
 
 

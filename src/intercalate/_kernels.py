@@ -78,5 +78,17 @@ def numba_energy_gradient_geometry(coeffs, x, corners, box):
     """
     cv, cc, cn, cp, off = corners
     ka, a0, kp, p0, lam = coeffs
-    return _kernel(np.ascontiguousarray(x, dtype=np.float64), cv, cc, cn, cp, off,
-                   np.asarray(box, dtype=np.float64), ka, a0, kp, p0, lam)
+    return _kernel(
+        np.ascontiguousarray(x, dtype=np.float64),
+        cv,
+        cc,
+        cn,
+        cp,
+        off,
+        np.asarray(box, dtype=np.float64),
+        ka,
+        a0,
+        kp,
+        p0,
+        lam,
+    )

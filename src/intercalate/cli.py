@@ -31,18 +31,31 @@ def _model_args(p: argparse.ArgumentParser) -> None:
 def _tissue_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--cells", type=int, default=64, help="number of cells (default 64)")
     p.add_argument("--seed", type=int, default=1, help="random seed (default 1)")
-    p.add_argument("--method", choices=["rsa", "poisson"], default="rsa",
-                   help="random sequential addition (default) or Poisson points")
-    p.add_argument("--mesh", type=Path, default=None,
-                   help="read the tissue from a mesh file (.vtu) instead of generating it")
+    p.add_argument(
+        "--method",
+        choices=["rsa", "poisson"],
+        default="rsa",
+        help="random sequential addition (default) or Poisson points",
+    )
+    p.add_argument(
+        "--mesh",
+        type=Path,
+        default=None,
+        help="read the tissue from a mesh file (.vtu) instead of generating it",
+    )
 
 
 def _path_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("-K", "--steps", type=int, default=20, help="path steps from L to 0 (default 20)")
+    p.add_argument(
+        "-K", "--steps", type=int, default=20, help="path steps from L to 0 (default 20)"
+    )
     p.add_argument("--ftol", type=float, default=1e-9, help="force tolerance (default 1e-9)")
     p.add_argument("--minimizer", choices=["lbfgs", "fire"], default="lbfgs")
-    p.add_argument("--passive-t1", action="store_true",
-                   help="let other edges that close on the way reopen the other way")
+    p.add_argument(
+        "--passive-t1",
+        action="store_true",
+        help="let other edges that close on the way reopen the other way",
+    )
 
 
 def _build_tissue(args):
@@ -67,8 +80,9 @@ def _pick_edge(tissue, spec: str):
     if spec in ("shortest", "longest", "median"):
         lengths = tissue.edge_lengths()
         order = np.argsort(lengths)
-        return int({"shortest": order[0], "longest": order[-1],
-                    "median": order[len(order) // 2]}[spec])
+        return int(
+            {"shortest": order[0], "longest": order[-1], "median": order[len(order) // 2]}[spec]
+        )
     if "," in spec:
         i, j = (int(s) for s in spec.split(","))
         return tissue.edge(i, j)
@@ -81,7 +95,7 @@ def write_trace(path: Path, result) -> None:
     with open(path, "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["step", "signed_length", "energy", "energy_minus_UA"])
-        for i, (l, e) in enumerate(zip(result.lengths, result.energies)):
+        for i, (l, e) in enumerate(zip(result.lengths, result.energies, strict=True)):
             w.writerow([i, f"{l:.12g}", f"{e:.15g}", f"{e - result.u_a:.15g}"])
 
 
@@ -99,22 +113,38 @@ def cmd_barrier(args) -> int:
     out = Path(args.out)
     write_trace(out / "trace.csv", res)
     summary = res.summary()
-    summary.update(edge=edge, n_cells=tissue.n_cells, seed=getattr(args, "seed", None),
-                   kappa=args.kappa, p0=args.p0, K=args.steps, relax_passive_t1=relax.passive_t1,
-                   total_seconds=time.perf_counter() - t0)
+    summary.update(
+        edge=edge,
+        n_cells=tissue.n_cells,
+        seed=getattr(args, "seed", None),
+        kappa=args.kappa,
+        p0=args.p0,
+        K=args.steps,
+        relax_passive_t1=relax.passive_t1,
+        total_seconds=time.perf_counter() - t0,
+    )
     (out / "barrier.json").write_text(json.dumps(summary, indent=2, default=float))
-    print(f"tissue: {tissue.n_cells} cells (seed {args.seed}), relaxed with "
-          f"{relax.passive_t1} passive T1s, U = {relax.energy:.10f}")
+    print(
+        f"tissue: {tissue.n_cells} cells (seed {args.seed}), relaxed with "
+        f"{relax.passive_t1} passive T1s, U = {relax.energy:.10f}"
+    )
     r = res.roles
-    print(f"edge {edge}: cells E1={r['E1']} E2={r['E2']} -> S1={r['S1']} S2={r['S2']}, "
-          f"L = {res.L:.6f}, Q_S = {res.q_s}")
+    print(
+        f"edge {edge}: cells E1={r['E1']} E2={r['E2']} -> S1={r['S1']} S2={r['S2']}, "
+        f"L = {res.L:.6f}, Q_S = {res.q_s}"
+    )
     print(f"barrier (saddle)    du = {res.barrier:.10f}  at l = {res.barrier_length:+.4f}")
-    print(f"forced protocol max du = {res.protocol_barrier:.10f}  at l = "
-          f"{res.protocol_length:+.4f}")
-    print(f"C is {'a new stable state' if res.c_stable else 'not stable (new edge collapsed)'}; "
-          f"U_C - U_A = {res.u_c - res.u_a:+.10f}; other edges closed: {len(res.collapsed)}")
-    print(f"converged: {res.converged} ({res.reason}); {res.evaluations} energy evaluations, "
-          f"{res.seconds:.2f} s")
+    print(
+        f"forced protocol max du = {res.protocol_barrier:.10f}  at l = {res.protocol_length:+.4f}"
+    )
+    print(
+        f"C is {'a new stable state' if res.c_stable else 'not stable (new edge collapsed)'}; "
+        f"U_C - U_A = {res.u_c - res.u_a:+.10f}; other edges closed: {len(res.collapsed)}"
+    )
+    print(
+        f"converged: {res.converged} ({res.reason}); {res.evaluations} energy evaluations, "
+        f"{res.seconds:.2f} s"
+    )
     print(f"energy trace written to {out / 'trace.csv'}")
     return 0 if res.converged else 1
 
@@ -128,11 +158,24 @@ def cmd_run(args) -> int:
             print("scenes are not available in this version", file=sys.stderr)
             return 2
         return run_scene(args.scene, out=args.out)
-    ns = argparse.Namespace(cells=64, seed=1, method="rsa", mesh=None, kappa=1.0, p0=3.722,
-                            steps=20, ftol=1e-9, minimizer="lbfgs", passive_t1=False,
-                            edge="median", out=args.out)
-    print("intercalate: default job - a relaxed 64-cell tissue (kappa 1, p0 3.722) and the "
-          "T1 barrier of its median-length edge")
+    ns = argparse.Namespace(
+        cells=64,
+        seed=1,
+        method="rsa",
+        mesh=None,
+        kappa=1.0,
+        p0=3.722,
+        steps=20,
+        ftol=1e-9,
+        minimizer="lbfgs",
+        passive_t1=False,
+        edge="median",
+        out=args.out,
+    )
+    print(
+        "intercalate: default job - a relaxed 64-cell tissue (kappa 1, p0 3.722) and the "
+        "T1 barrier of its median-length edge"
+    )
     return cmd_barrier(ns)
 
 
@@ -144,8 +187,17 @@ def cmd_info(args) -> int:
     print(f"intercalate {__version__}")
     print(f"python {platform.python_version()} on {platform.platform()}")
     print(f"numpy {np.__version__}, scipy {scipy.__version__}")
-    for mod in ("numba", "pyvista", "vtk", "meshio", "matplotlib", "dask", "distributed",
-                "imageio", "pyarrow"):
+    for mod in (
+        "numba",
+        "pyvista",
+        "vtk",
+        "meshio",
+        "matplotlib",
+        "dask",
+        "distributed",
+        "imageio",
+        "pyarrow",
+    ):
         try:
             m = __import__(mod)
             print(f"{mod} {getattr(m, '__version__', '?')}")
@@ -167,7 +219,8 @@ def cmd_info(args) -> int:
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="intercalate",
-        description="Mechanics of confluent tissues: vertex models and T1 energy barriers.")
+        description="Mechanics of confluent tissues: vertex models and T1 energy barriers.",
+    )
     parser.add_argument("--version", action="version", version=f"intercalate {__version__}")
     sub = parser.add_subparsers(dest="command")
 
@@ -180,8 +233,11 @@ def build_parser() -> argparse.ArgumentParser:
     _tissue_args(p)
     _model_args(p)
     _path_args(p)
-    p.add_argument("--edge", default="median",
-                   help="edge index, 'i,j' (the cells sharing it), shortest, longest or median")
+    p.add_argument(
+        "--edge",
+        default="median",
+        help="edge index, 'i,j' (the cells sharing it), shortest, longest or median",
+    )
     p.add_argument("-o", "--out", default="out", help="output folder (default ./out)")
     p.set_defaults(func=cmd_barrier)
 

@@ -149,8 +149,9 @@ class VertexModel:
         """The dimensional model ``xi*P**2 + gamma*P + beta*(A - A0)**2``, as terms."""
         xi = _param(xi, "xi", nonneg=True)
         beta = _param(beta, "beta", nonneg=True)
-        return cls(terms=(AreaElasticity(beta, A0), PerimeterElasticity(xi, 0.0),
-                          LineTension(gamma)))
+        return cls(
+            terms=(AreaElasticity(beta, A0), PerimeterElasticity(xi, 0.0), LineTension(gamma))
+        )
 
     @staticmethod
     def dimensionless(xi: float, gamma: float, beta: float, A0: float = 1.0) -> dict:
@@ -167,8 +168,13 @@ class VertexModel:
             raise ValueError("xi, beta and A0 must be positive for a dimensionless form")
         kappa = xi / (beta * A0)
         p0 = -gamma / (2.0 * xi * np.sqrt(A0))
-        return {"kappa": kappa, "p0": p0, "energy_unit": beta * A0**2,
-                "length_unit": float(np.sqrt(A0)), "offset_per_cell": -kappa * p0**2}
+        return {
+            "kappa": kappa,
+            "p0": p0,
+            "energy_unit": beta * A0**2,
+            "length_unit": float(np.sqrt(A0)),
+            "offset_per_cell": -kappa * p0**2,
+        }
 
     def with_params(self, **changes) -> VertexModel:
         """A copy with ``kappa``, ``p0`` or ``a0`` replaced (standard two-term models)."""
@@ -218,13 +224,11 @@ class VertexModel:
             if isinstance(t, AreaElasticity):
                 # k1(A-a1)^2 + k2(A-a2)^2 = (k1+k2)(A - abar)^2 + const
                 k_new = ka + t.k
-                a0 = np.where(k_new > 0, (ka * a0 + t.k * t.a0) / np.where(k_new > 0, k_new, 1),
-                              a0)
+                a0 = np.where(k_new > 0, (ka * a0 + t.k * t.a0) / np.where(k_new > 0, k_new, 1), a0)
                 ka = k_new
             elif isinstance(t, PerimeterElasticity):
                 k_new = kp + t.k
-                p0 = np.where(k_new > 0, (kp * p0 + t.k * t.p0) / np.where(k_new > 0, k_new, 1),
-                              p0)
+                p0 = np.where(k_new > 0, (kp * p0 + t.k * t.p0) / np.where(k_new > 0, k_new, 1), p0)
                 kp = k_new
             elif isinstance(t, LineTension):
                 lam = lam + t.gamma

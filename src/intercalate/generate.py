@@ -34,8 +34,9 @@ def poisson_points(n: int, box, seed=None) -> np.ndarray:
     return rng.random((n, 2)) * box
 
 
-def rsa_points(n: int, box, packing_fraction: float = 0.5, seed=None,
-               max_attempts: int | None = None) -> np.ndarray:
+def rsa_points(
+    n: int, box, packing_fraction: float = 0.5, seed=None, max_attempts: int | None = None
+) -> np.ndarray:
     """Random sequential addition of ``n`` hard disks in a periodic box.
 
     Disk centres are added one at a time at uniform random positions and kept only when the
@@ -120,8 +121,14 @@ def periodic_voronoi(points, box, *, merge_tol: float = 1e-9) -> Tissue:
         raise ValueError(f"points {i} and {j} coincide: their Voronoi cell would be empty")
     reps = 1 if n >= 16 else 2
     shifts = np.array(
-        [(i, j) for i in range(-reps, reps + 1) for j in range(-reps, reps + 1)
-         if (i, j) != (0, 0)], dtype=float)
+        [
+            (i, j)
+            for i in range(-reps, reps + 1)
+            for j in range(-reps, reps + 1)
+            if (i, j) != (0, 0)
+        ],
+        dtype=float,
+    )
     allp = np.concatenate([p] + [p + s * box for s in shifts])
     try:
         vor = Voronoi(allp, qhull_options="Qbb Qc Qz")
@@ -145,8 +152,11 @@ def periodic_voronoi(points, box, *, merge_tol: float = 1e-9) -> Tissue:
     tree = cKDTree(flat, boxsize=box * (1 + 1e-15))
     pairs = tree.query_pairs(r=merge_tol * scale, output_type="ndarray")
     m = len(flat)
-    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(m, m)) if len(
-        pairs) else coo_matrix((m, m))
+    graph = (
+        coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(m, m))
+        if len(pairs)
+        else coo_matrix((m, m))
+    )
     _, label = connected_components(graph, directed=False)
     # representative coordinate: first member of each cluster
     first = np.full(label.max() + 1, -1)
@@ -175,8 +185,14 @@ def periodic_voronoi(points, box, *, merge_tol: float = 1e-9) -> Tissue:
         ) from exc
 
 
-def voronoi_tissue(n_cells: int, seed=None, method: str = "rsa", *,
-                   packing_fraction: float = 0.5, aspect: float = 1.0) -> Tissue:
+def voronoi_tissue(
+    n_cells: int,
+    seed=None,
+    method: str = "rsa",
+    *,
+    packing_fraction: float = 0.5,
+    aspect: float = 1.0,
+) -> Tissue:
     """A random periodic Voronoi tissue of ``n_cells`` cells with mean area 1.
 
     Parameters
@@ -217,6 +233,7 @@ def honeycomb(nx: int, ny: int, area: float = 1.0) -> Tissue:
     a = np.sqrt(3.0) * edge
     box = np.array([nx * a, ny * 1.5 * edge])
     j, i = np.meshgrid(np.arange(ny), np.arange(nx), indexing="ij")
-    pts = np.column_stack([(a * (i + 0.5 * (j % 2) + 0.25)).ravel(),
-                           (1.5 * edge * (j + 0.5)).ravel()])
+    pts = np.column_stack(
+        [(a * (i + 0.5 * (j % 2) + 0.25)).ravel(), (1.5 * edge * (j + 0.5)).ravel()]
+    )
     return periodic_voronoi(pts, box)

@@ -16,8 +16,9 @@ Vanishing edges
 The energy depends on an edge's length, not its square, so it has a kink where an edge closes
 and a gradient minimiser stalls there above the true minimum. Edges that reach zero length
 (shorter than ``merge_length`` while their tension pulls them shut; a step that would turn
-an edge through zero is refused and the line search backs off) are **merged**: their two vertices become one multi-fold vertex, whose
-energy is smooth. After convergence every multi-fold vertex is tested for **splitting**:
+an edge through zero is refused and the line search backs off) are **merged**: their two
+vertices become one multi-fold vertex, whose energy is smooth. After convergence every
+multi-fold vertex is tested for **splitting**:
 for each way of cutting its fan of cells into two arcs, the first-order energy change of
 opening a new edge of length ``delta`` in direction ``u`` is::
 
@@ -68,7 +69,9 @@ class EdgeLength:
 
     def __post_init__(self):
         if not np.isfinite(self.length) or self.length < 0:
-            raise ValueError(f"a constrained edge length must be finite and >= 0, got {self.length}")
+            raise ValueError(
+                f"a constrained edge length must be finite and >= 0, got {self.length}"
+            )
         if self.a == self.b:
             raise ValueError("a constrained edge needs two different vertices")
 
@@ -192,8 +195,9 @@ class _Coords:
         self.frozen = set(int(v) for v in frozen)
         if constraint is not None and constraint.length > 0:
             a, b = constraint.a, constraint.b
-            self.free = np.array([v for v in live if v != b and v != a and v not in self.frozen],
-                                 dtype=np.int64)
+            self.free = np.array(
+                [v for v in live if v != b and v != a and v not in self.frozen], dtype=np.int64
+            )
             d = state.edge_vector(a, b)
             self.phi0 = float(np.arctan2(d[1], d[0]))
             self.h = max(0.5 * constraint.length, 1e-3)
@@ -272,10 +276,21 @@ class Minimizer:
     True
     """
 
-    def __init__(self, model: VertexModel, method: str = "lbfgs", *, ftol: float = 1e-9,
-                 maxiter: int = 20000, topology: str = "passive", merge_length: float = 1e-6,
-                 split_tol: float = 1e-9, max_step: float = 0.05, max_events: int = 200,
-                 memory: int = 12, kernel: str = "auto"):
+    def __init__(
+        self,
+        model: VertexModel,
+        method: str = "lbfgs",
+        *,
+        ftol: float = 1e-9,
+        maxiter: int = 20000,
+        topology: str = "passive",
+        merge_length: float = 1e-6,
+        split_tol: float = 1e-9,
+        max_step: float = 0.05,
+        max_events: int = 200,
+        memory: int = 12,
+        kernel: str = "auto",
+    ):
         if not isinstance(model, VertexModel):
             raise ValueError(f"model must be a VertexModel, got {type(model).__name__}")
         if method not in ("lbfgs", "fire"):
@@ -300,10 +315,17 @@ class Minimizer:
 
     def settings(self) -> dict:
         """The settings that change results (for cache keys and reports)."""
-        return {"method": self.method, "ftol": self.ftol, "maxiter": self.maxiter,
-                "topology": self.topology, "merge_length": self.merge_length,
-                "split_tol": self.split_tol, "max_step": self.max_step,
-                "max_events": self.max_events, "memory": self.memory}
+        return {
+            "method": self.method,
+            "ftol": self.ftol,
+            "maxiter": self.maxiter,
+            "topology": self.topology,
+            "merge_length": self.merge_length,
+            "split_tol": self.split_tol,
+            "max_step": self.max_step,
+            "max_events": self.max_events,
+            "memory": self.memory,
+        }
 
     # ----------------------------------------------------------------- public API
     def relax(self, tissue: Tissue, constraint: EdgeLength | None = None) -> MinimizeResult:
@@ -319,9 +341,16 @@ class Minimizer:
         allowed = topo.adjacency_pairs(state.cells) if self.topology == "fixed" else None
         return self.minimize(state, constraint=constraint, allowed_pairs=allowed)
 
-    def minimize(self, state: State, *, constraint: EdgeLength | None = None,
-                 allowed_pairs: set | None = None, pinned=(), protect=(),
-                 reference_pairs: set | None = None) -> MinimizeResult:
+    def minimize(
+        self,
+        state: State,
+        *,
+        constraint: EdgeLength | None = None,
+        allowed_pairs: set | None = None,
+        pinned=(),
+        protect=(),
+        reference_pairs: set | None = None,
+    ) -> MinimizeResult:
         """Minimise a working :class:`State` in place.
 
         Parameters
@@ -338,7 +367,6 @@ class Minimizer:
         reference_pairs : set, optional
             Adjacency against which a split counts as a passive T1 (default: the state's).
         """
-        model = self.model
         events: list[Event] = []
         pinned = set(int(v) for v in pinned)
         protect = {tuple(sorted(p)) for p in protect}
@@ -367,13 +395,21 @@ class Minimizer:
                 for a, b in closing:
                     ev = self._merge(state, a, b, constraint, pinned, total_it)
                     if isinstance(ev, str):
-                        return MinimizeResult(state, energy, fmax, total_it, total_ev, False, ev,
-                                              events)
+                        return MinimizeResult(
+                            state, energy, fmax, total_it, total_ev, False, ev, events
+                        )
                     if ev is not None:
                         events.append(ev)
             elif status == "converged":
-                ev = self._try_splits(state, pinned, allowed_pairs, reference_pairs, constraint,
-                                      total_it, split_history)
+                ev = self._try_splits(
+                    state,
+                    pinned,
+                    allowed_pairs,
+                    reference_pairs,
+                    constraint,
+                    total_it,
+                    split_history,
+                )
                 if ev is None:
                     converged = True
                     reason = "converged"
@@ -382,8 +418,10 @@ class Minimizer:
             elif status == "stalled":
                 pair = self._stalled_edge(state, protect)
                 if pair is None:
-                    reason = (f"line search failed with max force {fmax:.3g} > ftol {self.ftol:.3g}"
-                              " and no closing edge to merge")
+                    reason = (
+                        f"line search failed with max force {fmax:.3g} > ftol {self.ftol:.3g}"
+                        " and no closing edge to merge"
+                    )
                     break
                 ev = self._merge(state, pair[0], pair[1], constraint, pinned, total_it)
                 if isinstance(ev, str):
@@ -394,15 +432,24 @@ class Minimizer:
                 reason = f"no convergence in {self.maxiter} iterations (max force {fmax:.3g})"
                 break
             if len(events) > self.max_events:
-                reason = (f"more than {self.max_events} topological events: the state keeps "
-                          "closing and reopening edges")
+                reason = (
+                    f"more than {self.max_events} topological events: the state keeps "
+                    "closing and reopening edges"
+                )
                 break
         if converged:
             energy, g = self._eval(state.x, state)
-            fmax = float(np.max(np.abs(_Coords(state, constraint).pull(g, _Coords(
-                state, constraint).pack(state))), initial=0.0))
-        return MinimizeResult(state, float(energy), float(fmax), total_it, total_ev, converged,
-                              reason, events)
+            fmax = float(
+                np.max(
+                    np.abs(
+                        _Coords(state, constraint).pull(g, _Coords(state, constraint).pack(state))
+                    ),
+                    initial=0.0,
+                )
+            )
+        return MinimizeResult(
+            state, float(energy), float(fmax), total_it, total_ev, converged, reason, events
+        )
 
     # ----------------------------------------------------------------- energy
     def _full(self, x: np.ndarray, state: State):
@@ -410,8 +457,10 @@ class Minimizer:
         if self.kernel_name == "numba":
             nf = len(state.cells)
             if self._coeffs is None or self._coeffs[0] is not self.model or self._coeffs[1] != nf:
-                qf = tuple(np.ascontiguousarray(a, dtype=np.float64) * np.ones(nf)
-                           for a in self.model.quadratic_form(nf))
+                qf = tuple(
+                    np.ascontiguousarray(a, dtype=np.float64) * np.ones(nf)
+                    for a in self.model.quadratic_form(nf)
+                )
                 self._coeffs = (self.model, nf, qf)
             return self.kernel(self._coeffs[2], x, state.corners, state.box)
         return self.kernel(self.model, x, state.corners, state.box)
@@ -505,13 +554,15 @@ class Minimizer:
                 return "maxiter", f, fmax, it, nev, []
             q = gz.copy()
             alphas = []
-            for s_, y_, r_ in zip(reversed(s_hist), reversed(y_hist), reversed(rho)):
+            for s_, y_, r_ in zip(reversed(s_hist), reversed(y_hist), reversed(rho), strict=True):
                 a_ = r_ * np.dot(s_, q)
                 alphas.append(a_)
                 q -= a_ * y_
             if s_hist:
                 q *= np.dot(s_hist[-1], y_hist[-1]) / np.dot(y_hist[-1], y_hist[-1])
-            for (s_, y_, r_), a_ in zip(zip(s_hist, y_hist, rho), reversed(alphas)):
+            for (s_, y_, r_), a_ in zip(
+                zip(s_hist, y_hist, rho, strict=True), reversed(alphas), strict=True
+            ):
                 b_ = r_ * np.dot(y_, q)
                 q += (a_ - b_) * s_
             p = -q
@@ -560,7 +611,7 @@ class Minimizer:
                     y_hist.pop(0)
                     rho.pop(0)
             closing = self._closing_edges(state, dn, ln, gn, mask)
-            z, f, g, gz, x, d, length = zn, fn, gn, gzn, xn, dn, ln
+            z, f, g, gz, x, d = zn, fn, gn, gzn, xn, dn
             fmax = float(np.max(np.abs(gz)))
             if closing:
                 state.x = x
@@ -608,8 +659,12 @@ class Minimizer:
             xn = coords.unpack(zn, x0)
             fn_, gn, dn, ln, area, _ = self._full(xn, state)
             nev += 1
-            if (area.min() <= 0 or ln.min() == 0 or not np.isfinite(fn_)
-                    or self._reverses(d, dn, mask)):
+            if (
+                area.min() <= 0
+                or ln.min() == 0
+                or not np.isfinite(fn_)
+                or self._reverses(d, dn, mask)
+            ):
                 v[:] = 0
                 dt *= 0.5
                 if dt < 1e-12:
@@ -618,7 +673,7 @@ class Minimizer:
                 continue
             gzn = coords.pull(gn, zn)
             closing = self._closing_edges(state, dn, ln, gn, mask)
-            z, xx, f, g, gz, d, length = zn, xn, fn_, gn, gzn, dn, ln
+            z, xx, f, g, gz, d = zn, xn, fn_, gn, gzn, dn
             fmax = float(np.max(np.abs(gz)))
             if closing:
                 state.x = xx
@@ -674,8 +729,7 @@ class Minimizer:
             din = state.edge_vector(prv, v)
             dout = state.edge_vector(v, nxt)
             gin = 0.5 * ua[c] * np.array([din[1], -din[0]]) + up[c] * din / np.linalg.norm(din)
-            gout = 0.5 * ua[c] * np.array([dout[1], -dout[0]]) - up[c] * dout / np.linalg.norm(
-                dout)
+            gout = 0.5 * ua[c] * np.array([dout[1], -dout[0]]) - up[c] * dout / np.linalg.norm(dout)
             parts[c] = (gin, gout)
         n = len(order)
         out = []
@@ -700,8 +754,9 @@ class Minimizer:
         out.sort(key=lambda r: r[0])
         return out
 
-    def split(self, state: State, v: int, pair, u, delta: float, keep_with: int | None = None
-              ) -> int:
+    def split(
+        self, state: State, v: int, pair, u, delta: float, keep_with: int | None = None
+    ) -> int:
         """Split multi-fold vertex ``v`` along ``u`` into ``v`` and a new vertex.
 
         The new edge (shared by ``pair``) has length ``delta``; ``v`` moves to
@@ -746,7 +801,7 @@ class Minimizer:
         if np.any(area <= 0):
             return False
         segs = []
-        for c, verts in enumerate(state.cells):
+        for verts in state.cells:
             n = len(verts)
             for k in range(n):
                 u_, w_ = int(verts[k]), int(verts[(k + 1) % n])
@@ -765,8 +820,9 @@ class Minimizer:
                     return False
         return True
 
-    def _try_splits(self, state, pinned, allowed_pairs, reference_pairs, constraint, it,
-                    history=None):
+    def _try_splits(
+        self, state, pinned, allowed_pairs, reference_pairs, constraint, it, history=None
+    ):
         deg = topo.vertex_degrees(state.cells, len(state.x))
         e0 = None
         history = {} if history is None else history
@@ -839,7 +895,9 @@ def _select_kernel(name: str):
             from ._kernels import numba_energy_gradient_geometry
         except ImportError:
             if name == "numba":
-                raise ValueError("kernel='numba' needs numba installed (pip install numba)") from None
+                raise ValueError(
+                    "kernel='numba' needs numba installed (pip install numba)"
+                ) from None
             return "numpy", energy_gradient_geometry
         return "numba", numba_energy_gradient_geometry
     raise ValueError(f"kernel must be 'auto', 'numpy' or 'numba', got {name!r}")

@@ -78,7 +78,9 @@ class Tissue:
         x = x[:, :2]
         if not np.all(np.isfinite(x)):
             bad = np.flatnonzero(~np.all(np.isfinite(x), axis=1))
-            raise ValueError(f"vertex coordinates must be finite; vertices {bad[:10].tolist()} are not")
+            raise ValueError(
+                f"vertex coordinates must be finite; vertices {bad[:10].tolist()} are not"
+            )
         cells = [np.asarray(c, dtype=np.int64).reshape(-1) for c in cells]
         if len(cells) == 0:
             raise ValueError("a tissue needs at least one cell")
@@ -117,13 +119,18 @@ class Tissue:
             if "box" not in mesh.field_data:
                 raise ValueError("mesh has no 'box' field data and no box was given")
             box = np.asarray(mesh.field_data["box"]).reshape(-1)[:2]
-        return cls(np.asarray(mesh.points)[:, :2], _faces_to_cells(np.asarray(mesh.faces)), box,
-                   validate=validate)
+        return cls(
+            np.asarray(mesh.points)[:, :2],
+            _faces_to_cells(np.asarray(mesh.faces)),
+            box,
+            validate=validate,
+        )
 
     def copy(self) -> Tissue:
         """A deep copy (mesh arrays included)."""
-        return Tissue(self.vertices.copy(), [c.copy() for c in self._cells], self.box.copy(),
-                      validate=False)
+        return Tissue(
+            self.vertices.copy(), [c.copy() for c in self._cells], self.box.copy(), validate=False
+        )
 
     # ------------------------------------------------------------------ data
     @property
@@ -181,8 +188,9 @@ class Tissue:
     def _adjacency(self):
         return {tuple(p): k for k, p in enumerate(np.sort(self._edge_data[1], axis=1).tolist())}
 
-    def set_topology(self, vertices: np.ndarray, cells: list[np.ndarray], *,
-                     validate: bool = True) -> None:
+    def set_topology(
+        self, vertices: np.ndarray, cells: list[np.ndarray], *, validate: bool = True
+    ) -> None:
         """Replace vertices and cells (e.g. after a T1); the box is kept."""
         box = self.box
         x = np.asarray(vertices, dtype=float)[:, :2]
@@ -359,7 +367,9 @@ class Tissue:
         topo.edge_table(cells)
         deg = self.vertex_degrees()
         if np.any(deg == 0):
-            raise topo.TopologyError(f"vertices {np.flatnonzero(deg == 0)[:10].tolist()} are unused")
+            raise topo.TopologyError(
+                f"vertices {np.flatnonzero(deg == 0)[:10].tolist()} are unused"
+            )
         if np.any(deg < 3):
             raise topo.TopologyError(
                 f"vertices {np.flatnonzero(deg < 3)[:10].tolist()} have fewer than 3 cells"
@@ -389,8 +399,9 @@ class Tissue:
 
     def __repr__(self) -> str:
         b = self.box
-        return (f"Tissue({self.n_cells} cells, {self.n_vertices} vertices, "
-                f"box {b[0]:.6g} x {b[1]:.6g})")
+        return (
+            f"Tissue({self.n_cells} cells, {self.n_vertices} vertices, box {b[0]:.6g} x {b[1]:.6g})"
+        )
 
 
 def _cell_positions(d: np.ndarray, offsets: np.ndarray, corner_cell: np.ndarray) -> np.ndarray:

@@ -147,15 +147,31 @@ class T1Result:
         """Scalar results (one survey row)."""
         r = self.roles
         return {
-            "E1": r["E1"], "E2": r["E2"], "S1": r["S1"], "S2": r["S2"],
-            "Z_E1": self.z["E1"], "Z_E2": self.z["E2"], "Z_S1": self.z["S1"],
-            "Z_S2": self.z["S2"], "Q_S": self.q_s, "L": self.L, "barrier": self.barrier,
-            "barrier_length": self.barrier_length, "protocol_barrier": self.protocol_barrier,
-            "protocol_length": self.protocol_length, "U_A": self.u_a, "U_C": self.u_c,
-            "c_stable": self.c_stable, "converged": self.converged, "flagged": self.flagged,
-            "passive_t1": self.passive_t1, "n_collapsed": len(self.collapsed),
-            "iterations": self.iterations, "evaluations": self.evaluations,
-            "seconds": self.seconds, "reason": self.reason,
+            "E1": r["E1"],
+            "E2": r["E2"],
+            "S1": r["S1"],
+            "S2": r["S2"],
+            "Z_E1": self.z["E1"],
+            "Z_E2": self.z["E2"],
+            "Z_S1": self.z["S1"],
+            "Z_S2": self.z["S2"],
+            "Q_S": self.q_s,
+            "L": self.L,
+            "barrier": self.barrier,
+            "barrier_length": self.barrier_length,
+            "protocol_barrier": self.protocol_barrier,
+            "protocol_length": self.protocol_length,
+            "U_A": self.u_a,
+            "U_C": self.u_c,
+            "c_stable": self.c_stable,
+            "converged": self.converged,
+            "flagged": self.flagged,
+            "passive_t1": self.passive_t1,
+            "n_collapsed": len(self.collapsed),
+            "iterations": self.iterations,
+            "evaluations": self.evaluations,
+            "seconds": self.seconds,
+            "reason": self.reason,
         }
 
 
@@ -188,8 +204,16 @@ class T1Path:
     (True, True)
     """
 
-    def __init__(self, model: VertexModel, K: int = 20, minimizer: Minimizer | None = None, *,
-                 passive_t1: bool = False, relax_start: bool = True, find_saddle: bool = True):
+    def __init__(
+        self,
+        model: VertexModel,
+        K: int = 20,
+        minimizer: Minimizer | None = None,
+        *,
+        passive_t1: bool = False,
+        relax_start: bool = True,
+        find_saddle: bool = True,
+    ):
         if not isinstance(model, VertexModel):
             raise ValueError(f"model must be a VertexModel, got {type(model).__name__}")
         if int(K) != K or K < 1:
@@ -204,8 +228,13 @@ class T1Path:
         self.find_saddle = bool(find_saddle)
 
     def settings(self) -> dict:
-        return {"K": self.K, "passive_t1": self.passive_t1, "relax_start": self.relax_start,
-                "find_saddle": self.find_saddle, **self.minimizer.settings()}
+        return {
+            "K": self.K,
+            "passive_t1": self.passive_t1,
+            "relax_start": self.relax_start,
+            "find_saddle": self.find_saddle,
+            **self.minimizer.settings(),
+        }
 
     # ---------------------------------------------------------------------------------
     def run(self, tissue: Tissue, edge) -> T1Result:
@@ -228,10 +257,13 @@ class T1Path:
         e1, e2, s1, s2 = roles["E1"], roles["E2"], roles["S1"], roles["S2"]
         for c in (e1, e2):
             if len(cells[c]) <= 3:
-                raise topo.TopologyError(f"T1 refused: cell {c} is a triangle and would lose a side")
+                raise topo.TopologyError(
+                    f"T1 refused: cell {c} is a triangle and would lose a side"
+                )
         if topo.cells_share_edge(cells, s1, s2):
             raise topo.TopologyError(
-                f"T1 refused: cells {s1} and {s2} already share an edge and would share two")
+                f"T1 refused: cells {s1} and {s2} already share an edge and would share two"
+            )
         z = {k: len(cells[v]) for k, v in roles.items()}
         q_s = (6 - z["S1"]) + (6 - z["S2"])
         mini = self.minimizer
@@ -286,8 +318,12 @@ class T1Path:
             for k in range(1, self.K):
                 lk = L * (1.0 - k / self.K)
                 _set_length(state, a, b, lk)
-                res = mini.minimize(state, constraint=EdgeLength(a, b, lk), allowed_pairs=allowed,
-                                    reference_pairs=ref)
+                res = mini.minimize(
+                    state,
+                    constraint=EdgeLength(a, b, lk),
+                    allowed_pairs=allowed,
+                    reference_pairs=ref,
+                )
                 record(res, -lk, k)
             # --- the four-fold vertex --------------------------------------------------
             state.x[a] = state.x[a] + 0.5 * state.edge_vector(a, b)
@@ -311,8 +347,12 @@ class T1Path:
         for k in range(1, self.K + 1):
             lk = grow_to * k / self.K
             _set_length(state, v, b, lk)
-            res = mini.minimize(state, constraint=EdgeLength(v, b, lk), allowed_pairs=allowed_after,
-                                reference_pairs=ref_after)
+            res = mini.minimize(
+                state,
+                constraint=EdgeLength(v, b, lk),
+                allowed_pairs=allowed_after,
+                reference_pairs=ref_after,
+            )
             record(res, lk, flip_index + k)
         # --- release into C --------------------------------------------------------------
         release_allowed = None if allowed_after is None else allowed_after | {pair_e}
@@ -338,9 +378,12 @@ class T1Path:
                 r = mini.minimize(trial, allowed_pairs=release_allowed, reference_pairs=ref_after)
                 iters += r.iterations
                 evals += r.evaluations
-                if (r.converged and _has_pair(trial.cells, s1, s2)
-                        and abs(r.energy - u_c) <= 1e-7 * max(1.0, abs(u_c))
-                        and _same_positions(trial, cstate, x_c)):
+                if (
+                    r.converged
+                    and _has_pair(trial.cells, s1, s2)
+                    and abs(r.energy - u_c) <= 1e-7 * max(1.0, abs(u_c))
+                    and _same_positions(trial, cstate, x_c)
+                ):
                     saddle_step = k
                     break
             if saddle_step is None:
@@ -351,14 +394,29 @@ class T1Path:
         i_b = int(np.argmax(energies_a[: upto + 1]))
         i_p = int(np.argmax(energies_a))
         return T1Result(
-            lengths=lengths_a, energies=energies_a, states=states, roles=roles, z=z, q_s=q_s,
-            L=float(grow_to), u_a=float(u_a), u_c=float(u_c),
-            barrier=float(max(energies_a[i_b] - u_a, 0.0)), barrier_length=float(lengths_a[i_b]),
+            lengths=lengths_a,
+            energies=energies_a,
+            states=states,
+            roles=roles,
+            z=z,
+            q_s=q_s,
+            L=float(grow_to),
+            u_a=float(u_a),
+            u_c=float(u_c),
+            barrier=float(max(energies_a[i_b] - u_a, 0.0)),
+            barrier_length=float(lengths_a[i_b]),
             protocol_barrier=float(max(energies_a[i_p] - u_a, 0.0)),
-            protocol_length=float(lengths_a[i_p]), saddle_step=saddle_step, c_stable=c_stable,
-            converged=ok, reason=reason if ok or reason != "ok" else "ok",
-            events=events, iterations=iters, evaluations=evals,
-            seconds=time.perf_counter() - t_start, flip_index=flip_index, final_state=cstate,
+            protocol_length=float(lengths_a[i_p]),
+            saddle_step=saddle_step,
+            c_stable=c_stable,
+            converged=ok,
+            reason=reason if ok or reason != "ok" else "ok",
+            events=events,
+            iterations=iters,
+            evaluations=evals,
+            seconds=time.perf_counter() - t_start,
+            flip_index=flip_index,
+            final_state=cstate,
             edge_start_length=L_in,
         )
 
@@ -417,15 +475,19 @@ def _split_for(mini: Minimizer, state: State, v: int, pair, delta: float, cells_
     """Split the four-fold vertex so that ``pair`` share a new edge of length ``delta``."""
     options = mini._split_rates(state, v)
     tried = []
-    for rate, p, u in options:
+    for _rate, p, u in options:
         if (min(p), max(p)) == pair and u is not None:
             tried.append(u)
     # fall back to the two directions perpendicular to the line joining the S-cells' centres
     for sign in (1.0, -1.0):
         for base in tried[:1]:
             tried.append(sign * np.array([-base[1], base[0]]))
-    tried += [np.array([1.0, 0.0]), np.array([0.0, 1.0]), np.array([-1.0, 0.0]),
-              np.array([0.0, -1.0])]
+    tried += [
+        np.array([1.0, 0.0]),
+        np.array([0.0, 1.0]),
+        np.array([-1.0, 0.0]),
+        np.array([0.0, -1.0]),
+    ]
     p_order = None
     for c, _, _ in topo.ring(state.cells, v):
         if c in pair:

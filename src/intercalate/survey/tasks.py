@@ -84,8 +84,13 @@ def relaxed_tissue(spec: TissueSpec) -> Tissue:
 
 def _path_for(spec: TissueSpec, settings: SurveySettings) -> T1Path:
     model = model_for(spec)
-    mini = Minimizer(model, settings.minimizer, ftol=settings.tolerance,
-                     maxiter=int(settings.max_iterations), topology="fixed")
+    mini = Minimizer(
+        model,
+        settings.minimizer,
+        ftol=settings.tolerance,
+        maxiter=int(settings.max_iterations),
+        topology="fixed",
+    )
     return T1Path(model, K=int(settings.K), minimizer=mini, passive_t1=settings.passive_t1)
 
 
@@ -98,10 +103,33 @@ def barrier_row(tissue: Tissue, path: T1Path, e: int, trace: bool = True) -> dic
     s = r.summary()
     row = {
         "edge_id": int(e),
-        **{k: s[k] for k in ("E1", "E2", "S1", "S2", "Z_E1", "Z_E2", "Z_S1", "Z_S2", "Q_S",
-                             "L", "barrier", "U_A", "U_C", "converged", "iterations",
-                             "protocol_barrier", "protocol_length", "c_stable", "flagged",
-                             "n_collapsed", "passive_t1", "evaluations")},
+        **{
+            k: s[k]
+            for k in (
+                "E1",
+                "E2",
+                "S1",
+                "S2",
+                "Z_E1",
+                "Z_E2",
+                "Z_S1",
+                "Z_S2",
+                "Q_S",
+                "L",
+                "barrier",
+                "U_A",
+                "U_C",
+                "converged",
+                "iterations",
+                "protocol_barrier",
+                "protocol_length",
+                "c_stable",
+                "flagged",
+                "n_collapsed",
+                "passive_t1",
+                "evaluations",
+            )
+        },
         "L_peak": s["barrier_length"],
         "status": "ok" if r.converged else "failed",
         "reason": "" if r.converged else r.reason,
