@@ -117,3 +117,37 @@ def test_setting_vertices_rewraps_and_validates():
         bad = t.vertices.copy()
         bad[0, 0] = np.inf
         t.vertices = bad
+
+
+def test_t1_swap_on_the_mesh():
+    t = voronoi_tissue(36, seed=2)
+    e = 5
+    i, j = (int(c) for c in t.edge_cells[e])
+    s1, s2 = (int(c) for c in t.edge_end_cells()[e])
+    z = t.neighbour_counts()
+    flipped = t.t1(e)
+    flipped.check()
+    z2 = flipped.neighbour_counts()
+    assert z2[i] == z[i] - 1 and z2[j] == z[j] - 1
+    assert z2[s1] == z[s1] + 1 and z2[s2] == z[s2] + 1
+    new = flipped.edge(s1, s2)
+    assert flipped.edge_lengths()[new] == pytest.approx(t.edge_lengths()[e])
+    with pytest.raises(ValueError, match="do not share"):
+        flipped.edge(i, j)
+    # the input is unchanged and the box area is kept
+    assert t.edge(i, j) == e
+    assert flipped.areas().sum() == pytest.approx(t.box.prod())
+    # flipping back restores the neighbour counts
+    back = flipped.t1((s1, s2))
+    assert np.array_equal(back.neighbour_counts(), z)
+
+
+def test_t1_refusals():
+    from intercalate.generate import honeycomb as hc
+
+    # in a 2 x 2 honeycomb S1 and S2 already share an edge
+    with pytest.raises(TopologyError, match="share two"):
+        hc(2, 2).t1(0)
+    verts, cells, box = square_grid(3)
+    with pytest.raises(TopologyError, match="three-fold"):
+        Tissue(verts, cells, box).t1(0)

@@ -269,6 +269,54 @@ class Tissue:
             return int(edge)
         raise ValueError(f"an edge is an index or a pair of cells, got {edge!r}")
 
+    def t1(self, edge, length: float | None = None) -> Tissue:
+        """The tissue after a T1 swap of one edge (a new tissue; this one is unchanged).
+
+        E1 and E2 (the cells sharing the edge) stop sharing it; S1 and S2 (the cells at its
+        ends) share the new edge, which is the old one turned by 90 degrees about its
+        midpoint, with the old length unless ``length`` is given. No relaxation is done: use
+        :class:`~intercalate.minimize.Minimizer` afterwards, or
+        :class:`~intercalate.transition.T1Path` for the energy along the way.
+
+        Parameters
+        ----------
+        edge : int or (int, int)
+            Edge index or the pair of cells sharing it.
+        length : float, optional
+            Length of the new edge (default: the old edge's length).
+
+        Raises
+        ------
+        TopologyError
+            If the flip would leave a cell with fewer than 3 sides, two cells sharing two
+            edges, or if an end of the edge is not three-fold.
+        """
+        e = self.resolve_edge(edge)
+        a, b = (int(v) for v in self.edges[e])
+        cells, _ = topo.t1_flip(self._cells, a, b)
+        x = self.vertices.copy()
+        d = minimum_image(x[b] - x[a], self.box)
+        n = float(np.hypot(*d))
+        new_len = n if length is None else float(length)
+        if not (np.isfinite(new_len) and new_len > 0):
+            raise ValueError(f"the new edge's length must be positive, got {length}")
+        mid = x[a] + 0.5 * d
+        perp = np.array([-d[1], d[0]]) / n
+        for sign in (1.0, -1.0):
+            y = x.copy()
+            y[a] = mid - 0.5 * sign * new_len * perp
+            y[b] = mid + 0.5 * sign * new_len * perp
+            flipped = Tissue(y, cells, self.box, validate=False)
+            if np.all(flipped.areas() > 0):
+                try:
+                    flipped.check()
+                except topo.TopologyError:
+                    continue
+                return flipped
+        raise topo.TopologyError(
+            f"T1 of edge {e}: no placement of the new edge keeps every cell simple"
+        )
+
     # ------------------------------------------------------------------ geometry
     def _edge_d(self) -> np.ndarray:
         cv, _, cn, _, _ = self._corners
