@@ -13,6 +13,8 @@ $(STAMP): pyproject.toml
 	$(BIN)/pip install --quiet --upgrade pip
 	$(BIN)/pip install --quiet -e ".[all]"
 	@bash .ci/system-deps.sh || true
+	@$(BIN)/python -m intercalate.render --check >/dev/null 2>&1 \
+		|| echo "warning: off-screen rendering unavailable: run '$(BIN)/python -m intercalate.render --check'"
 	touch $(STAMP)
 
 run: $(STAMP)

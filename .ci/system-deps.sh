@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Off-screen rendering needs Mesa's EGL (or OSMesa) on a machine with no display.
 # Installs them when we are root and they are missing; otherwise only reports.
-pkgs="libegl1 libegl-mesa0 libgl1-mesa-dri libosmesa6 libgl1 libxrender1"
+# EGL (VTK's default off-screen window) and OSMesa (the fallback)
+pkgs="libegl1 libegl-mesa0 libgl1-mesa-dri libosmesa6"
 missing=""
 for p in $pkgs; do
   dpkg -s "$p" >/dev/null 2>&1 || missing="$missing $p"

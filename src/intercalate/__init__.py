@@ -8,3 +8,13 @@ constraints, T1 energy barriers, and the trap / SGR models of cell migration
 from __future__ import annotations
 
 __version__ = "0.1.0"
+
+
+def __getattr__(name):
+    # ``intercalate.read`` and friends, imported lazily so that the physics layers never
+    # pull in meshio.
+    if name in ("read", "write", "write_path", "read_path"):
+        from . import io
+
+        return getattr(io, name)
+    raise AttributeError(f"module 'intercalate' has no attribute {name!r}")

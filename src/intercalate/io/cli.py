@@ -1,0 +1,170 @@
+"""``intercalate export``: a tissue, or a T1 path of it, to files ParaView opens.
+
+Examples::
+
+    # the default tissue (64 cells, seed 1, kappa = 1, p0 = 3.722), T1 of edge 0, K = 20
+    intercalate export out/t1.pvd
+    # another tissue and edge, the step index as time
+    intercalate export out/t1.pvd --cells 256 --seed 3 --edge 17 -K 30 --time step
+    # just the relaxed tissue
+    intercalate export out/tissue.vtu --cells 64
+    # a tissue from another code (any polygon mesh meshio reads) plus its box
+    intercalate export out/tissue.vtu --input cells.obj --box 8 8 --no-relax
+
+Until ``cli.py`` mounts it, run ``python -m intercalate.io.cli ...``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from collections.abc import Sequence
+
+__all__ = ["add_arguments", "run_from_args", "main", "default_tissue", "default_model"]
+
+DEFAULT_CELLS = 64
+DEFAULT_SEED = 1
+DEFAULT_KAPPA = 1.0
+DEFAULT_P0 = 3.722
+
+
+def default_model(kappa: float = DEFAULT_KAPPA, p0: float = DEFAULT_P0):
+    from ..energy import VertexModel
+
+    return VertexModel(kappa=kappa, p0=p0)
+
+
+def default_tissue(
+    n_cells: int = DEFAULT_CELLS,
+    seed: int = DEFAULT_SEED,
+    method: str = "rsa",
+    model=None,
+    relax: bool = True,
+):
+    """The relaxed periodic Voronoi tissue the examples use (64 cells, seed 1)."""
+    from ..generate import honeycomb, voronoi_tissue
+    from ..minimize import Minimizer
+
+    if method == "honeycomb":
+        import math
+
+        side = int(round(math.sqrt(n_cells)))
+        t = honeycomb(side, side)
+    else:
+        t = voronoi_tissue(n_cells, seed=seed, method=method)
+    if relax:
+        t = Minimizer(model or default_model()).relax(t).tissue
+    return t
+
+
+def _edge(text: str):
+    if "," in text:
+        i, j = text.split(",", 1)
+        return (int(i), int(j))
+    return int(text)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
+    """Add the export options to ``parser`` (for an ``export`` subcommand)."""
+    p = parser
+    p.add_argument("output", help="a .vtu (the tissue), or a .pvd / directory (a T1 path)")
+    src = p.add_argument_group("tissue")
+    src.add_argument(
+        "--input",
+        default=None,
+        help="read the tissue from this file (.vtu or any polygon mesh meshio reads)",
+    )
+    src.add_argument(
+        "--box",
+        nargs=2,
+        type=float,
+        metavar=("LX", "LY"),
+        default=None,
+        help="periodic box of --input, if the file does not store it",
+    )
+    src.add_argument(
+        "--cells",
+        type=int,
+        default=DEFAULT_CELLS,
+        help=f"cells of a generated tissue (default {DEFAULT_CELLS})",
+    )
+    src.add_argument("--seed", type=int, default=DEFAULT_SEED, help="default 1")
+    src.add_argument("--method", default="rsa", help="rsa, poisson or honeycomb (default rsa)")
+    src.add_argument("--no-relax", action="store_true", help="do not relax the tissue first")
+    mod = p.add_argument_group("model")
+    mod.add_argument("--kappa", type=float, default=DEFAULT_KAPPA, help="default 1")
+    mod.add_argument("--p0", type=float, default=DEFAULT_P0, help="default 3.722")
+    path = p.add_argument_group("T1 path (when the output is a .pvd or a directory)")
+    path.add_argument(
+        "--edge",
+        type=_edge,
+        default=0,
+        help="edge index or the two cells sharing it, e.g. 12 or 3,7 (default 0)",
+    )
+    path.add_argument("-K", type=int, default=20, help="steps to shrink the edge (default 20)")
+    path.add_argument(
+        "--time",
+        choices=("length", "step"),
+        default="length",
+        help="ParaView time: signed edge length (default) or step index",
+    )
+    p.add_argument("-q", "--quiet", action="store_true")
+    return p
+
+
+def run_from_args(args: argparse.Namespace) -> int:
+    """Do the export; returns the exit code (0 done, 1 error)."""
+    from .. import io
+    from ..minimize import Minimizer
+    from ..topology import TopologyError
+
+    t0 = time.perf_counter()
+    model = default_model(args.kappa, args.p0)
+    try:
+        if args.input:
+            tissue = io.read(args.input, box=args.box)
+            if not args.no_relax:
+                tissue = Minimizer(model).relax(tissue).tissue
+        else:
+            tissue = default_tissue(
+                args.cells, args.seed, args.method, model, relax=not args.no_relax
+            )
+        out = args.output
+        if out.lower().endswith(".pvd") or not out.lower().endswith(tuple(_TISSUE_EXTS)):
+            from ..transition import T1Path
+
+            result = T1Path(model, K=args.K).run(tissue, args.edge)
+            files = io.write_path(out, result, model, time=args.time)
+            if not args.quiet:
+                print(
+                    f"wrote {files.pvd}: {len(files.snapshots)} snapshots "
+                    f"(barrier {result.barrier:.6g} at l = {result.barrier_length:+.4g}), "
+                    f"{files.csv}, {files.final} in {time.perf_counter() - t0:.2f} s"
+                )
+        else:
+            io.write(out, tissue, model=model)
+            if not args.quiet:
+                print(f"wrote {out}: {tissue!r}")
+    except (ValueError, TopologyError, FileNotFoundError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    return 0
+
+
+_TISSUE_EXTS = (".vtu", ".vtk", ".obj", ".ply", ".xdmf", ".xmf", ".off", ".stl", ".msh")
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``intercalate export``; returns the exit code."""
+    parser = argparse.ArgumentParser(
+        prog="intercalate export",
+        description="Write a tissue (.vtu) or a whole T1 path (.pvd time series + energy CSV) "
+        "for ParaView.",
+    )
+    add_arguments(parser)
+    return run_from_args(parser.parse_args(argv))
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
