@@ -27,11 +27,15 @@ from intercalate.meanfield import (  # noqa: E402
     cluster_for_qs,
     compare_barriers,
     du_mf,
+    du_mf_cells,
+    even_split,
     plot_barrier_vs_qs,
     plot_cluster,
     plot_collapse,
     qs_splits,
     rescale_traces,
+    topological_charge,
+    unit_area_edge,
 )
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -41,6 +45,8 @@ CLUSTERS = [
     FourCellCluster((5, 5)),
     FourCellCluster((4, 7), (5, 8)),
     FourCellCluster((9, 6), (3, 6)),
+    FourCellCluster((4, 7), (5, 8), start="unit_area"),
+    FourCellCluster((6, 6), (8, 3), start="unit_area"),
 ]
 
 
@@ -66,9 +72,12 @@ def _close_figures():
 @pytest.mark.parametrize("cluster", CLUSTERS, ids=str)
 def test_start_is_the_regular_polygons_it_claims(cluster):
     for name, n, xy in zip(ROLES, cluster.sides, cluster.polygons(L).values(), strict=True):
-        area = n * L**2 / (4 * np.tan(np.pi / n))
+        side = L if cluster.start == "edge" else np.sqrt(4 * np.tan(np.pi / n) / n)
+        area = n * side**2 / (4 * np.tan(np.pi / n))
+        if cluster.start == "unit_area":
+            assert area == pytest.approx(1.0, rel=1e-13)
         assert xy.shape == (n, 2), name
-        np.testing.assert_allclose(edge_lengths(xy), L, rtol=1e-13)
+        np.testing.assert_allclose(edge_lengths(xy), side, rtol=1e-13)
         np.testing.assert_allclose(interior_angles(xy), np.pi * (1 - 2 / n), rtol=1e-13)
         assert polygon_area(xy) == pytest.approx(area, rel=1e-13)  # positive: counter-clockwise
         assert edge_lengths(xy).sum() == pytest.approx(regular_polygon_perimeter(n, area))
@@ -178,41 +187,113 @@ def test_honeycomb_barrier_by_hand():
     expected = 2 * shared + 2 * end - 4 * (6 * L - p0) ** 2
     l_max, du = FourCellCluster().saddle(1.0, p0)
     assert (l_max, du) == (0.0, pytest.approx(expected, rel=1e-12))
-    assert du_mf(12) == pytest.approx(expected, rel=1e-12)
+    assert du_mf(0) == pytest.approx(expected, rel=1e-12)
+
+
+def barrier_by_polygons(cluster, kappa=1.0, p0=3.722, n=65):
+    """The pre-flip barrier from the vertex coordinates on a grid (the second route).
+
+    The grid holds both ends, l = 0 and l = L, where these paths peak."""
+    u = cluster.energy(np.linspace(0.0, cluster.edge, n), kappa, p0, method="polygons")
+    return u.max() - u[-1]
+
+
+def test_qs_is_the_topological_charge_of_the_end_cells():
+    """Q_S = (6 - Z_S1) + (6 - Z_S2) on the end cells, as in transition.T1Path."""
+    assert topological_charge(5, 7) == 0 and topological_charge(4, 5) == 3
+    for q in range(-4, 5):
+        z = even_split(q)
+        assert abs(z[0] - z[1]) <= 1 and (6 - z[0]) + (6 - z[1]) == q
+        assert cluster_for_qs(q).z_ends == z and cluster_for_qs(q).z_shared == (6, 6)
+        assert cluster_for_qs(q).q_s == q and cluster_for_qs(q).q_shared == 0
+        assert cluster_for_qs(q, q_on="shared").z_shared == z
+        assert cluster_for_qs(q, q_on="shared").q_shared == q
+    for q in range(-6, 7):
+        for z1, z2 in qs_splits(q):
+            assert z1 <= z2 and (6 - z1) + (6 - z2) == q and 4 <= z1 and z2 <= 9
 
 
 def test_du_mf_decreases_with_qs():
-    q = np.arange(8, 17)
+    """The default reading: barriers fall with Q_S and vanish for Q_S >= 1, as simulated."""
+    q = np.arange(-4, 5)
     du = du_mf(q, 1.0, 3.722)
     assert np.all(du >= 0)
     assert np.all(np.diff(du) <= 0)
-    positive = du > 0
-    assert positive[:6].all()  # Q_S = 8 .. 13 have a barrier
-    assert np.all(np.diff(du[positive]) < 0)
-    np.testing.assert_allclose(du[:6], [3.7256, 2.6926, 1.6597, 1.0944, 0.5290, 0.1801], atol=1e-4)
-    # a downhill path has no barrier: the maximum is the start
-    assert FourCellCluster((7, 7)).saddle() == (L, 0.0)
+    assert np.all(np.diff(du[q <= 1]) < 0)  # strictly while there is a barrier
+    assert np.all(du[q < 1] > 0) and np.all(du[q >= 1] == 0)
+    for qq, d in zip(q, du, strict=True):  # the closed form agrees with the polygons
+        assert d == pytest.approx(barrier_by_polygons(cluster_for_qs(qq)), abs=1e-5), qq
+    # a downhill path has no barrier: the maximum is the start. A regular pentagon of edge L
+    # has area < 1 and p < p0, so pulling its vertex out (an end cell) lowers its energy.
+    assert FourCellCluster((6, 6), (5, 5)).saddle() == (L, 0.0)
+    a, p = FourCellCluster((6, 6), (5, 5)).shapes(np.array([L, 0.0]))
+    assert a[0, 2] < 1 and a[1, 2] > a[0, 2] and p[0, 2] < 3.722 < 3.722 + p[1, 2] - p[0, 2]
 
 
-def test_literal_issue_reading_reverses_the_trend():
-    """Q_S on the end cells (the issue's wording) makes du_mf grow with Q_S."""
-    du = du_mf(np.arange(8, 17), q_on="ends")
-    assert np.all(np.diff(du) >= 0) and du[0] == 0 and du[-1] > 0
-    assert du_mf(12, q_on="ends") == du_mf(12)  # the two readings agree for the honeycomb
+def test_shared_reading_rises_with_the_shared_charge():
+    """Q_S put on the cells sharing the edge makes du_mf grow with it."""
+    q = np.arange(-4, 5)
+    du = du_mf(q, q_on="shared")
+    assert np.all(np.diff(du) >= 0) and du[0] == 0 and du[-1] > du[-2] > 0
+    assert du_mf(0, q_on="shared") == du_mf(0)  # the two readings agree for the honeycomb
+    for qq in (-1, 2):
+        assert du_mf(qq, q_on="shared") == pytest.approx(
+            barrier_by_polygons(cluster_for_qs(qq, q_on="shared")), abs=1e-5
+        )
 
 
-def test_unequal_split_at_the_same_qs():
-    assert qs_splits(10) == [(4, 6), (5, 5)]
-    assert qs_splits(16) == [(7, 9), (8, 8)]
-    even = cluster_for_qs(10).barrier()
-    uneven = cluster_for_qs(10, (4, 6)).barrier()
-    assert cluster_for_qs(10).z_shared == (5, 5)
-    assert uneven > even > 0  # the cell energies are convex in Z here
-    for q in range(8, 17):
-        even = cluster_for_qs(q).barrier()
-        assert all(cluster_for_qs(q, sp).barrier() >= even - 1e-12 for sp in qs_splits(q)), q
+def test_unit_area_start():
+    """Each cell starts as the unit-area regular polygon; for hexagons nothing changes."""
+    assert unit_area_edge(6) == pytest.approx(L, rel=1e-14)
+    assert unit_area_edge(5) > L > unit_area_edge(7)
+    hexes = FourCellCluster(start="unit_area")
+    ls = np.linspace(L, -L, 9)
+    np.testing.assert_allclose(hexes.energy(ls), FourCellCluster().energy(ls), atol=1e-12)
+    c = FourCellCluster((6, 6), (5, 7), start="unit_area")
+    a, _ = c.shapes(L)
+    np.testing.assert_allclose(a, 1.0, rtol=1e-13)
+    assert c.barrier() == pytest.approx(barrier_by_polygons(c), abs=1e-5)
+    # from unit area, a cell with few sides is stiffer: the trend in Q_S reverses
+    du = du_mf(np.arange(-4, 5), start="unit_area")
+    assert np.all(np.diff(du) > 0)
     with pytest.raises(ValueError):
-        cluster_for_qs(10, (4, 5))
+        FourCellCluster(start="relaxed")
+
+
+def test_du_mf_cells_takes_all_four_side_numbers():
+    ze1, ze2, zs1, zs2 = (
+        [6, 5, 7, 3, 6, -1],
+        [6, 6, 5, 6, 6, 6],
+        [6, 7, 5, 6, 2, 6],
+        [6, 6, 6, 6, 6, 6],
+    )
+    got = du_mf_cells(ze1, ze2, zs1, zs2)
+    for i in range(3):
+        c = FourCellCluster((ze1[i], ze2[i]), (zs1[i], zs2[i]))
+        assert got[i] == c.barrier()
+    assert got[0] == du_mf(0)
+    assert np.isnan(got[3:]).all()  # a shared triangle, an end "2-gon", a missing side number
+    ua = du_mf_cells([5], [6], [7], [6], start="unit_area")
+    assert ua[0] == FourCellCluster((5, 6), (7, 6), start="unit_area").barrier()
+    with pytest.raises(ValueError):
+        du_mf_cells([6, 6], [6], [6], [6])
+
+
+@pytest.mark.parametrize("q_on", ["ends", "shared"])
+def test_unequal_split_at_the_same_qs(q_on):
+    assert qs_splits(2) == [(4, 6), (5, 5)]
+    assert qs_splits(-4) == [(7, 9), (8, 8)]
+    for q in range(-4, 5):
+        even = cluster_for_qs(q, q_on=q_on).barrier()
+        other = [cluster_for_qs(q, sp, q_on=q_on).barrier() for sp in qs_splits(q)]
+        if q_on == "shared":  # the shared cell's rise to the fourfold vertex is convex in Z
+            assert all(b >= even - 1e-12 for b in other), q
+        else:  # the end cell's is concave: the even split has the highest barrier
+            assert all(b <= even + 1e-12 for b in other), q
+    assert cluster_for_qs(-1, (5, 8)).barrier() < cluster_for_qs(-1).barrier()
+    assert cluster_for_qs(2, (4, 6), q_on="shared").barrier() > du_mf(2, q_on="shared") > 0
+    with pytest.raises(ValueError):
+        cluster_for_qs(2, (4, 5))  # charge 3, not 2
 
 
 def test_profile_symmetries_follow_the_geometry():
@@ -249,7 +330,7 @@ def test_bad_input():
     with pytest.raises(ValueError):
         FourCellCluster().energy(0.5, method="mesh")
     with pytest.raises(ValueError):
-        cluster_for_qs(12, q_on="middle")
+        cluster_for_qs(0, q_on="middle")
 
 
 # --- comparison with simulation -------------------------------------------------------------
@@ -284,37 +365,49 @@ def test_rescale_traces_drops_barrierless_traces():
 def test_compare_barriers_on_synthetic_data():
     """Two samples c du_mf +- d per Q_S: mean c du_mf, s.e. d, ratio c."""
     c, d = 0.3, 0.01
-    q = np.array([10, 10, 12, 12, 14])
+    q = np.array([-2, -2, 0, 0, 2])
     mf = du_mf(q)
     du = c * mf + d * np.array([1, -1, 1, -1, 0]) + np.array([0, 0, 0, 0, 0.05])
-    t = compare_barriers(q, du, 1.0, 3.722, q_values=[9, 10, 12, 14])
-    np.testing.assert_array_equal(t.q_s, [9, 10, 12, 14])
+    t = compare_barriers(q, du, 1.0, 3.722, q_values=[-3, -2, 0, 2])
+    np.testing.assert_array_equal(t.q_s, [-3, -2, 0, 2])
     np.testing.assert_array_equal(t.count, [0, 2, 2, 1])
-    np.testing.assert_allclose(t.du_mf, du_mf([9, 10, 12, 14]))
+    np.testing.assert_allclose(t.du_mf, du_mf([-3, -2, 0, 2]))
     np.testing.assert_allclose(t.du_mean[1:], [c * mf[0], c * mf[2], 0.05])
     np.testing.assert_allclose(t.du_sem[1:3], d)
     np.testing.assert_allclose(t.ratio[1:3], c)
     assert np.isnan(t.du_mean[0]) and np.isnan(t.du_sem[3])
-    assert np.isnan(t.ratio[3])  # du_mf(14) = 0: no ratio
+    assert np.isnan(t.ratio[3])  # du_mf(2) = 0: no ratio
+    assert t.du_mf_edges is None
     md = t.to_markdown()
-    assert md.splitlines()[0].startswith("| Q_S | du_mf |")
-    assert f"| 10 | {du_mf(10):.3f} | {c * mf[0]:.3f} ± {d:.3f} (2) | {c:.3f} |" in md
-    assert "| 9 | 2.693 | — | — |" in md
+    assert md.splitlines()[0].startswith("| Q_S | du_mf | mean simulated du ± s.e. | n |")
+    assert f"| -2 | {du_mf(-2):.3f} | {c * mf[0]:.3f} ± {d:.3f} | 2 | {c:.3f} |" in md
+    assert f"| -3 | {du_mf(-3):.3f} | — | 0 | — |" in md
+    # per-edge mean-field barriers are averaged per row, NaNs left out
+    per_edge = np.array([1.0, 3.0, np.nan, 0.5, 0.2])
+    t = compare_barriers(q, du, q_values=[-3, -2, 0, 2], du_mf_edges=per_edge)
+    np.testing.assert_allclose(t.du_mf_edges[1:], [2.0, 0.5, 0.2])
+    np.testing.assert_allclose(t.ratio_edges[1:], t.du_mean[1:] / [2.0, 0.5, 0.2])
+    assert np.isnan(t.du_mf_edges[0]) and "per-edge du_mf" in t.to_markdown()
     with pytest.raises(ValueError):
         compare_barriers([10.5], [0.1])
+    with pytest.raises(ValueError):
+        compare_barriers(q, du, du_mf_edges=per_edge[:3])
 
 
 def test_plots_draw_what_they_are_given():
-    ax = plot_collapse(synthetic_traces(), q_s=(8, 10, 12, 14))
+    ax = plot_collapse(synthetic_traces(), q_s=(-4, -2, 0, 2))
     grey = [ln for ln in ax.lines if ln.get_color() == "0.6"]
     assert len(grey) == 2
     labels = [ln.get_label() for ln in ax.lines if ln.get_label().startswith("MF")]
-    assert labels == ["MF $Q_S$=8", "MF $Q_S$=10", "MF $Q_S$=12"]  # Q_S = 14 has no barrier
-    t = compare_barriers([10, 10, 12], [0.5, 0.7, 0.2])
+    assert labels == ["MF $Q_S$=-4", "MF $Q_S$=-2", "MF $Q_S$=0"]  # Q_S = 2 has no barrier
+    ax = plot_collapse(synthetic_traces(), barriers=[0.4, 5.0], q_s=(0,))
+    grey = [ln for ln in ax.lines if ln.get_color() == "0.6"]
+    np.testing.assert_allclose([g.get_ydata().max() for g in grey], [0.5, 0.5])
+    t = compare_barriers([-2, -2, 0], [0.5, 0.7, 0.2])
     ax = plot_barrier_vs_qs(t)
     x, y = ax.lines[0].get_data()
-    np.testing.assert_array_equal(x, [10, 12])
-    np.testing.assert_allclose(y, du_mf([10, 12]))
+    np.testing.assert_array_equal(x, [-2, 0])
+    np.testing.assert_allclose(y, du_mf([-2, 0]))
     assert len(ax.containers) == 1  # the simulated error bars
     ax = plot_cluster(FourCellCluster((5, 5)), 0.3 * L)
     assert len(ax.lines) == 4
@@ -324,7 +417,7 @@ def test_plots_draw_what_they_are_given():
 def test_readme_table_matches_the_module():
     text = (ROOT / "docs" / "readme" / "meanfield.md").read_text()
     text = text.split("<!-- table:start -->")[1].split("<!-- table:end -->")[0]
-    rows = re.findall(r"^\| (\d+) \| ([\d.]+) \|", text, flags=re.M)
+    rows = re.findall(r"^\| (-?\d+) \| ([\d.]+) \|", text, flags=re.M)
     assert len(rows) >= 9
     for q, value in rows:
         assert float(value) == pytest.approx(float(du_mf(int(q))), abs=6e-4), q
@@ -332,6 +425,7 @@ def test_readme_table_matches_the_module():
 
 def test_gallery_script_runs_without_a_survey(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
+    monkeypatch.delenv("INTERCALATE_OUT", raising=False)
     monkeypatch.setitem(sys.modules, "intercalate.survey", None)  # import fails: guarded cell off
     runpy.run_path(str(ROOT / "gallery" / "plot_fig2a_meanfield.py"), run_name="__main__")
     assert sorted(p.name for p in (tmp_path / "out" / "gallery").iterdir()) == [

@@ -15,27 +15,23 @@ This is the project's vertex-model energy (:mod:`intercalate.energy`). Lengths a
 ``kappa (p - p0)**2 + (a - 1)**2`` (:func:`cell_energy`), with ``kappa`` the perimeter stiffness
 relative to the area stiffness, and ``u`` is the sum over the four cells.
 
-Roles
------
+Roles and ``Q_S``
+-----------------
 ``shared``
-    The two cells on either side of the shrinking edge. They *lose* a side in the T1.
+    The two cells on either side of the shrinking edge (the survey's E1, E2). They *lose* a
+    side in the T1.
 ``ends``
-    The two cells that each hold one end vertex of the edge. They *gain* a side and share the new
-    edge after the flip.
+    The two cells that each hold one end vertex of the edge (the survey's S1, S2). They *gain*
+    a side and share the new edge after the flip.
 
-The survey (``intercalate.survey.store.RESULT_FIELDS``) calls the shared pair E1, E2 and the end
-pair S1, S2.
-
-``Q_S`` is the sum of the sides of one pair. The module default puts it on the **shared** pair
-(``q_on="shared"``, the survey's ``Z_E1 + Z_E2``), with the end cells hexagons. The issue's
-wording gives ``Z_S`` to the end cells instead (the survey's ``Z_S1 + Z_S2``). With equal-edge
-regular polygons that reading makes ``du_mf`` *increase* with ``Q_S``, so it contradicts the
-result the model is meant to reproduce (lower ``Q_S``, higher barrier). The reason is that a
-regular pentagon of edge ``L`` has ``a = 0.66 < 1`` and ``p = 3.10 < p0``. Pulling a vertex away
-from it, as happens to an end cell, lowers its energy. Shrinking one of its edges, as happens to
-a shared cell, raises it. The literal reading stays available as ``q_on="ends"``. The
-comparison must count the same pair in the simulation as ``q_on`` does in the mean field. See
-``docs/readme/meanfield.md``.
+``Q_S = (6 - Z_S1) + (6 - Z_S2)`` is the topological charge of the end cells, as in the paper,
+in :class:`intercalate.transition.T1Path` and in the survey's ``Q_S`` column. Every function
+here takes ``Q_S`` in that convention. By default (``q_on="ends"``) it is put on the end cells,
+with the shared cells hexagons. ``q_on="shared"`` puts the same charge on the shared cells
+instead, ``(6 - Z_E1) + (6 - Z_E2)``, with the end cells hexagons. In the ``"ends"`` reading
+``du_mf`` falls with ``Q_S`` and vanishes for ``Q_S >= 1``, as the simulated barriers do. In the
+``"shared"`` reading it rises with the shared cells' charge. :func:`du_mf_cells` takes all four
+side numbers of a simulated edge at once.
 
 Geometry and degrees of freedom
 -------------------------------
@@ -60,6 +56,12 @@ at an end vertex sum to ``2 pi`` only for hexagons. So this is a per-cell mean f
 sees the same local motion of the T1 vertices, and their edges need not coincide. In the
 all-hexagon case the four cells tile exactly and the motion is the honeycomb T1 with the
 neighbours pinned.
+
+``start="unit_area"`` is a variant: each cell starts as the regular polygon of unit area (its
+own edge ``L_Z``), and its T1 vertices move by the same fraction ``l / L`` of that edge. Relaxed
+tissues have cell areas close to 1 whatever ``Z`` is, while a regular pentagon of edge ``L`` has
+area 0.66 and a heptagon 1.40, so this start is closer to a relaxed tissue. For hexagons the two
+starts are the same.
 
 The path is not symmetric under ``l -> -l``. After the flip the cells have ``Z - 1`` and
 ``Z + 1`` sides, and even for the honeycomb the four pinned outer vertices form a
@@ -118,6 +120,30 @@ def _regular(n: int, edge: float):
     return np.pi * (1.0 - 2.0 / n), n * edge**2 / (4.0 * np.tan(np.pi / n))
 
 
+def unit_area_edge(n: int) -> float:
+    """Side of the regular ``n``-gon of unit area, ``sqrt(4 tan(pi/n) / n)``.
+
+    >>> round(unit_area_edge(6), 4) == round(HEXAGON_UNIT_EDGE, 4)
+    True
+    """
+    return float(np.sqrt(4.0 * np.tan(np.pi / n) / n))
+
+
+#: Starting shapes of the four cells: ``"edge"`` (every cell a regular polygon of edge ``L``,
+#: the paper's mean field) or ``"unit_area"`` (every cell a regular polygon of unit area).
+STARTS = ("edge", "unit_area")
+
+
+def topological_charge(z1, z2):
+    """``(6 - z1) + (6 - z2)``: the ``Q_S`` of a pair of cells with ``z1`` and ``z2`` sides.
+
+    >>> topological_charge(5, 7), topological_charge(5, 5)
+    (0, 2)
+    """
+    q = (6 - np.asarray(z1)) + (6 - np.asarray(z2))
+    return int(q) if q.ndim == 0 else q
+
+
 @dataclass(frozen=True)
 class FourCellCluster:
     """The four cells of a T1 in the mean field, as a function of the signed edge length ``l``.
@@ -129,13 +155,21 @@ class FourCellCluster:
     z_ends : (int, int)
         Sides of the two cells at its ends (``>= 3``).
     edge : float
-        Side of every starting polygon. The default is the unit-area hexagon's, ``0.6204``.
+        Side of every starting polygon, and the reference length of ``l``. The default is the
+        unit-area hexagon's, ``0.6204``.
+    start : {"edge", "unit_area"}
+        ``"edge"``: every cell starts as the regular polygon of side ``edge`` (the paper's mean
+        field). ``"unit_area"``: every cell starts as the regular polygon of unit area, of side
+        :func:`unit_area_edge`, and its T1 vertices move by the same fraction ``l / edge`` of
+        its own side.
 
     Examples
     --------
     >>> c = FourCellCluster((5, 5))
     >>> round(c.barrier(kappa=1.0, p0=3.722), 4)
     1.6597
+    >>> c.q_s, c.q_shared
+    (0, 2)
     >>> sorted(c.polygons(0.0))
     ['end1', 'end2', 'shared1', 'shared2']
     """
@@ -143,6 +177,7 @@ class FourCellCluster:
     z_shared: tuple[int, int] = (6, 6)
     z_ends: tuple[int, int] = (6, 6)
     edge: float = HEXAGON_UNIT_EDGE
+    start: str = "edge"
 
     def __post_init__(self):
         zs = tuple(int(z) for z in self.z_shared)
@@ -155,6 +190,8 @@ class FourCellCluster:
             raise ValueError(f"a polygon needs >= 3 sides, got z_ends={ze}")
         if not self.edge > 0:
             raise ValueError(f"edge must be positive, got {self.edge}")
+        if self.start not in STARTS:
+            raise ValueError(f"start must be one of {STARTS}, got {self.start!r}")
         object.__setattr__(self, "z_shared", zs)
         object.__setattr__(self, "z_ends", ze)
 
@@ -162,6 +199,23 @@ class FourCellCluster:
     def sides(self) -> tuple[int, int, int, int]:
         """Starting side numbers in :data:`ROLES` order."""
         return self.z_shared + self.z_ends
+
+    @property
+    def q_s(self) -> int:
+        """``Q_S = (6 - Z_S1) + (6 - Z_S2)``, the topological charge of the end cells."""
+        return int(topological_charge(*self.z_ends))
+
+    @property
+    def q_shared(self) -> int:
+        """``(6 - Z_E1) + (6 - Z_E2)``, the topological charge of the shared cells."""
+        return int(topological_charge(*self.z_shared))
+
+    @property
+    def cell_edges(self) -> tuple[float, float, float, float]:
+        """Starting side of each cell's regular polygon, in :data:`ROLES` order."""
+        if self.start == "edge":
+            return (float(self.edge),) * 4
+        return tuple(unit_area_edge(n) for n in self.sides)
 
     def _check_length(self, l):
         l = np.asarray(l, dtype=float)
@@ -178,30 +232,37 @@ class FourCellCluster:
         dict
             :data:`ROLES` -> ndarray ``(n, 2)``, counter-clockwise. At ``l = 0`` a shared
             cell keeps both (coincident) ends of its collapsed edge. For ``l < 0`` it has
-            ``Z - 1`` vertices and an end cell ``Z + 1``.
+            ``Z - 1`` vertices and an end cell ``Z + 1``. With ``start="unit_area"`` each cell
+            is drawn at its own scale: its T1 edge has length ``l * L_Z / L``.
         """
         l = float(self._check_length(l))
-        L, h, t = self.edge, 0.5 * l, -0.5 * l
         out = {}
+        edges = dict(zip(ROLES, self.cell_edges, strict=True))
         for name, n, mirror in (
             ("shared1", self.z_shared[0], 1.0),
             ("shared2", self.z_shared[1], -1.0),
         ):
+            L = edges[name]
+            lc = l * L / self.edge
+            h, t = 0.5 * lc, -0.5 * lc
             # Regular n-gon left of the y axis; its edge (0, L/2)-(0, -L/2) is vertices 0 and n-1.
             apothem = L / (2 * np.tan(np.pi / n))
             xy = regular_polygon(n, _regular(n, L)[1], center=(-apothem, 0.0), phase=np.pi / n)
-            if l >= 0:
+            if lc >= 0:
                 xy[0], xy[-1] = (0.0, h), (0.0, -h)
             else:
                 xy = xy[:-1]
                 xy[0] = (-t, 0.0)
             out[name] = _mirror(xy, np.array([mirror, 1.0]))
         for name, n, mirror in (("end1", self.z_ends[0], 1.0), ("end2", self.z_ends[1], -1.0)):
+            L = edges[name]
+            lc = l * L / self.edge
+            h, t = 0.5 * lc, -0.5 * lc
             # Regular n-gon above the x axis, vertex 0 at (0, L/2) and its bisector along +y.
             circumradius = L / (2 * np.sin(np.pi / n))
             center = (0.0, L / 2 + circumradius)
             xy = regular_polygon(n, _regular(n, L)[1], center=center, phase=-np.pi / 2)
-            if l >= 0:
+            if lc >= 0:
                 xy[0] = (0.0, h)
             else:
                 xy = np.vstack([[(-t, 0.0), (t, 0.0)], xy[1:]])
@@ -218,46 +279,48 @@ class FourCellCluster:
             In :data:`ROLES` order.
         """
         l = self._check_length(l)
-        L = self.edge
         before = l >= 0
-        s = (L - np.where(before, l, 0.0)) / 2  # how far each end vertex has moved inwards
-        t = -np.where(before, 0.0, l) / 2  # half the new edge
         areas, perims = [], []
-        for n in self.z_shared:
+        edges = self.cell_edges
+        for k, n in enumerate(self.sides):
+            L = edges[k]
+            lc = l * L / self.edge
+            s = (L - np.where(before, lc, 0.0)) / 2  # how far each end vertex has moved inwards
+            t = -np.where(before, 0.0, lc) / 2  # half the new edge
             th, a0 = _regular(n, L)
-            areas.append(
-                np.where(
-                    before,
-                    a0 - L * s * np.sin(th),
-                    a0 - 0.5 * L**2 * np.sin(th) - 0.5 * L * (1 - 2 * np.cos(th)) * t,
+            if k < 2:  # a shared cell
+                areas.append(
+                    np.where(
+                        before,
+                        a0 - L * s * np.sin(th),
+                        a0 - 0.5 * L**2 * np.sin(th) - 0.5 * L * (1 - 2 * np.cos(th)) * t,
+                    )
                 )
-            )
-            perims.append(
-                np.where(
-                    before,
-                    (n - 3) * L + l + 2 * np.sqrt(L**2 - 2 * L * s * np.cos(th) + s**2),
-                    (n - 3) * L + 2 * np.hypot(L * np.sin(th) - t, L * (0.5 - np.cos(th))),
+                perims.append(
+                    np.where(
+                        before,
+                        (n - 3) * L + lc + 2 * np.sqrt(L**2 - 2 * L * s * np.cos(th) + s**2),
+                        (n - 3) * L + 2 * np.hypot(L * np.sin(th) - t, L * (0.5 - np.cos(th))),
+                    )
                 )
-            )
-        for n in self.z_ends:
-            th, a0 = _regular(n, L)
-            half = th / 2
-            areas.append(
-                np.where(
-                    before,
-                    a0 + L * s * np.sin(half),
-                    a0 + 0.5 * L**2 * np.sin(half) + L * (0.5 + np.cos(half)) * t,
+            else:  # an end cell
+                half = th / 2
+                areas.append(
+                    np.where(
+                        before,
+                        a0 + L * s * np.sin(half),
+                        a0 + 0.5 * L**2 * np.sin(half) + L * (0.5 + np.cos(half)) * t,
+                    )
                 )
-            )
-            perims.append(
-                np.where(
-                    before,
-                    (n - 2) * L + 2 * np.sqrt(L**2 + 2 * L * s * np.cos(half) + s**2),
-                    (n - 2) * L
-                    + 2 * t
-                    + 2 * np.hypot(L * np.sin(half) - t, L * (0.5 + np.cos(half))),
+                perims.append(
+                    np.where(
+                        before,
+                        (n - 2) * L + 2 * np.sqrt(L**2 + 2 * L * s * np.cos(half) + s**2),
+                        (n - 2) * L
+                        + 2 * t
+                        + 2 * np.hypot(L * np.sin(half) - t, L * (0.5 + np.cos(half))),
+                    )
                 )
-            )
         return np.stack(areas, axis=-1), np.stack(perims, axis=-1)
 
     def energy(self, l, kappa: float = DEFAULT_KAPPA, p0: float = DEFAULT_P0, *, method="closed"):
@@ -319,50 +382,126 @@ def _mirror(xy: np.ndarray, flip: np.ndarray) -> np.ndarray:
 
 
 # --- barriers as functions of Q_S -------------------------------------------------------------
+#: The two readings of which pair carries ``Q_S`` (see the module docstring).
+Q_ON = ("ends", "shared")
+
+
 def qs_splits(q_s: int, z_min: int = 4, z_max: int = 9) -> list[tuple[int, int]]:
-    """Splits ``(z1, z2)``, ``z1 <= z2``, of ``Q_S = z1 + z2`` with ``z_min <= z <= z_max``."""
-    q_s = int(q_s)
-    return [(z, q_s - z) for z in range(z_min, q_s // 2 + 1) if z_min <= q_s - z <= z_max]
+    """Side numbers ``(z1, z2)``, ``z1 <= z2``, of a pair with charge ``Q_S``.
+
+    ``(6 - z1) + (6 - z2) = Q_S``, i.e. ``z1 + z2 = 12 - Q_S``, with ``z_min <= z <= z_max``.
+
+    >>> qs_splits(0)
+    [(4, 8), (5, 7), (6, 6)]
+    """
+    total = 12 - int(q_s)
+    return [(z, total - z) for z in range(z_min, total // 2 + 1) if z_min <= total - z <= z_max]
+
+
+def even_split(q_s: int) -> tuple[int, int]:
+    """The even split of ``Q_S``: side numbers equal or differing by one (smaller first).
+
+    >>> even_split(0), even_split(1), even_split(-3)
+    ((6, 6), (5, 6), (7, 8))
+    """
+    total = 12 - int(q_s)
+    return (total // 2, total - total // 2)
 
 
 def cluster_for_qs(
-    q_s: int, split: tuple[int, int] | None = None, *, q_on: str = "shared"
+    q_s: int, split: tuple[int, int] | None = None, *, q_on: str = "ends", start: str = "edge"
 ) -> FourCellCluster:
     """The mean-field cluster for a given ``Q_S``, with the other pair hexagonal.
 
     Parameters
     ----------
+    q_s : int
+        ``Q_S = (6 - Z_1) + (6 - Z_2)`` of the pair that ``q_on`` names.
     split : (int, int), optional
-        ``(Z_S1, Z_S2)``, summing to ``q_s``. Default: the even split
-        ``(q_s // 2, q_s - q_s // 2)``.
-    q_on : {"shared", "ends"}
-        Which pair ``Q_S`` counts: the cells sharing the shrinking edge (default), or the cells
-        at its ends (the issue's literal wording; see the module docstring).
+        The side numbers ``(Z_1, Z_2)`` of that pair, with ``(6 - Z_1) + (6 - Z_2) = q_s``.
+        Default: :func:`even_split`.
+    q_on : {"ends", "shared"}
+        Which pair carries ``Q_S``: the cells at the ends of the shrinking edge (default, the
+        paper's S1 and S2), or the cells that share it.
+    start : {"edge", "unit_area"}
+        Starting shapes, see :class:`FourCellCluster`.
+
+    Examples
+    --------
+    >>> cluster_for_qs(2).z_ends, cluster_for_qs(2, q_on="shared").z_shared
+    ((5, 5), (5, 5))
     """
     q_s = int(q_s)
-    split = (q_s // 2, q_s - q_s // 2) if split is None else tuple(int(z) for z in split)
-    if sum(split) != q_s:
-        raise ValueError(f"split {split} does not add up to Q_S = {q_s}")
-    if q_on == "shared":
-        return FourCellCluster(z_shared=split, z_ends=(6, 6))
+    split = even_split(q_s) if split is None else tuple(int(z) for z in split)
+    if int(topological_charge(*split)) != q_s:
+        raise ValueError(f"split {split} has charge {int(topological_charge(*split))}, not {q_s}")
     if q_on == "ends":
-        return FourCellCluster(z_shared=(6, 6), z_ends=split)
-    raise ValueError(f"q_on must be 'shared' or 'ends', got {q_on!r}")
+        return FourCellCluster(z_shared=(6, 6), z_ends=split, start=start)
+    if q_on == "shared":
+        return FourCellCluster(z_shared=split, z_ends=(6, 6), start=start)
+    raise ValueError(f"q_on must be one of {Q_ON}, got {q_on!r}")
 
 
-def du_mf(q_s, kappa: float = DEFAULT_KAPPA, p0: float = DEFAULT_P0, *, q_on: str = "shared"):
+def du_mf(
+    q_s,
+    kappa: float = DEFAULT_KAPPA,
+    p0: float = DEFAULT_P0,
+    *,
+    q_on: str = "ends",
+    start: str = "edge",
+):
     """Mean-field barrier ``du_mf(Q_S)`` for the even split of ``Q_S`` (scalar or array).
 
     For an unequal split, use ``cluster_for_qs(q_s, split).barrier(kappa, p0)``.
 
     Examples
     --------
-    >>> du_mf([10, 12, 14]).round(4)
-    array([1.6597, 0.529 , 0.    ])
+    >>> du_mf([-2, 0, 2]).round(4)
+    array([1.6784, 0.529 , 0.    ])
     """
     q = np.asarray(q_s)
-    out = [cluster_for_qs(int(x), q_on=q_on).barrier(kappa, p0) for x in q.ravel()]
+    out = [cluster_for_qs(int(x), q_on=q_on, start=start).barrier(kappa, p0) for x in q.ravel()]
     return np.asarray(out, dtype=float).reshape(q.shape)
+
+
+def du_mf_cells(
+    z_e1,
+    z_e2,
+    z_s1,
+    z_s2,
+    kappa: float = DEFAULT_KAPPA,
+    p0: float = DEFAULT_P0,
+    *,
+    start: str = "edge",
+) -> np.ndarray:
+    """Mean-field barrier of each edge from all four side numbers (arrays, one per edge).
+
+    ``z_e1, z_e2`` are the sides of the cells sharing the edge and ``z_s1, z_s2`` those of the
+    end cells (the survey's ``Z_E1 .. Z_S2``). Each distinct combination is computed once. An
+    edge whose shared cell has fewer than 4 sides, or whose end cell has fewer than 3 (or a
+    missing side number, ``-1`` in the survey), gets NaN.
+
+    Examples
+    --------
+    >>> du_mf_cells([6, 5], [6, 5], [6, 6], [6, 6]).round(4)
+    array([0.529 , 1.6597])
+    """
+    zs = [np.asarray(z, dtype=float).ravel() for z in (z_e1, z_e2, z_s1, z_s2)]
+    n = zs[0].size
+    if any(z.size != n for z in zs):
+        raise ValueError("the four side-number arrays must have the same length")
+    out = np.full(n, np.nan)
+    cache: dict[tuple[int, ...], float] = {}
+    for i in range(n):
+        z = tuple(zs[k][i] for k in range(4))
+        if not all(np.isfinite(z)) or min(z[:2]) < 4 or min(z[2:]) < 3:
+            continue
+        key = tuple(int(v) for v in z)
+        if key not in cache:
+            c = FourCellCluster(key[:2], key[2:], start=start)
+            cache[key] = c.barrier(kappa, p0)
+        out[i] = cache[key]
+    return out
 
 
 # --- comparison with simulation ----------------------------------------------------------------
@@ -422,7 +561,9 @@ class BarrierTable:
     """Mean simulated barrier per ``Q_S`` against the mean field (one row per ``Q_S``).
 
     ``du_sem`` is NaN for fewer than two samples. ``du_mean`` is NaN for none. ``ratio`` is
-    ``du_mean / du_mf`` and is NaN where ``du_mf = 0``.
+    ``du_mean / du_mf`` and is NaN where ``du_mf = 0``. ``du_mf_edges`` is the mean over the
+    row's edges of each edge's own mean-field barrier (:func:`du_mf_cells`), and
+    ``ratio_edges = du_mean / du_mf_edges``; both are NaN when no per-edge values were given.
     """
 
     q_s: np.ndarray
@@ -431,23 +572,37 @@ class BarrierTable:
     du_sem: np.ndarray
     count: np.ndarray
     ratio: np.ndarray
+    du_mf_edges: np.ndarray | None = None
+    ratio_edges: np.ndarray | None = None
 
     def to_markdown(self, digits: int = 3) -> str:
-        """The README table: Q_S, du_mf, mean simulated du +- s.e. (n), ratio."""
+        """The README table: Q_S, du_mf, mean simulated du +- s.e., n, ratio (and the per-edge
+        mean field when it was given)."""
 
         def f(x):
             return "—" if not np.isfinite(x) else f"{x:.{digits}f}"
 
-        rows = [
-            "| Q_S | du_mf | mean simulated du ± s.e. (n) | ratio sim / mf |",
-            "|---:|---:|---:|---:|",
-        ]
-        for q, m, d, e, n, r in zip(
-            self.q_s, self.du_mf, self.du_mean, self.du_sem, self.count, self.ratio, strict=True
-        ):
-            sim = "—" if n == 0 else f"{f(d)} ± {f(e)} ({n})"
-            rows.append(f"| {q} | {f(m)} | {sim} | {f(r)} |")
+        per_edge = self.du_mf_edges is not None and np.isfinite(self.du_mf_edges).any()
+        head = "| Q_S | du_mf | mean simulated du ± s.e. | n | ratio sim / mf |"
+        rule = "|---:|---:|---:|---:|---:|"
+        if per_edge:
+            head += " per-edge du_mf | ratio sim / per-edge |"
+            rule += "---:|---:|"
+        rows = [head, rule]
+        for i, q in enumerate(self.q_s):
+            n = int(self.count[i])
+            sim = "—" if n == 0 else f"{f(self.du_mean[i])} ± {f(self.du_sem[i])}"
+            row = f"| {q} | {f(self.du_mf[i])} | {sim} | {n} | {f(self.ratio[i])} |"
+            if per_edge:
+                row += f" {f(self.du_mf_edges[i])} | {f(self.ratio_edges[i])} |"
+            rows.append(row)
         return "\n".join(rows)
+
+
+def _ratio(num, den):
+    num, den = np.asarray(num, dtype=float), np.asarray(den, dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(den > 0, num / np.where(den > 0, den, 1.0), np.nan)
 
 
 def compare_barriers(
@@ -457,20 +612,29 @@ def compare_barriers(
     p0: float = DEFAULT_P0,
     *,
     q_values=None,
-    q_on: str = "shared",
+    q_on: str = "ends",
+    start: str = "edge",
+    du_mf_edges=None,
 ) -> BarrierTable:
     """Group simulated barriers by ``Q_S`` and set them against ``du_mf(Q_S)``.
 
     Parameters
     ----------
     q_s : array_like of int
-        ``Q_S`` of each simulated T1, counted before the flip on the pair ``q_on`` names.
+        ``Q_S`` of each simulated T1, counted before the flip on the pair ``q_on`` names:
+        ``(6 - Z_S1) + (6 - Z_S2)`` for ``"ends"`` (the survey's ``Q_S`` column),
+        ``(6 - Z_E1) + (6 - Z_E2)`` for ``"shared"``.
     du : array_like of float
         Its barrier, in the same units as the mean field (``K_A A0**2``, as in ``VertexModel``).
     kappa, p0 : float
         Parameters of the simulation, used for the mean field.
     q_values : array_like of int, optional
         Rows to report. Default: the ``Q_S`` present in the data. Rows with no data get count 0.
+    q_on, start : str
+        Passed to :func:`du_mf`.
+    du_mf_edges : array_like of float, optional
+        Each edge's own mean-field barrier (:func:`du_mf_cells`), averaged per row (NaNs
+        ignored).
     """
     q_s = np.asarray(q_s)
     du = np.asarray(du, dtype=float)
@@ -479,18 +643,35 @@ def compare_barriers(
     if q_s.size and not np.array_equal(q_s, np.round(q_s)):
         raise ValueError("Q_S must be whole numbers")
     q_s = q_s.astype(int)
+    if du_mf_edges is not None:
+        du_mf_edges = np.asarray(du_mf_edges, dtype=float)
+        if du_mf_edges.shape != du.shape:
+            raise ValueError("du_mf_edges must have one value per edge")
     rows = np.unique(q_s) if q_values is None else np.unique(np.asarray(q_values, dtype=int))
-    mean, sem, count = [], [], []
+    mean, sem, count, edge_mf = [], [], [], []
     for q in rows:
-        x = du[q_s == q]
+        m = q_s == q
+        x = du[m]
         count.append(x.size)
         mean.append(x.mean() if x.size else np.nan)
         sem.append(x.std(ddof=1) / np.sqrt(x.size) if x.size > 1 else np.nan)
-    mf = du_mf(rows, kappa, p0, q_on=q_on)
+        if du_mf_edges is not None:
+            y = du_mf_edges[m]
+            y = y[np.isfinite(y)]
+            edge_mf.append(y.mean() if y.size else np.nan)
+    mf = du_mf(rows, kappa, p0, q_on=q_on, start=start)
     mean = np.asarray(mean, dtype=float)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ratio = np.where(mf > 0, mean / np.where(mf > 0, mf, 1.0), np.nan)
-    return BarrierTable(rows, mf, mean, np.asarray(sem, dtype=float), np.asarray(count), ratio)
+    edge_mf = np.asarray(edge_mf, dtype=float) if du_mf_edges is not None else None
+    return BarrierTable(
+        rows,
+        mf,
+        mean,
+        np.asarray(sem, dtype=float),
+        np.asarray(count),
+        _ratio(mean, mf),
+        edge_mf,
+        None if edge_mf is None else _ratio(mean, edge_mf),
+    )
 
 
 # --- plots -----------------------------------------------------------------------------------
@@ -516,14 +697,15 @@ def plot_cluster(cluster: FourCellCluster, l: float, ax=None, **kwargs):
 
 
 def plot_profiles(
-    q_s: Iterable[int] = (8, 10, 12),
+    q_s: Iterable[int] = (-4, -2, 0),
     ax=None,
     kappa: float = DEFAULT_KAPPA,
     p0: float = DEFAULT_P0,
     *,
     rescaled: bool = True,
     after: bool = False,
-    q_on: str = "shared",
+    q_on: str = "ends",
+    start: str = "edge",
     n: int = 201,
     **kwargs,
 ):
@@ -536,7 +718,7 @@ def plot_profiles(
     """
     ax = _axes(ax)
     for k, q in enumerate(q_s):
-        c = cluster_for_qs(q, q_on=q_on)
+        c = cluster_for_qs(q, q_on=q_on, start=start)
         du = c.barrier(kappa, p0)
         if rescaled and du <= 0:
             continue
@@ -565,20 +747,22 @@ def plot_collapse(
     kappa: float = DEFAULT_KAPPA,
     p0: float = DEFAULT_P0,
     *,
-    q_s: Iterable[int] = (8, 10, 12),
-    q_on: str = "shared",
+    q_s: Iterable[int] = (-4, -2, 0),
+    q_on: str = "ends",
+    start: str = "edge",
+    barriers=None,
 ):
     """Fig. 2(a): rescaled simulated traces (grey) over the rescaled mean-field profiles.
 
-    ``traces`` takes the same input as :func:`rescale_traces` and may be empty. The mean field
-    is drawn for each ``Q_S`` in ``q_s``. Its rescaled shape depends on ``Q_S``: it is nearly
-    linear at ``Q_S = 8`` and quadratic at ``Q_S = 12``, so it is a band, not one universal
-    curve.
+    ``traces`` takes the same input as :func:`rescale_traces` and may be empty; ``barriers``
+    is passed on to it (default: each trace's own maximum). The mean field is drawn for each
+    ``Q_S`` in ``q_s``. Its rescaled shape depends on ``Q_S``: it is nearly linear at
+    ``Q_S = -4`` and quadratic at ``Q_S = 0``, so it is a band, not one universal curve.
     """
     ax = _axes(ax)
-    for x, y in rescale_traces(traces):
+    for x, y in rescale_traces(traces, barriers):
         ax.plot(x, y, color="0.6", lw=0.6, alpha=0.6)
-    plot_profiles(q_s, ax, kappa, p0, rescaled=True, q_on=q_on, lw=2)
+    plot_profiles(q_s, ax, kappa, p0, rescaled=True, q_on=q_on, start=start, lw=2)
     ax.axvline(0.0, color="k", lw=0.5)
     ax.legend(frameon=False)
     return ax
@@ -592,23 +776,30 @@ def plot_barrier_vs_qs(
     *,
     q_s: Iterable[int] | None = None,
     splits: bool = True,
-    q_on: str = "shared",
+    q_on: str = "ends",
+    start: str = "edge",
 ):
     """Fig. 2(c): mean simulated barrier per ``Q_S`` with the mean-field red dotted line.
 
     ``table`` (from :func:`compare_barriers`) supplies the simulated means and standard errors
-    and is optional. ``q_s`` sets the range of the line: the table's rows if given, else 8..16.
+    and is optional. ``q_s`` sets the range of the line: the table's rows if given, else -4..4.
     ``splits=True`` also marks ``du_mf`` for the other splits of each ``Q_S`` into two side
     numbers (:func:`qs_splits`). The even split is the line.
     """
     ax = _axes(ax)
     if q_s is None:
-        q_s = table.q_s if table is not None else np.arange(8, 17)
+        q_s = table.q_s if table is not None else np.arange(-4, 5)
     q_s = np.asarray(list(q_s), dtype=int)
-    ax.plot(q_s, du_mf(q_s, kappa, p0, q_on=q_on), "r:", lw=2, label="mean field (even split)")
+    ax.plot(
+        q_s,
+        du_mf(q_s, kappa, p0, q_on=q_on, start=start),
+        "r:",
+        lw=2,
+        label="mean field (even split)",
+    )
     if splits:
         pts = [
-            (q, cluster_for_qs(q, sp, q_on=q_on).barrier(kappa, p0))
+            (q, cluster_for_qs(q, sp, q_on=q_on, start=start).barrier(kappa, p0))
             for q in q_s
             for sp in qs_splits(q)
             if sp[1] - sp[0] > 1
