@@ -1,10 +1,13 @@
 """The ``intercalate`` command line.
 
-Subcommands: ``run`` (the default job), ``barrier`` (one edge of one tissue), ``survey``
-(every barrier of many tissues), ``info`` (versions, back ends, cores); ``render`` and
-``export`` when their modules are installed. ``intercalate SUBCOMMAND --help`` for each.
+Subcommands: ``run`` (a scene; without one, the built-in paper scene: the default job),
+``plan`` (what a scene will compute, take from the cache, skip), ``barrier`` (one edge of one
+tissue), ``survey`` (every barrier of many tissues), ``info`` (versions, back ends, cores);
+``render`` and ``export`` when their modules are installed. ``intercalate SUBCOMMAND --help``
+for each.
 
-Exit codes: 0 success, 1 a run that failed (non-convergence, bad input), 2 usage errors,
+Exit codes: 0 success, 1 a run that failed (non-convergence, bad input, a scene output that
+could not be made), 2 usage errors (including an invalid scene file: nothing ran),
 130 interrupted.
 """
 
@@ -149,34 +152,99 @@ def cmd_barrier(args) -> int:
     return 0 if res.converged else 1
 
 
+def _scene_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "scene",
+        nargs="?",
+        default=None,
+        help="scene file (TOML) or the name of a built-in scene; default: the paper scene",
+    )
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a scene key, e.g. --set tissue.cells=16 --set "
+        "'tissue.seeds=[1,2]' --set scene.accuracy=fast (repeatable)",
+    )
+    p.add_argument(
+        "--cache",
+        default=None,
+        metavar="DIR",
+        help="cache folder (default $INTERCALATE_CACHE or ~/.cache/intercalate)",
+    )
+    p.add_argument("--no-cache", action="store_true", help="compute everything, store nothing")
+    p.add_argument("--list", action="store_true", help="list the built-in scenes and exit")
+
+
+def _load_scene(args):
+    """The scene of ``args`` (None and an exit code 2 on an invalid scene)."""
+    from .scene import SceneError, load_scene, parse_override
+
+    try:
+        overrides = dict(parse_override(s) for s in args.set)
+        return load_scene(args.scene, overrides=overrides), 0
+    except SceneError as exc:
+        print(f"intercalate: {exc}", file=sys.stderr)
+        return None, 2
+
+
+def _cache(args):
+    return False if args.no_cache else args.cache
+
+
+def _list_scenes() -> int:
+    from .scene import builtin_scenes, load_scene
+
+    for name in builtin_scenes():
+        desc = load_scene(name).description.replace("\n", " ")
+        print(f"{name:<12} {desc[:86]}")
+    return 0
+
+
 def cmd_run(args) -> int:
-    """The default job."""
-    if args.scene is not None:
-        try:
-            from .scene import run_scene
-        except ImportError:
-            print("scenes are not available in this version", file=sys.stderr)
-            return 2
-        return run_scene(args.scene, out=args.out)
-    ns = argparse.Namespace(
-        cells=64,
-        seed=1,
-        method="rsa",
-        mesh=None,
-        kappa=1.0,
-        p0=3.722,
-        steps=20,
-        ftol=1e-9,
-        minimizer="lbfgs",
-        passive_t1=False,
-        edge="median",
+    """Run a scene; with none, the built-in paper scene (the default job)."""
+    if args.list:
+        return _list_scenes()
+    from .scene import run_scene
+
+    scene, rc = _load_scene(args)
+    if scene is None:
+        return rc
+    if args.scene is None:
+        print(
+            "intercalate: default job - the paper scene: six relaxed 64-cell tissues "
+            "(kappa 1, p0 3.722), every T1 barrier, every figure, and a report"
+        )
+    run = run_scene(
+        scene,
         out=args.out,
+        cache=_cache(args),
+        jobs=args.jobs,
+        scheduler=args.scheduler,
+        progress=not args.quiet,
     )
-    print(
-        "intercalate: default job - a relaxed 64-cell tissue (kappa 1, p0 3.722) and the "
-        "T1 barrier of its median-length edge"
-    )
-    return cmd_barrier(ns)
+    print(f"intercalate: scene {scene.name}: {run.stats}")
+    if run.report is not None:
+        print(f"report: {run.report} (and {run.out / 'report.md'})")
+    elif run.files:
+        print(f"outputs: {run.out}")
+    for sid, msg in run.failures.items():
+        print(f"intercalate: error: {sid}: {msg}", file=sys.stderr)
+    return run.exit_code
+
+
+def cmd_plan(args) -> int:
+    """Print the stages a scene will run, take from the cache, and skip."""
+    if args.list:
+        return _list_scenes()
+    from .scene import plan
+
+    scene, rc = _load_scene(args)
+    if scene is None:
+        return rc
+    print(plan(scene, _cache(args)).format(keys=args.keys))
+    return 0
 
 
 def cmd_info(args) -> int:
@@ -208,9 +276,10 @@ def cmd_info(args) -> int:
     print(f"energy kernel: {_select_kernel('auto')[0]}")
     print(f"cores: {os.cpu_count()}")
     try:
-        from .render.backend import describe_backend
+        from .render.backend import ensure_offscreen
 
-        print(f"render back end: {describe_backend()}")
+        info = ensure_offscreen()
+        print(f"render back end: {info.name} ({info.window_class})")
     except Exception as exc:  # noqa: BLE001 - info must never crash
         print(f"render back end: unavailable ({exc})")
     return 0
@@ -224,10 +293,41 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"intercalate {__version__}")
     sub = parser.add_subparsers(dest="command")
 
-    p = sub.add_parser("run", help="run the default job (or a scene file)")
-    p.add_argument("scene", nargs="?", default=None, help="scene file (TOML)")
+    p = sub.add_parser(
+        "run",
+        help="run a scene (default: the paper scene, every figure)",
+        description="Run a scene: compute what its outputs need, reuse the "
+        "cache, write figures, data and a report into the output folder. "
+        "Without a scene, the built-in paper scene (the default job).",
+    )
+    _scene_args(p)
     p.add_argument("-o", "--out", default="out", help="output folder (default ./out)")
+    p.add_argument(
+        "-j",
+        "--jobs",
+        type=int,
+        default=None,
+        help="local processes for surveys (default: the scene's, else all cores)",
+    )
+    p.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="run surveys on Dask: 'dask' (a local cluster) or 'tcp://host:8786'",
+    )
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress bars or messages")
     p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser(
+        "plan",
+        help="what a scene will run, take from the cache, and skip",
+        description="Print the stages a scene's outputs need: those that will "
+        "run, those that come from the cache, and the stage kinds skipped "
+        "because no output needs them. Nothing is computed.",
+    )
+    _scene_args(p)
+    p.add_argument("--keys", action="store_true", help="also print each stage's cache key")
+    p.set_defaults(func=cmd_plan)
 
     p = sub.add_parser("barrier", help="the T1 barrier of one edge of one tissue")
     _tissue_args(p)

@@ -102,13 +102,17 @@ class State:
         self.cells = [np.asarray(c, dtype=np.int64) for c in cells]
         self.box = np.asarray(box, dtype=float)
         self._corners = None
+        self._live = None
 
     @classmethod
     def from_tissue(cls, tissue: Tissue) -> State:
         return cls(tissue.vertices, tissue.cells, tissue.box)
 
     def copy(self) -> State:
-        return State(self.x.copy(), [c.copy() for c in self.cells], self.box.copy())
+        out = State(self.x.copy(), [c.copy() for c in self.cells], self.box.copy())
+        # the same cells: share the (never modified) corner arrays and live vertices
+        out._corners, out._live = self._corners, self._live
+        return out
 
     @property
     def corners(self):
@@ -119,9 +123,17 @@ class State:
     def set_cells(self, cells) -> None:
         self.cells = cells
         self._corners = None
+        self._live = None
 
     def live(self) -> np.ndarray:
-        return np.flatnonzero(topo.vertex_degrees(self.cells, len(self.x)) > 0)
+        """Ids of the vertices used by some cell, increasing (a read-only array)."""
+        n = len(self.x)
+        if self._live is None or self._live[0] != n:
+            cv = self.corners[0]
+            live = np.flatnonzero(np.bincount(cv, minlength=n) > 0) if n else cv[:0]
+            live.setflags(write=False)
+            self._live = (n, live)
+        return self._live[1]
 
     def to_tissue(self, validate: bool = True) -> tuple[Tissue, np.ndarray]:
         """Compact into a :class:`Tissue`; also returns the old index of each kept vertex."""
@@ -193,16 +205,22 @@ class _Coords:
         live = state.live()
         self.constraint = constraint
         self.frozen = set(int(v) for v in frozen)
+        drop = set(self.frozen)
         if constraint is not None and constraint.length > 0:
             a, b = constraint.a, constraint.b
-            self.free = np.array(
-                [v for v in live if v != b and v != a and v not in self.frozen], dtype=np.int64
-            )
+            drop.update((int(a), int(b)))
             d = state.edge_vector(a, b)
             self.phi0 = float(np.arctan2(d[1], d[0]))
             self.h = max(0.5 * constraint.length, 1e-3)
-        else:
-            self.free = np.array([v for v in live if v not in self.frozen], dtype=np.int64)
+        # the live vertices in increasing order, without the constrained and frozen ones
+        n = len(state.x)
+        drop = [v for v in drop if 0 <= v < n]
+        if drop:
+            keep = np.zeros(n, dtype=bool)
+            keep[live] = True
+            keep[drop] = False
+            live = np.flatnonzero(keep)
+        self.free = np.ascontiguousarray(live, dtype=np.int64)
         self.nfree = len(self.free)
 
     def pack(self, state: State) -> np.ndarray:
@@ -439,14 +457,8 @@ class Minimizer:
                 break
         if converged:
             energy, g = self._eval(state.x, state)
-            fmax = float(
-                np.max(
-                    np.abs(
-                        _Coords(state, constraint).pull(g, _Coords(state, constraint).pack(state))
-                    ),
-                    initial=0.0,
-                )
-            )
+            final = _Coords(state, constraint)
+            fmax = float(np.max(np.abs(final.pull(g, final.pack(state))), initial=0.0))
         return MinimizeResult(
             state, float(energy), float(fmax), total_it, total_ev, converged, reason, events
         )
@@ -713,7 +725,7 @@ class Minimizer:
         """
         _, length, area, perim = self._geometry(state.x, state)
         _, ua, up = self.model.coefficients(area, perim)
-        fan = topo.ring(state.cells, v)
+        fan = topo.ring(state.cells, v, _cells_at(state, v))
         order = [c for c, _, _ in fan]
         reaction, w_cell = None, None
         if constraint is not None and v in (constraint.a, constraint.b) and constraint.length > 0:
@@ -800,13 +812,11 @@ class Minimizer:
         _, _, area, _ = self._geometry(state.x, state)
         if np.any(area <= 0):
             return False
-        segs = []
-        for verts in state.cells:
-            n = len(verts)
-            for k in range(n):
-                u_, w_ = int(verts[k]), int(verts[(k + 1) % n])
-                if u_ in (a, b) or w_ in (a, b):
-                    segs.append((u_, w_))
+        # the edges at a or b, cell by cell and corner by corner (from the corner arrays)
+        cv, _, cn, _, _ = state.corners
+        u_, w_ = cv, cv[cn]
+        at = (u_ == a) | (u_ == b) | (w_ == a) | (w_ == b)
+        segs = list(zip(u_[at].tolist(), w_[at].tolist(), strict=True))
         base = state.x[a]
         pts = {v: base + minimum_image(state.x[v] - base, state.box) for s in segs for v in s}
         uniq = {tuple(sorted(s)) for s in segs}
@@ -885,6 +895,12 @@ class Minimizer:
                 best = key
                 break
         return best
+
+
+def _cells_at(state: State, v: int) -> list[int]:
+    """The cells that contain vertex ``v``, in increasing order (from the corner arrays)."""
+    cv, cc, _, _, _ = state.corners
+    return np.unique(cc[cv == v]).tolist()
 
 
 def _select_kernel(name: str):

@@ -31,6 +31,7 @@ tension holds them shut, split along the force when it does not) and recorded in
 
 from __future__ import annotations
 
+import copy
 import time
 from dataclasses import dataclass, field
 
@@ -38,7 +39,8 @@ import numpy as np
 
 from . import topology as topo
 from .energy import VertexModel
-from .minimize import EdgeLength, Minimizer, State
+from .geometry import minimum_image
+from .minimize import EdgeLength, Minimizer, State, _cells_at
 from .tissue import Tissue
 
 __all__ = ["T1Path", "T1Result"]
@@ -194,6 +196,26 @@ class T1Path:
     find_saddle : bool, default True
         Release post-flip states to find the saddle side (the default ``barrier``); without
         it, ``barrier`` is the maximum up to and including the four-fold state.
+    warm_start : {"previous", "linear"}, default "previous"
+        Where each path step's relaxation starts: the previous step's relaxed state (with
+        the constrained edge set to the new length), or the linear extrapolation of the two
+        previous relaxed states, ``x_k + (x_k - x_{k-1})`` (refused, falling back to the
+        previous state, if it would invert a cell or turn or halve an edge). Same minima,
+        fewer evaluations (``benchmarks/bench_accuracy.py``).
+    path_ftol : float, optional
+        Force tolerance of the constrained path steps, if looser than the minimiser's own.
+        The relaxed start A, the four-fold state, C and the saddle tests keep the minimiser's
+        tolerance, and after the path every state that is the highest (of the saddle side,
+        and of the whole path) is relaxed on to the minimiser's tolerance until the highest
+        one is such a polished state: a loosely converged state lies above its own
+        minimum, so the barriers are those of the tight path, while the other recorded
+        energies are off by about ``path_ftol**2 / stiffness`` (1e-5 gives below 1e-8).
+    refine_saddle : int, default 0
+        When the first post-flip state that falls into C is not the four-fold point, bisect
+        this many times between it and the previous state (the hair-opened four-fold state
+        just after the flip) for the length at which a release starts to fall into C; the
+        bisection states join the trace. The discrete saddle side overestimates the barrier
+        by up to ``dE/dl * L / K`` there; each bisection halves that (K -> infinity limit).
 
     Examples
     --------
@@ -213,11 +235,24 @@ class T1Path:
         passive_t1: bool = False,
         relax_start: bool = True,
         find_saddle: bool = True,
+        warm_start: str = "previous",
+        path_ftol: float | None = None,
+        refine_saddle: int = 0,
     ):
         if not isinstance(model, VertexModel):
             raise ValueError(f"model must be a VertexModel, got {type(model).__name__}")
         if int(K) != K or K < 1:
             raise ValueError(f"K must be a positive integer, got {K}")
+        if warm_start not in ("previous", "linear"):
+            raise ValueError(f"warm_start must be 'previous' or 'linear', got {warm_start!r}")
+        if path_ftol is not None and not (np.isfinite(path_ftol) and path_ftol > 0):
+            raise ValueError(f"path_ftol must be positive or None, got {path_ftol}")
+        if (
+            isinstance(refine_saddle, bool)
+            or int(refine_saddle) != refine_saddle
+            or (refine_saddle < 0)
+        ):
+            raise ValueError(f"refine_saddle must be an integer >= 0, got {refine_saddle}")
         self.model = model
         self.K = int(K)
         self.minimizer = minimizer or Minimizer(model, topology="fixed")
@@ -226,15 +261,27 @@ class T1Path:
         self.passive_t1 = bool(passive_t1)
         self.relax_start = bool(relax_start)
         self.find_saddle = bool(find_saddle)
+        self.warm_start = warm_start
+        self.path_ftol = None if path_ftol is None else float(path_ftol)
+        self.refine_saddle = int(refine_saddle)
 
     def settings(self) -> dict:
-        return {
+        out = {
             "K": self.K,
             "passive_t1": self.passive_t1,
             "relax_start": self.relax_start,
             "find_saddle": self.find_saddle,
             **self.minimizer.settings(),
         }
+        # the speed and refinement options appear only when they are not the reference
+        # behaviour, so that the settings of a reference path are what they always were
+        if self.warm_start != "previous":
+            out["warm_start"] = self.warm_start
+        if self.path_ftol is not None:
+            out["path_ftol"] = self.path_ftol
+        if self.refine_saddle:
+            out["refine_saddle"] = self.refine_saddle
+        return out
 
     # ---------------------------------------------------------------------------------
     def run(self, tissue: Tissue, edge) -> T1Result:
@@ -276,12 +323,22 @@ class T1Path:
         L_in = float(np.linalg.norm(state.edge_vector(a, b)))
 
         lengths, energies, states = [], [], []
+        # how each recorded state was relaxed (constraint, pinned vertex, topology), and
+        # whether with the looser path tolerance, so that it can be polished later
+        how: list = []
         events: list[PathEvent] = []
         iters = evals = 0
         ok = True
         reason = "ok"
+        linear = self.warm_start == "linear"
+        if self.path_ftol is None or self.path_ftol <= mini.ftol:
+            step_mini = mini
+        else:
+            step_mini = copy.copy(mini)
+            step_mini.ftol = self.path_ftol
+        loose = step_mini is not mini
 
-        def record(res, signed, step):
+        def record(res, signed, step, relax=None, is_loose=False):
             nonlocal iters, evals, ok, reason
             iters += res.iterations
             evals += res.evaluations
@@ -292,7 +349,8 @@ class T1Path:
                 reason = f"step {step} (l = {signed:+.4g}): {res.reason}"
             lengths.append(signed)
             energies.append(res.energy)
-            states.append(State(res.state.x.copy(), list(res.state.cells), res.state.box))
+            states.append(_snapshot(res.state))
+            how.append((relax, is_loose))
 
         # --- A -----------------------------------------------------------------------
         closed_at_start = False
@@ -315,17 +373,25 @@ class T1Path:
             L = float(np.linalg.norm(state.edge_vector(a, b)))
             record(res, -L, 0)
             # --- shrink --------------------------------------------------------------
+            last = None  # (positions, cells) of the relaxed state before the current one
             for k in range(1, self.K):
                 lk = L * (1.0 - k / self.K)
+                before = (state.x.copy(), state.cells)
+                if linear and last is not None and last[1] is state.cells:
+                    _extrapolate(mini, state, last[0], (a, b))
                 _set_length(state, a, b, lk)
-                res = mini.minimize(
+                con = EdgeLength(a, b, lk)
+                res = step_mini.minimize(
                     state,
-                    constraint=EdgeLength(a, b, lk),
+                    constraint=con,
                     allowed_pairs=allowed,
                     reference_pairs=ref,
                 )
-                record(res, -lk, k)
+                record(res, -lk, k, (con, (), allowed, ref), loose)
+                last = before
             # --- the four-fold vertex --------------------------------------------------
+            if linear and last is not None and last[1] is state.cells:
+                _extrapolate(mini, state, last[0], (a, b))
             state.x[a] = state.x[a] + 0.5 * state.edge_vector(a, b)
             state.set_cells(topo.merge_edge(state.cells, a, b))
             res = mini.minimize(state, allowed_pairs=allowed, reference_pairs=ref, pinned={a})
@@ -336,26 +402,60 @@ class T1Path:
         grow_to = L if L > 0 else L_in
         # the four-fold state opened the new way by a hair, for the saddle test below
         hair = state.copy()
+        hair_length = 1e-4 * max(grow_to, 1e-3)
         try:
-            _split_for(mini, hair, v, pair_s, 1e-4 * max(grow_to, 1e-3), (s1, s2))
+            _split_for(mini, hair, v, pair_s, hair_length, (s1, s2))
         except topo.TopologyError:
             hair = None
         # --- flip: split the four-fold vertex so that S1 and S2 share the new edge ---------
         step0 = grow_to / self.K
+        x_four = state.x.copy()
         b = _split_for(mini, state, v, pair_s, step0, (s1, s2))
+        # the four-fold state in the split state's vertex ids (both ends at the merged point)
+        four = (np.vstack([x_four, x_four[v]]), state.cells)
         # --- grow -----------------------------------------------------------------------
+        last = None
         for k in range(1, self.K + 1):
             lk = grow_to * k / self.K
+            before = (state.x.copy(), state.cells)
+            if linear and last is not None and last[1] is state.cells:
+                _extrapolate(mini, state, last[0], (v, b))
             _set_length(state, v, b, lk)
-            res = mini.minimize(
+            con = EdgeLength(v, b, lk)
+            res = step_mini.minimize(
                 state,
-                constraint=EdgeLength(v, b, lk),
+                constraint=con,
                 allowed_pairs=allowed_after,
                 reference_pairs=ref_after,
             )
-            record(res, lk, flip_index + k)
+            record(res, lk, flip_index + k, (con, (), allowed_after, ref_after), loose)
+            last = before if k > 1 else four
+
+        def polish(i):
+            """Relax state ``i`` again at the minimiser's own (tighter) tolerance."""
+            nonlocal iters, evals, ok, reason
+            con, pinned, allow, refp = how[i][0]
+            st = states[i].copy()
+            r = mini.minimize(
+                st, constraint=con, allowed_pairs=allow, reference_pairs=refp, pinned=pinned
+            )
+            iters += r.iterations
+            evals += r.evaluations
+            for ev in r.events:
+                events.append(PathEvent(i, lengths[i], ev.kind, ev.cells, ev.passive_t1))
+            if not r.converged and ok:
+                ok = False
+                reason = f"polish (l = {lengths[i]:+.4g}): {r.reason}"
+            states[i] = _snapshot(st)
+            energies[i] = r.energy
+            how[i] = (how[i][0], False)
+
         # --- release into C --------------------------------------------------------------
         release_allowed = None if allowed_after is None else allowed_after | {pair_e}
+        if how[-1][1]:
+            # release from the fully relaxed end of the path, as the reference protocol does
+            polish(len(states) - 1)
+            state = states[-1]
         cstate = state.copy()
         res_c = mini.minimize(cstate, allowed_pairs=release_allowed, reference_pairs=ref_after)
         iters += res_c.iterations
@@ -365,34 +465,90 @@ class T1Path:
             reason = f"release: {res_c.reason}"
         u_c = res_c.energy
         c_stable = _has_pair(cstate.cells, s1, s2)
+
+        def falls_into_c(trial):
+            """Relax ``trial`` freely (in place); whether it lands in C."""
+            nonlocal iters, evals
+            r = mini.minimize(trial, allowed_pairs=release_allowed, reference_pairs=ref_after)
+            iters += r.iterations
+            evals += r.evaluations
+            return (
+                r.converged
+                and _has_pair(trial.cells, s1, s2)
+                and abs(r.energy - u_c) <= 1e-7 * max(1.0, abs(u_c))
+                and _same_positions(trial, cstate, cstate.x)
+            )
+
         # --- the saddle side --------------------------------------------------------------
-        energies_a = np.asarray(energies)
-        lengths_a = np.asarray(lengths)
         saddle_step = None
         if c_stable and self.find_saddle:
-            x_c = cstate.x
             candidates = [(flip_index, hair)] if hair is not None else []
             candidates += [(k, None) for k in range(flip_index + 1, len(states))]
             for k, trial in candidates:
+                if trial is None and how[k][1]:
+                    polish(k)  # test the fully relaxed state, as the reference protocol does
                 trial = states[k].copy() if trial is None else trial
-                r = mini.minimize(trial, allowed_pairs=release_allowed, reference_pairs=ref_after)
-                iters += r.iterations
-                evals += r.evaluations
-                if (
-                    r.converged
-                    and _has_pair(trial.cells, s1, s2)
-                    and abs(r.energy - u_c) <= 1e-7 * max(1.0, abs(u_c))
-                    and _same_positions(trial, cstate, x_c)
-                ):
+                if falls_into_c(trial):
                     saddle_step = k
                     break
             if saddle_step is None:
                 saddle_step = len(states) - 1
+            elif self.refine_saddle and saddle_step > flip_index:
+                # bisect the length at which a release starts to fall into C, between the
+                # last state that does not (the hair-opened four-fold state just after the
+                # flip) and the first that does; the refined states join the trace
+                lo = hair_length if saddle_step == flip_index + 1 else lengths[saddle_step - 1]
+                hi = lengths[saddle_step]
+                upper = saddle_step
+                relax = how[saddle_step][0]
+                for _ in range(self.refine_saddle):
+                    mid = 0.5 * (lo + hi)
+                    trial = states[upper].copy()
+                    _set_length(trial, v, b, mid)
+                    con = EdgeLength(v, b, mid)
+                    res = step_mini.minimize(
+                        trial, constraint=con, allowed_pairs=relax[2], reference_pairs=relax[3]
+                    )
+                    # insert before the current upper state, keeping the trace in order
+                    i = upper
+                    lengths.insert(i, mid)
+                    energies.insert(i, res.energy)
+                    states.insert(i, _snapshot(trial))
+                    how.insert(i, ((con, (), relax[2], relax[3]), loose))
+                    iters += res.iterations
+                    evals += res.evaluations
+                    for ev in res.events:
+                        events.append(PathEvent(i, mid, ev.kind, ev.cells, ev.passive_t1))
+                    if not res.converged and ok:
+                        ok = False
+                        reason = f"refined step (l = {mid:+.4g}): {res.reason}"
+                    if falls_into_c(trial):
+                        hi = mid
+                        upper = i
+                    else:
+                        lo = mid
+                        upper = i + 1
+                saddle_step = upper
             upto = saddle_step
         else:
             upto = flip_index if not c_stable else len(states) - 1
-        i_b = int(np.argmax(energies_a[: upto + 1]))
-        i_p = int(np.argmax(energies_a))
+
+        def argmax_polished(n):
+            """Index of the highest of the first ``n`` states, polishing loose ones first.
+
+            A loosely converged state lies above its own constrained minimum, so once the
+            highest state is a polished one, no loose state can be higher after polishing.
+            """
+            while True:
+                i = int(np.argmax(energies[:n]))
+                if not how[i][1]:
+                    return i
+                polish(i)
+
+        i_b = argmax_polished(upto + 1)
+        i_p = argmax_polished(len(energies))
+        energies_a = np.asarray(energies)
+        lengths_a = np.asarray(lengths)
         return T1Result(
             lengths=lengths_a,
             energies=energies_a,
@@ -429,6 +585,13 @@ def _evaluate(mini: Minimizer, state: State):
     return MinimizeResult(state, float(e), np.nan, 0, 1, True, "not relaxed")
 
 
+def _snapshot(state: State) -> State:
+    """A recorded copy of a state: its own positions, the same (never modified) cell arrays."""
+    out = State(state.x.copy(), list(state.cells), state.box)
+    out._corners, out._live = state._corners, state._live
+    return out
+
+
 def _shares(cells, a, b) -> bool:
     n = 0
     for verts in cells:
@@ -450,6 +613,32 @@ def _same_positions(s1: State, s2: State, x2, tol: float = 1e-4) -> bool:
     # allow a rigid translation (the energy's zero mode)
     d -= d.mean(axis=0)
     return bool(np.max(np.abs(d)) < tol)
+
+
+def _extrapolate(mini: Minimizer, state: State, x_prev: np.ndarray, pair) -> bool:
+    """Move ``state`` on by its last step, ``x + (x - x_prev)``: a linear warm start.
+
+    Refused (``state`` left as it is, returns False) if the vertex sets differ or if the
+    extrapolated state inverts a cell, turns an edge round or halves an edge's length (the
+    edge between the two vertices of ``pair``, whose length is set next, excepted).
+    """
+    x = state.x
+    if x_prev.shape != x.shape:
+        return False
+    xn = x + minimum_image(x - x_prev, state.box)
+    d0, l0 = mini._full(x, state)[2:4]
+    d1, l1, a1 = mini._full(xn, state)[2:5]
+    if np.any(a1 <= 0):
+        return False
+    bad = (np.einsum("ij,ij->i", d0, d1) <= 0) | (l1 < 0.5 * l0)
+    if np.any(bad):
+        cv, _, cn, _, _ = state.corners
+        ends = np.minimum(cv, cv[cn]), np.maximum(cv, cv[cn])
+        lo, hi = min(pair), max(pair)
+        if np.any(bad & ~((ends[0] == lo) & (ends[1] == hi))):
+            return False
+    state.x = xn
+    return True
 
 
 def _set_length(state: State, a: int, b: int, length: float) -> None:
@@ -489,7 +678,7 @@ def _split_for(mini: Minimizer, state: State, v: int, pair, delta: float, cells_
         np.array([0.0, -1.0]),
     ]
     p_order = None
-    for c, _, _ in topo.ring(state.cells, v):
+    for c, _, _ in topo.ring(state.cells, v, _cells_at(state, v)):
         if c in pair:
             p_order = c if p_order is None else p_order
     for u in tried:

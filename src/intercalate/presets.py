@@ -1,0 +1,170 @@
+"""Accuracy presets of the T1-barrier computation: ``fast``, ``default``, ``precise``.
+
+A preset fixes the two numbers that set the cost and the error of a barrier:
+
+``K``
+    steps of the T1 path from the edge's length ``L`` to 0 (and back), see
+    :class:`intercalate.transition.T1Path`;
+``tolerance``
+    the minimiser's force tolerance (largest force component at convergence), used for the
+    relaxation of the tissue and for every constrained relaxation along the path.
+
+.. note::
+   The values are **provisional**. They were chosen as round numbers around the settings the
+   project has used so far (``K = 20``, ``1e-9``); their cost and error are to be measured
+   (the accuracy issue) and the numbers may be retuned then. Changing a preset changes the
+   cache keys of every stage that uses it, so nothing stale is ever reused.
+
+>>> PRESETS["default"].K, PRESETS["default"].tolerance
+(20, 1e-09)
+>>> a = resolve_accuracy({"preset": "fast", "K": 12})
+>>> a.K, a.tolerance, a.name
+(12, 1e-07, 'fast+custom')
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
+
+__all__ = ["Accuracy", "PRESETS", "DEFAULT_PRESET", "resolve_accuracy"]
+
+
+@dataclass(frozen=True)
+class Accuracy:
+    """Path resolution and force tolerance of a barrier computation.
+
+    Parameters
+    ----------
+    K : int
+        Path steps from ``L`` to 0 (positive).
+    tolerance : float
+        Force tolerance of the minimiser (positive).
+    name : str
+        The preset's name, or ``"custom"``.
+    """
+
+    K: int
+    tolerance: float
+    name: str = "custom"
+    method: str = field(default="lbfgs", kw_only=True)
+    warm_start: str = field(default="linear", kw_only=True)
+    path_ftol: float | None = field(default=1e-5, kw_only=True)
+    refine_saddle: int = field(default=0, kw_only=True)
+
+    def __post_init__(self):
+        if isinstance(self.K, bool) or int(self.K) != self.K or self.K < 1:
+            raise ValueError(f"K must be a positive integer, got {self.K!r}")
+        if not (math.isfinite(float(self.tolerance)) and self.tolerance > 0):
+            raise ValueError(f"tolerance must be a positive number, got {self.tolerance!r}")
+        if self.method not in ("lbfgs", "fire"):
+            raise ValueError(f"method must be 'lbfgs' or 'fire', got {self.method!r}")
+        if self.warm_start not in ("previous", "linear"):
+            raise ValueError(f"warm_start must be 'previous' or 'linear', got {self.warm_start!r}")
+        if self.path_ftol is not None and not (
+            math.isfinite(float(self.path_ftol)) and self.path_ftol > 0
+        ):
+            raise ValueError(f"path_ftol must be a positive number or None, got {self.path_ftol!r}")
+        r = self.refine_saddle
+        if isinstance(r, bool) or int(r) != r or r < 0:
+            raise ValueError(f"refine_saddle must be an integer >= 0, got {r!r}")
+        object.__setattr__(self, "K", int(self.K))
+        object.__setattr__(self, "tolerance", float(self.tolerance))
+        object.__setattr__(self, "refine_saddle", int(r))
+        if self.path_ftol is not None:
+            object.__setattr__(self, "path_ftol", float(self.path_ftol))
+
+    def to_dict(self) -> dict:
+        """What changes results (the name does not): K, tolerance and the path options."""
+        return {
+            "K": self.K,
+            "tolerance": self.tolerance,
+            "method": self.method,
+            "warm_start": self.warm_start,
+            "path_ftol": self.path_ftol,
+            "refine_saddle": self.refine_saddle,
+        }
+
+    def minimizer(self, model, **kwargs):
+        """The :class:`~intercalate.minimize.Minimizer` of this accuracy (fixed topology)."""
+        from .minimize import Minimizer
+
+        kwargs.setdefault("topology", "fixed")
+        return Minimizer(model, self.method, ftol=self.tolerance, **kwargs)
+
+    def t1_path(self, model, **kwargs):
+        """The :class:`~intercalate.transition.T1Path` of this accuracy.
+
+        Keyword arguments go to ``T1Path`` (e.g. ``passive_t1=True``).
+        """
+        from .transition import T1Path
+
+        return T1Path(
+            model,
+            K=self.K,
+            minimizer=self.minimizer(model),
+            warm_start=self.warm_start,
+            path_ftol=self.path_ftol,
+            refine_saddle=self.refine_saddle,
+            **kwargs,
+        )
+
+
+#: The presets (provisional: see the module docstring).
+PRESETS: dict[str, Accuracy] = {
+    "fast": Accuracy(10, 1e-7, "fast"),
+    "default": Accuracy(20, 1e-9, "default"),
+    "precise": Accuracy(40, 1e-11, "precise"),
+}
+
+#: The preset used when a scene names none.
+DEFAULT_PRESET = "default"
+
+
+def resolve_accuracy(spec: str | Mapping | Accuracy | None = None) -> Accuracy:
+    """An :class:`Accuracy` from a preset name, a mapping, or ``None`` (the default preset).
+
+    A mapping may name a ``preset`` and override any of ``K``, ``tolerance``, ``method``,
+    ``warm_start``, ``path_ftol``, ``refine_saddle``; without a preset it must give ``K`` and
+    ``tolerance`` (the others then take the defaults of :class:`Accuracy`).
+
+    Raises
+    ------
+    ValueError
+        For an unknown preset, a missing or bad number, or an unknown key.
+    """
+    if spec is None:
+        return PRESETS[DEFAULT_PRESET]
+    if isinstance(spec, Accuracy):
+        return spec
+    if isinstance(spec, str):
+        if spec not in PRESETS:
+            raise ValueError(f"unknown accuracy preset {spec!r}: use one of {sorted(PRESETS)}")
+        return PRESETS[spec]
+    if not isinstance(spec, Mapping):
+        raise ValueError(f"accuracy must be a preset name or a table, got {spec!r}")
+    options = ("method", "warm_start", "path_ftol", "refine_saddle")
+    known = {"preset", "K", "tolerance", *options}
+    unknown = set(spec) - known
+    if unknown:
+        raise ValueError(
+            f"unknown accuracy keys {sorted(unknown)} (known: preset, K, tolerance, "
+            f"{', '.join(options)})"
+        )
+    preset = spec.get("preset")
+    if preset is not None:
+        base = resolve_accuracy(str(preset))
+        changes = {k: spec[k] for k in known - {"preset"} if k in spec}
+        if not changes:
+            return base
+        return replace(base, name=f"{base.name}+custom", **changes)
+    missing = [k for k in ("K", "tolerance") if k not in spec]
+    if missing:
+        raise ValueError(
+            f"an explicit accuracy needs K and tolerance (missing {missing}), "
+            f"or a preset: {sorted(PRESETS)}"
+        )
+    return Accuracy(
+        spec["K"], spec["tolerance"], "custom", **{k: spec[k] for k in options if k in spec}
+    )

@@ -1,0 +1,55 @@
+"""Scenes: declarative runs that compute only what their outputs need, with an on-disk cache.
+
+A scene is a TOML file naming a tissue, the physics effects to include, the transitions and
+the outputs wanted (see :mod:`.schema` and ``docs/readme/scenes.md``)::
+
+    from intercalate.scene import load_scene, plan, run_scene
+
+    scene = load_scene("data/scenes/t1_talk.toml")    # or a built-in name, or None: the paper
+    print(plan(scene))                                  # what runs, what is cached, skipped
+    run = run_scene(scene, out="out/talk")              # writes figures, data, report
+    run.stats.ran("survey"), run.stats.hits()           # counted by stage kind
+
+The pieces: :mod:`.schema` (loading and validation, with line numbers), :mod:`.plan` (the
+stage graph, the plan and the runner), :mod:`.stages` (the stage functions), :mod:`.cache`
+(the content-addressed cache) and :mod:`.report` (Markdown and HTML).
+"""
+
+from __future__ import annotations
+
+from .cache import Cache, NullCache, default_cache_dir, stage_key
+from .plan import Plan, RunStats, SceneRun, Stage, build_stages, plan, run_scene
+from .schema import (
+    SCHEMA,
+    Scene,
+    SceneError,
+    builtin_scene_path,
+    builtin_scenes,
+    load_scene,
+    parse_override,
+    parse_scene,
+    schema_markdown,
+)
+
+__all__ = [
+    "SCHEMA",
+    "Cache",
+    "NullCache",
+    "Plan",
+    "RunStats",
+    "Scene",
+    "SceneError",
+    "SceneRun",
+    "Stage",
+    "build_stages",
+    "builtin_scene_path",
+    "builtin_scenes",
+    "default_cache_dir",
+    "load_scene",
+    "parse_override",
+    "parse_scene",
+    "plan",
+    "run_scene",
+    "schema_markdown",
+    "stage_key",
+]

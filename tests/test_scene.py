@@ -1,0 +1,762 @@
+"""Scenes: validation (key + line), the planner (what runs, counted), the cache (hits,
+corruption, locks, killed runs), the example scenes at small size, and the passive-T1 effect."""
+
+from __future__ import annotations
+
+import filecmp
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from intercalate.scene import (
+    Cache,
+    SceneError,
+    builtin_scenes,
+    load_scene,
+    parse_scene,
+    plan,
+    run_scene,
+)
+from intercalate.scene.cache import MAGIC, stage_key
+from intercalate.scene.schema import key_lines
+from intercalate.scene.stages import build_model, model_params, t1_path
+
+ROOT = Path(__file__).resolve().parents[1]
+TOP = ROOT / "data" / "scenes"
+PKG = ROOT / "src" / "intercalate" / "data" / "scenes"
+
+#: Small versions of the example scenes (16-cell tissues, K = 4, coarse figures).
+SMALL_COMMON = {"scene.accuracy": {"K": 4, "tolerance": 1e-7}}
+SMALL = {
+    "paper": {
+        "tissue.cells": 16,
+        "tissue.seeds": [1, 2],
+        "outputs.barrier_statistics.n_boot": 40,
+        "outputs.barrier_statistics.n_sim": 10,
+        "outputs.walks.tracks": 8,
+        "outputs.walks.frames": 200,
+        "outputs.tau_contour.resolution": [3, 2],
+        "outputs.caging_time.points": 3,
+        "outputs.caging_time.inset": False,
+        "outputs.trap_correlation.kmc": 0,
+        "outputs.trap_correlation.points": 20,
+        "outputs.render.size": [240, 135],
+        "effects.directed_motion.b": [0.01],
+    },
+    "t1_talk": {"tissue.cells": 16, "outputs.render.size": [240, 135]},
+    "paraview": {"tissue.cells": 16},
+    "p0_sweep": {
+        "tissue.cells": 16,
+        "tissue.seeds": [1],
+        "sweep.values": [3.7, 3.8],
+        "outputs.barrier_statistics.n_boot": 20,
+        "outputs.barrier_statistics.n_sim": 10,
+    },
+    "trap_only": {
+        "outputs.caging_time.points": 3,
+        "outputs.caging_time.inset": False,
+        "outputs.trap_correlation.points": 20,
+        "effects.directed_motion.b": [0.01],
+    },
+}
+
+#: A scene of one 16-cell T1 path (no rendering).
+TRACE = """
+[scene]
+accuracy = { K = 4, tolerance = 1e-7 }
+[tissue]
+cells = 16
+seed = 3
+[effects]
+area_elasticity = true
+perimeter_elasticity = { kappa = 1.0, p0 = 3.722 }
+[transitions]
+path = "longest"
+[outputs]
+trace = true
+"""
+
+#: Every barrier of two 16-cell tissues, and their statistics.
+STATS = """
+[scene]
+accuracy = {{ K = 4, tolerance = 1e-7 }}
+[tissue]
+cells = 16
+seeds = [1, 2]
+[effects]
+area_elasticity = true
+perimeter_elasticity = true
+{extra}
+[outputs]
+barrier_statistics = {{ n_boot = 20, n_sim = 10, lengths = false, bins = {bins} }}
+"""
+
+
+@pytest.fixture(autouse=True)
+def _fewer_lr_samples(monkeypatch):
+    """``analysis.paper.paper_numbers`` calibrates its likelihood-ratio test with 200
+    synthetic samples (about 2 s per path set) and takes no argument for it: use 10 here."""
+    import functools
+
+    import intercalate.analysis.paper as paper
+
+    monkeypatch.setattr(
+        paper, "analyze_barriers", functools.partial(paper.analyze_barriers, n_sim_lr=10)
+    )
+
+
+def small(name: str) -> dict:
+    return {**SMALL_COMMON, **SMALL[name]}
+
+
+def run(scene, tmp_path, cache, **kw):
+    kw.setdefault("jobs", 1)
+    kw.setdefault("progress", False)
+    return run_scene(scene, out=tmp_path / "out", cache=cache, **kw)
+
+
+# ------------------------------------------------------------------------------------------
+# example scenes
+# ------------------------------------------------------------------------------------------
+
+
+def test_top_level_scenes_are_identical_copies_of_the_package_data():
+    top = sorted(p.name for p in TOP.glob("*.toml"))
+    pkg = sorted(p.name for p in PKG.glob("*.toml"))
+    assert top == pkg and {
+        "paper.toml",
+        "t1_talk.toml",
+        "paraview.toml",
+        "p0_sweep.toml",
+        "trap_only.toml",
+    } <= set(top)
+    for name in top:
+        assert filecmp.cmp(TOP / name, PKG / name, shallow=False), name
+        assert not (TOP / name).is_symlink()
+    assert sorted(builtin_scenes()) == [n[:-5] for n in top]
+
+
+@pytest.mark.parametrize("name", sorted(SMALL))
+def test_each_example_scene_validates(name):
+    s = load_scene(TOP / f"{name}.toml")
+    assert s.name == name and s.outputs
+    p = plan(s, cache=False)
+    assert p.targets and all(st == "run" for st in p.status.values())
+
+
+def test_default_scene_is_the_paper():
+    s = load_scene(None)
+    assert s.name == "paper" and s.source == "builtin:paper"
+    assert s.tissue["cells"] == 64 and len(s.seeds) >= 6
+    assert s.effects["perimeter_elasticity"] == {"kappa": 1.0, "p0": 3.722}
+    want = {
+        "trace",
+        "render",
+        "barrier_statistics",
+        "meanfield",
+        "aboav_weaire",
+        "trap_correlation",
+        "caging_time",
+        "walks",
+        "tau_contour",
+        "report",
+    }
+    assert want <= set(s.outputs)
+
+
+@pytest.mark.parametrize("name", ["paper", "t1_talk", "paraview", "p0_sweep", "trap_only"])
+def test_each_example_scene_runs_small(name, tmp_path):
+    cache = Cache(tmp_path / "cache")
+    r = run(name, tmp_path, cache, overrides=small(name))
+    assert r.exit_code == 0, r.failures
+    out = r.out
+    expect = {
+        "paper": [
+            "figures/fig1_trace.png",
+            "figures/fig1_t1_path.gif",
+            "figures/fig2a_meanfield.png",
+            "figures/fig2b_barrier_density.png",
+            "figures/fig2c_qs_barriers.png",
+            "figures/figS1_aboav_weaire.png",
+            "figures/fig4a_trap_correlation.png",
+            "figures/fig4b_caging_time.png",
+            "figures/fig4cd_walks.png",
+            "figures/figS3_tau_contour.png",
+            "report.md",
+            "report.html",
+            "data/survey.csv",
+        ],
+        "t1_talk": [
+            "figures/fig1_t1_path.gif",
+            "figures/fig1_barrier_frame.png",
+            "figures/fig1_tissue.png",
+            "figures/fig1_trace.png",
+            "report.html",
+        ],
+        "paraview": [
+            "paraview/t1.pvd",
+            "paraview/tissue_seed1.vtu",
+            "paraview/tissue_seed2.vtu",
+            "data/fig1_trace.csv",
+        ],
+        "p0_sweep": [
+            "p0=3.7/figures/fig2b_barrier_density.png",
+            "p0=3.8/figures/fig2b_barrier_density.png",
+            "figures/sweep.png",
+            "data/sweep.csv",
+            "report.md",
+        ],
+        "trap_only": [
+            "figures/fig4a_trap_correlation.png",
+            "figures/fig4b_caging_time.png",
+            "report.md",
+        ],
+    }[name]
+    for rel in expect:
+        assert (out / rel).is_file() and (out / rel).stat().st_size > 0, rel
+    if name == "paper":
+        md = (out / "report.md").read_text()
+        assert "Our numbers beside the paper's" in md and "c = 1.18" in md
+        assert "Q_S = 2" in md and "Fig. S3" in md and "Barrier statistics in detail" in md
+    if name == "paraview":
+        from intercalate import io
+
+        series = io.read_path(out / "paraview" / "t1.pvd")
+        assert len(series) == 2 * 4 + 1
+
+
+# ------------------------------------------------------------------------------------------
+# the planner: only what is needed runs (counted)
+# ------------------------------------------------------------------------------------------
+
+
+def test_trap_only_scene_builds_no_tissue(tmp_path, monkeypatch):
+    def boom(*a, **k):
+        raise AssertionError("a tissue was built")
+
+    monkeypatch.setattr("intercalate.generate.voronoi_tissue", boom)
+    monkeypatch.setattr("intercalate.scene.stages.relaxed_tissue", boom)
+    p = plan("trap_only", cache=False, overrides=small("trap_only"))
+    assert {"tissue", "survey", "path"} <= set(p.skipped)
+    r = run("trap_only", tmp_path, Cache(tmp_path / "c"), overrides=small("trap_only"))
+    assert r.exit_code == 0, r.failures
+    assert r.stats.ran("tissue") == 0 and r.stats.ran("survey") == 0
+    assert r.stats.ran("trap_correlation") == 1 and r.stats.ran("caging_time") == 1
+
+
+def test_a_single_path_scene_runs_no_survey(tmp_path, monkeypatch):
+    def boom(*a, **k):
+        raise AssertionError("a survey ran")
+
+    monkeypatch.setattr("intercalate.survey.survey", boom)
+    p = plan(parse_scene(TRACE), cache=False)
+    assert "survey" in p.skipped and "statistics" in p.skipped
+    assert [p.stages[i].kind for i in p.stages] == ["tissue", "path", "trace"]
+    r = run(parse_scene(TRACE), tmp_path, Cache(tmp_path / "c"))
+    assert r.exit_code == 0, r.failures
+    assert r.stats.ran() == 3 and r.stats.ran("survey") == 0
+    assert (r.out / "figures" / "fig1_trace.png").is_file()
+
+
+def test_second_run_computes_nothing_and_plan_says_cached(tmp_path):
+    cache = Cache(tmp_path / "c")
+    r1 = run(parse_scene(TRACE), tmp_path, cache)
+    assert r1.stats.ran() == 3 and r1.stats.hits() == 0
+    trace1 = (r1.out / "data" / "fig1_trace.csv").read_bytes()
+    p = plan(parse_scene(TRACE), cache)
+    assert p.status == {"tissue[seed=3]": "unneeded", "path": "unneeded", "trace": "cached"}
+    r2 = run(parse_scene(TRACE), tmp_path, cache)
+    assert r2.stats.ran() == 0 and r2.stats.hits() == 1  # only the output is read
+    assert (r2.out / "data" / "fig1_trace.csv").read_bytes() == trace1
+    # another output folder gets the same files from the cache
+    r3 = run_scene(parse_scene(TRACE), out=tmp_path / "elsewhere", cache=cache, progress=False)
+    assert r3.stats.ran() == 0
+    assert (tmp_path / "elsewhere" / "data" / "fig1_trace.csv").read_bytes() == trace1
+
+
+def test_changing_one_output_recomputes_only_what_depends_on_it(tmp_path):
+    cache = Cache(tmp_path / "c")
+    r1 = run(parse_scene(STATS.format(extra="", bins=20)), tmp_path, cache)
+    assert r1.exit_code == 0, r1.failures
+    assert r1.stats.ran("survey") == 1 and r1.stats.ran("statistics") == 1
+    r2 = run(parse_scene(STATS.format(extra="", bins=12)), tmp_path, cache)
+    assert r2.stats.ran("survey") == 0 and r2.stats.ran("statistics") == 0
+    assert r2.stats.ran("fig2b") == 1 and r2.stats.ran("fig2c") == 1
+    assert r2.stats.hits("statistics") == 1 and r2.stats.hits("survey_csv") == 1
+    assert r2.stats.ran() == 2
+
+
+def test_changing_the_physics_recomputes_upstream(tmp_path):
+    cache = Cache(tmp_path / "c")
+    run(parse_scene(TRACE), tmp_path, cache)
+    p = plan(parse_scene(TRACE.replace("p0 = 3.722", "p0 = 3.7")), cache)
+    assert set(p.to_run) == {"tissue[seed=3]", "path", "trace"}
+    p = plan(parse_scene(TRACE.replace('"longest"', '"shortest"')), cache)
+    assert p.status["tissue[seed=3]"] == "cached" and set(p.to_run) == {"path", "trace"}
+
+
+# ------------------------------------------------------------------------------------------
+# the cache
+# ------------------------------------------------------------------------------------------
+
+
+def test_keys_follow_the_inputs():
+    k = stage_key("x", {"a": 1, "b": [1.0, 2]})
+    assert k == stage_key("x", {"b": [1, 2.0], "a": 1.0})
+    assert k != stage_key("x", {"a": 2, "b": [1, 2]})
+    assert k != stage_key("y", {"a": 1, "b": [1, 2]})
+    assert k != stage_key("x", {"a": 1, "b": [1, 2]}, ["0" * 32])
+    assert k != stage_key("x", {"a": 1, "b": [1, 2]}, version=2)
+    assert k != stage_key("x", {"a": 1, "b": [1, 2]}, package_version="9.9")
+
+
+@pytest.mark.parametrize("damage", ["truncate", "flip", "magic", "empty", "unpicklable"])
+def test_damaged_entry_is_detected_and_recomputed(tmp_path, damage):
+    cache = Cache(tmp_path / "c")
+    key = stage_key("x", {"n": 1})
+    cache.store(key, {"value": np.arange(1000)})
+    path = cache.path(key)
+    data = path.read_bytes()
+    if damage == "truncate":  # a half-written entry
+        path.write_bytes(data[: len(data) // 2])
+    elif damage == "flip":
+        b = bytearray(data)
+        b[-10] ^= 0xFF
+        path.write_bytes(bytes(b))
+    elif damage == "magic":
+        path.write_bytes(b"garbage" + data[7:])
+    elif damage == "empty":
+        path.write_bytes(b"")
+    else:  # a valid header and checksum over bytes that are not a pickle
+        import hashlib
+        import json
+
+        payload = b"not a pickle"
+        head = {"sha256": hashlib.sha256(payload).hexdigest(), "size": len(payload)}
+        path.write_bytes(MAGIC + json.dumps(head).encode() + b"\n" + payload)
+    if damage != "unpicklable":  # has() checks the checksum, not the pickle
+        assert not cache.has(key)
+    calls = []
+    value, status = cache.get_or_compute(key, lambda: calls.append(1) or "fresh")
+    assert (value, status, calls) == ("fresh", "recomputed", [1])
+    assert cache.corrupt == [key]
+    assert cache.load(key).value == "fresh"
+
+
+def test_damaged_stage_entry_is_recomputed_in_a_run(tmp_path):
+    cache = Cache(tmp_path / "c")
+    r1 = run(parse_scene(TRACE), tmp_path, cache)
+    trace_key = r1.plan.stages["trace"].key
+    p = cache.path(trace_key)
+    p.write_bytes(p.read_bytes()[:-100])  # truncated
+    r2 = run(parse_scene(TRACE), tmp_path, cache)
+    assert r2.exit_code == 0
+    assert r2.stats.recomputed["trace"] == 1
+    assert r2.stats.hits("path") == 1  # its input came from the cache
+    assert cache.has(trace_key)
+
+
+def test_concurrent_computations_of_one_entry_run_once(tmp_path):
+    cache_a, cache_b = Cache(tmp_path / "c"), Cache(tmp_path / "c")
+    key = stage_key("slow", {})
+    calls, out = [], {}
+
+    def slow():
+        calls.append(1)
+        time.sleep(0.3)
+        return "v"
+
+    def worker(name, cache):
+        out[name] = cache.get_or_compute(key, slow)
+
+    ts = [threading.Thread(target=worker, args=(n, c)) for n, c in (("a", cache_a), ("b", cache_b))]
+    for t in ts:
+        t.start()
+    for t in ts:
+        t.join()
+    assert len(calls) == 1
+    assert sorted(s for _, s in out.values()) == ["cached", "computed"]
+    assert {v for v, _ in out.values()} == {"v"}
+
+
+def test_a_killed_run_leaves_no_lock_and_no_entry(tmp_path):
+    root = tmp_path / "c"
+    key = stage_key("killed", {})
+    code = textwrap.dedent(f"""
+        import sys, time
+        from intercalate.scene.cache import Cache
+        c = Cache({str(root)!r})
+        def compute():
+            print("computing", flush=True)
+            time.sleep(60)
+        c.get_or_compute({key!r}, compute)
+    """)
+    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+    try:
+        assert proc.stdout.readline().strip() == "computing"  # it holds the lock now
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(10)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    cache = Cache(root)
+    assert not cache.has(key)
+    t0 = time.perf_counter()
+    value, status = cache.get_or_compute(key, lambda: 42)
+    assert (value, status) == (42, "computed") and time.perf_counter() - t0 < 5
+    # a temporary file left by a kill is ignored, then pruned
+    stale = cache.path(key).parent / f".{key}.123.tmp"
+    stale.write_bytes(b"half")
+    os.utime(stale, (time.time() - 7200, time.time() - 7200))
+    assert cache.load(key).value == 42
+    assert cache.prune() == 1 and not stale.exists()
+
+
+def test_two_concurrent_runs_compute_each_stage_once(tmp_path):
+    scene = tmp_path / "trace.toml"
+    scene.write_text(TRACE)
+    code = textwrap.dedent("""
+        import json, sys
+        from intercalate.scene import run_scene
+        r = run_scene(sys.argv[1], out=sys.argv[2], cache=sys.argv[3], progress=False)
+        print(json.dumps(r.stats.to_dict()))
+    """)
+    procs = [
+        subprocess.Popen(
+            [sys.executable, "-c", code, str(scene), str(tmp_path / f"o{i}"), str(tmp_path / "c")],
+            stdout=subprocess.PIPE,
+            text=True,
+        )
+        for i in range(2)
+    ]
+    import json
+
+    stats = [json.loads(p.communicate(timeout=120)[0].strip().splitlines()[-1]) for p in procs]
+    for kind in ("tissue", "path", "trace"):
+        assert sum(s["computed"].get(kind, 0) for s in stats) == 1, (kind, stats)
+    a, b = (tmp_path / f"o{i}" / "data" / "fig1_trace.csv" for i in range(2))
+    assert a.read_bytes() == b.read_bytes()
+
+
+# ------------------------------------------------------------------------------------------
+# effects are real physics, and absent when left out
+# ------------------------------------------------------------------------------------------
+
+
+def test_effects_map_onto_energy_terms():
+    s = parse_scene("""
+        [tissue]
+        cells = 16
+        [effects]
+        area_elasticity = { k = 2.0 }
+        line_tension = { gamma = 0.1 }
+        preferred_area_variation = { spread = 0.2 }
+        [outputs]
+        trace = true
+    """)
+    mp = model_params(s.effects)
+    assert mp == {"area_k": 2.0, "a0": 1.0, "gamma": 0.1, "a0_spread": 0.2}
+    m = build_model(mp, 16, 1)
+    assert [type(t).__name__ for t in m.terms] == ["AreaElasticity", "LineTension"]
+    a0 = m.terms[0].a0
+    assert a0.shape == (16,) and abs(a0.mean() - 1) < 1e-12 and a0.std() > 0.05
+    plain = build_model(model_params(load_scene("paper").effects), 64, 1)
+    assert [type(t).__name__ for t in plain.terms] == ["AreaElasticity", "PerimeterElasticity"]
+
+
+def test_passive_t1_effect_reaches_the_path_and_does_not_change_the_results(tmp_path):
+    path = t1_path(
+        build_model({"kappa": 1.0, "p0": 3.7, "area_k": 1.0, "a0": 1.0}, 16, 1),
+        K=4,
+        tolerance=1e-7,
+        passive_t1=True,
+        threshold=1e-3,
+    )
+    assert path.passive_t1 and path.minimizer.merge_length == 1e-3
+    cache = Cache(tmp_path / "c")
+    tables = {}
+    for name, extra in (("off", ""), ("on", "passive_t1 = { threshold = 1e-6 }")):
+        # the mean-field figure reads the survey's traces: a survey without the statistics
+        text = STATS.format(extra=extra, bins=20).replace(
+            "barrier_statistics = { n_boot = 20, n_sim = 10, lengths = false, bins = 20 }",
+            "meanfield = true",
+        )
+        r = run(parse_scene(text), tmp_path, cache)
+        assert r.exit_code == 0, r.failures
+        st = r.plan.stages["survey"]
+        assert st.params["settings"]["passive_t1"] is (name == "on")
+        tables[name] = r.results["survey"].value["table"]
+    off, on = tables["off"], tables["on"]
+    assert np.array_equal(off["edge_id"], on["edge_id"])
+    # paths on which no passive T1 happened are the same paths, to round-off
+    same = on["passive_t1"] == 0
+    assert same.sum() > 0.8 * same.size
+    np.testing.assert_allclose(on["barrier"][same], off["barrier"][same], rtol=1e-9, atol=1e-12)
+    # and the mean barrier agrees (the paper: passive T1s do not change the results)
+    ok = (on["status"] != "failed") & (off["status"] != "failed")
+    m_on, m_off = on["barrier"][ok].mean(), off["barrier"][ok].mean()
+    assert abs(m_on - m_off) <= 0.05 * m_off
+
+
+def test_a_mesh_file_tissue(tmp_path):
+    from intercalate import io
+    from intercalate.generate import voronoi_tissue
+
+    io.write(tmp_path / "t.vtu", voronoi_tissue(16, seed=4))
+    (tmp_path / "s.toml").write_text(TRACE.replace("cells = 16\nseed = 3", 'mesh = "t.vtu"'))
+    r = run(tmp_path / "s.toml", tmp_path, Cache(tmp_path / "c"))
+    assert r.exit_code == 0, r.failures
+    assert "tissue[mesh]" in r.plan.stages
+    assert r.results["tissue[mesh]"].value["tissue"].n_cells == 16
+
+
+def test_a_failing_stage_does_not_stop_the_others(tmp_path, monkeypatch):
+    def broken(*a, **k):
+        raise RuntimeError("no renderer here")
+
+    monkeypatch.setattr("intercalate.scene.stages._render_modules", broken)
+    text = TRACE.replace("trace = true", "trace = true\nrender = true\nreport = true")
+    r = run(parse_scene(text), tmp_path, Cache(tmp_path / "c"))
+    assert r.exit_code == 1 and "no renderer here" in r.failures["render"]
+    assert (r.out / "figures" / "fig1_trace.png").is_file()
+    assert "failed: RuntimeError: no renderer here" in (r.out / "report.md").read_text()
+    assert not r.plan.cache.has(r.plan.stages["report"].key)  # an incomplete report is not kept
+
+
+# ------------------------------------------------------------------------------------------
+# validation: every bad scene has its own message, with key and line
+# ------------------------------------------------------------------------------------------
+
+BAD = [
+    ("[tissue]\ncels = 16\n", "tissue.cels", 2, "unknown key 'cels'", "did you mean 'cells'"),
+    ("[tisue]\ncells = 16\n", "tisue", 1, "unknown key 'tisue'", "did you mean 'tissue'"),
+    ('[tissue]\ncells = "16"\n', "tissue.cells", 2, "must be an integer", '"16" (a string)'),
+    ("[tissue]\ncells = 16.0\n", "tissue.cells", 2, "must be an integer", "(a float)"),
+    ("[tissue]\ncells = 2\n", "tissue.cells", 2, "must be >= 4", "got 2"),
+    ("[tissue]\nseed = 1\nseeds = [1, 2]\n", "tissue.seeds", 3, "seed or seeds", "not both"),
+    ("[tissue]\nseeds = [1, 1]\n", "tissue.seeds", 2, "must be different", ""),
+    ('[tissue]\nmethod = "voronoi"\n', "tissue.method", 2, "must be one of", '"rsa"'),
+    ('[tissue]\nmethod = "honeycomb"\ncells = 20\n', "tissue.cells", 3, "honeycomb", "ny even"),
+    ("[tissue]\npacking_fraction = 0.6\n", "tissue.packing_fraction", 2, "must be < 0.547", ""),
+    ('[tissue]\nmesh = "missing.vtu"\n', "tissue.mesh", 2, "no such file", "missing.vtu"),
+    (
+        "[effects]\nline_tensoin = { gamma = 0.1 }\n",
+        "effects.line_tensoin",
+        2,
+        "unknown key",
+        "did you mean 'line_tension'",
+    ),
+    ("[effects]\nline_tension = true\n", "effects.line_tension", 2, "true is not enough", "gamma"),
+    (
+        "[effects]\nperimeter_elasticity = { kappa = -1.0 }\n",
+        "effects.perimeter_elasticity.kappa",
+        2,
+        "must be >= 0",
+        "got -1",
+    ),
+    (
+        "[effects]\narea_elasticity = 1\n",
+        "effects.area_elasticity",
+        2,
+        "must be true, false or a table",
+        "(an integer)",
+    ),
+    (
+        "[effects]\nperimeter_elasticity = true\npreferred_area_variation = { spread = 0.1 }\n",
+        "effects.preferred_area_variation",
+        3,
+        "needs area_elasticity",
+        "",
+    ),
+    (
+        "[effects.preferred_area_variation]\nspread = 0.9\n",
+        "effects.preferred_area_variation.spread",
+        2,
+        "must be <= 0.5",
+        "",
+    ),
+    ("[outputs]\ntrace = true\n", "outputs.trace", 2, "needs a tissue", "area_elasticity"),
+    (
+        "[effects]\nline_tension = { gamma = 0.1 }\n[outputs]\ntrace = true\n",
+        "effects.line_tension",
+        2,
+        "line tension alone",
+        "add area_elasticity",
+    ),
+    (
+        "[outputs]\ntrap_correlation = true\n",
+        "outputs.trap_correlation",
+        2,
+        "needs the noise effect",
+        "[effects]",
+    ),
+    (
+        "[effects]\nnoise = { x = [0.9, 1.5] }\n[outputs]\ntrap_correlation = true\n",
+        "effects.noise.x",
+        2,
+        "stationary only for x > 1",
+        "",
+    ),
+    (
+        "[effects]\nnoise = true\n[outputs]\ntau_contour = true\n",
+        "outputs.tau_contour",
+        4,
+        "needs the directed_motion effect",
+        "",
+    ),
+    (
+        "[effects]\nnoise = true\n[outputs]\nwalks = { b = 0.1 }\n",
+        "outputs.walks.b",
+        4,
+        "b > 0 is directed motion",
+        "",
+    ),
+    ('[scene]\naccuracy = "ultra"\n', "scene.accuracy", 2, 'unknown preset "ultra"', '"fast"'),
+    ("[scene]\naccuracy = { K = 10 }\n", "scene.accuracy", 2, "needs K and tolerance", "tolerance"),
+    ("[scene]\naccuracy = { K = 0, tolerance = 1e-9 }\n", "scene.accuracy", 2, "must be >= 1", ""),
+    (
+        "[tissue]\ncells = 16\n[transitions]\nedges = 99\n",
+        "transitions.edges",
+        4,
+        "edge 99 is not in a tissue of 16 cells",
+        "0..47",
+    ),
+    (
+        '[transitions]\nedges = "shortst"\n',
+        "transitions.edges",
+        2,
+        "must be one of",
+        'did you mean "shortest"',
+    ),
+    ("[transitions]\npath = [3, 3]\n", "transitions.path", 2, "must differ", ""),
+    (
+        "[tissue]\nseeds = [1, 2]\n[transitions]\npath_seed = 3\n",
+        "transitions.path_seed",
+        4,
+        "must be one of the tissue's seeds",
+        "[1, 2]",
+    ),
+    (
+        "[effects]\narea_elasticity = true\n[outputs.render]\nfsp = 8\n",
+        "outputs.render.fsp",
+        4,
+        "unknown key 'fsp'",
+        "did you mean 'fps'",
+    ),
+    (
+        "[effects]\narea_elasticity = true\n[outputs]\nrender = { size = [640] }\n",
+        "outputs.render.size",
+        4,
+        "at least 2 entries",
+        "",
+    ),
+    (
+        "[effects]\narea_elasticity = true\n[outputs]\nparaview = { path = false, tissues = "
+        "false }\n",
+        "outputs.paraview",
+        4,
+        "nothing to export",
+        "",
+    ),
+    ('[run]\nscheduler = "localhost:8786"\n', "run.scheduler", 2, "scheduler address", "tcp://"),
+    ("[run]\njobs = 0\n", "run.jobs", 2, "must be >= 1", ""),
+    (
+        "[effects]\narea_elasticity = true\n[sweep]\nparameter = "
+        '"effects.perimeter_elasticity.p0"\nvalues = [3.7]\n',
+        "sweep.parameter",
+        4,
+        "is not enabled",
+        "perimeter_elasticity",
+    ),
+    (
+        '[effects]\narea_elasticity = true\n[sweep]\nparameter = "tissue.seeds"\nvalues = [1]\n',
+        "sweep.parameter",
+        4,
+        "not a scalar key",
+        "effects.perimeter_elasticity.p0",
+    ),
+    (
+        "[effects]\narea_elasticity = true\nperimeter_elasticity = true\n[sweep]\nparameter = "
+        '"effects.perimeter_elasticity.p0"\nvalues = [3.7, "x"]\n',
+        "sweep.values",
+        6,
+        "entry 2",
+        "must be a number",
+    ),
+    (
+        "[effects]\narea_elasticity = true\n[outputs]\nsweep = true\n",
+        "outputs.sweep",
+        4,
+        "needs a [sweep] section",
+        "",
+    ),
+    ("[tissue]\ncells = = 3\n", "", 2, "not valid TOML", "line 2"),
+]
+
+
+@pytest.mark.parametrize(
+    "text, key, line, phrase, hint", BAD, ids=[b[1] + ":" + b[3][:20] for b in BAD]
+)
+def test_bad_scene_gives_its_own_clear_message(text, key, line, phrase, hint):
+    with pytest.raises(SceneError) as err:
+        parse_scene(text, source="bad.toml")
+    probs = [p for p in err.value.problems if p.key == key and phrase in p.message]
+    assert probs, str(err.value)
+    assert probs[0].line == line, str(err.value)
+    msg = str(err.value)
+    assert f"bad.toml:{line}:" in msg and hint in msg
+
+
+def test_all_problems_are_reported_at_once():
+    with pytest.raises(SceneError) as err:
+        parse_scene("[tissue]\ncells = 2\nmethod = 3\nfoo = 1\n", source="s.toml")
+    assert sorted(err.value.keys) == ["tissue.cells", "tissue.foo", "tissue.method"]
+    assert "(3 problems)" in str(err.value)
+
+
+def test_overrides_are_validated_and_named():
+    s = load_scene("paper", overrides={"tissue.cells": 16, "tissue.seeds": [3]})
+    assert s.tissue["cells"] == 16 and s.seeds == [3]
+    with pytest.raises(SceneError) as err:
+        load_scene("paper", overrides={"tissue.cells": "many"})
+    assert "override: tissue.cells: must be an integer" in str(err.value)
+    with pytest.raises(SceneError, match="no scene file"):
+        load_scene("no_such_scene")
+
+
+def test_key_lines_finds_headers_dotted_and_inline_keys():
+    text = textwrap.dedent('''\
+        # comment
+        [scene]
+        description = """two
+        lines = not a key"""
+        accuracy = { K = 4, tolerance = 1e-7 }
+
+        [tissue]
+        seeds = [
+          1, 2,
+        ]
+        cells = 16   # trailing comment
+        [outputs.render]
+        fps = 8
+        [effects]
+        perimeter_elasticity.p0 = 3.8
+        "area_elasticity" = { k = 1.0 }
+    ''')
+    lines = key_lines(text)
+    assert lines[("scene", "description")] == 3
+    assert ("scene", "lines") not in lines
+    assert lines[("scene", "accuracy", "tolerance")] == 5
+    assert lines[("tissue", "seeds")] == 8 and lines[("tissue", "cells")] == 11
+    assert lines[("outputs", "render")] == 12 and lines[("outputs", "render", "fps")] == 13
+    assert lines[("effects", "perimeter_elasticity", "p0")] == 15
+    assert lines[("effects", "area_elasticity", "k")] == 16
