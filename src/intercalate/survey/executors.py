@@ -312,7 +312,10 @@ class ProcessExecutor(Executor):
                             lost[0],
                             error=WorkerCrashed(
                                 "the worker process died while computing this item "
-                                "(segfault, out of memory or exit)"
+                                "(segfault, out of memory or exit; a script that calls "
+                                "survey() at module level must guard it with "
+                                "'if __name__ == \"__main__\":', because worker processes "
+                                "re-import the main module)"
                             ),
                         )
                     else:
