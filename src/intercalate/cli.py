@@ -347,6 +347,12 @@ def build_parser() -> argparse.ArgumentParser:
     runner.add_arguments(p)
     p.set_defaults(func=runner.run_from_args)
 
+    from . import sweep as sweep_mod
+
+    p = sub.add_parser("sweep", help="parameter sweeps over many tissues (p0 rigidity, robustness)")
+    sweep_mod.add_arguments(p)
+    p.set_defaults(func=sweep_mod.run_from_args)
+
     p = sub.add_parser("info", help="versions, energy kernel, render back end, cores")
     p.set_defaults(func=cmd_info)
 

@@ -531,7 +531,8 @@ class T1Path:
                 saddle_step = upper
             upto = saddle_step
         else:
-            upto = flip_index if not c_stable else len(states) - 1
+            # no saddle search (or no new stable state): up to and including the T1 point
+            upto = flip_index
 
         def argmax_polished(n):
             """Index of the highest of the first ``n`` states, polishing loose ones first.
