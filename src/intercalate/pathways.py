@@ -44,6 +44,8 @@ from . import topology as topo
 from .energy import VertexModel
 from .minimize import EdgeLength, Minimizer, State
 from .tissue import Tissue
+from .transition import _set_length
+from .transition import _shares as _joined
 
 __all__ = [
     "RosettePath",
@@ -136,24 +138,6 @@ class RosetteResult:
             "flagged": self.flagged,
             "seconds": self.seconds,
         }
-
-
-def _set_length(state: State, a: int, b: int, length: float) -> None:
-    """Move ``a`` and ``b`` symmetrically about their midpoint to the given separation."""
-    d = state.edge_vector(a, b)
-    n = np.linalg.norm(d)
-    m = state.x[a] + 0.5 * d
-    u = d / n
-    state.x[a] = m - 0.5 * length * u
-    state.x[b] = m + 0.5 * length * u
-
-
-def _joined(cells, a: int, b: int) -> bool:
-    n = 0
-    for verts in cells:
-        if a in verts and b in verts:
-            n += 1
-    return n == 2
 
 
 def rosette_partners(tissue: Tissue, e1) -> list[int]:
