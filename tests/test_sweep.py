@@ -140,7 +140,7 @@ def test_at_p0_4_tissues_are_floppy_and_only_pentagon_barriers_survive(tmp_path)
     with SurveyStore(store) as st:
         rows = {
             r["edge_id"]: r
-            for r in st.rows(task="barrier/v1", tissue_keys=[t.spec.key])
+            for r in st.rows(task="barrier/v2", tissue_keys=[t.spec.key])
             if r["edge_id"] in set(t.edge_ids.tolist())
         }
     hexagonal = [
@@ -168,7 +168,7 @@ def test_a_sweep_resumes_computing_only_the_missing_rows(tmp_path):
         # lose three barrier rows and one tissue row, as a kill would
         key = "task, tissue_key, settings_key, edge_id"
         lost = con.execute(
-            f"SELECT {key} FROM transitions WHERE task='barrier/v1' ORDER BY {key} LIMIT 3"
+            f"SELECT {key} FROM transitions WHERE task='barrier/v2' ORDER BY {key} LIMIT 3"
         ).fetchall()
         lost += con.execute(
             f"SELECT {key} FROM transitions WHERE task='sweep-tissue/v1' LIMIT 1"

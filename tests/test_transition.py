@@ -265,7 +265,7 @@ def test_four_fold_vertex_at_a_constrained_end_reopens_without_cycling():
 
     spec = TissueSpec(16, seed=2)
     t = relaxed_tissue(spec)
-    path = _path_for(spec, SurveySettings(K=6))
+    path = _path_for(spec, SurveySettings(K=6, extra={"warm_start": "previous", "path_ftol": None}))
     r = path.run(t, 3)
     assert r.converged, r.reason
     assert any(e.kind == "split" for e in r.events)

@@ -52,6 +52,7 @@ class Accuracy:
     warm_start: str = field(default="linear", kw_only=True)
     path_ftol: float | None = field(default=1e-5, kw_only=True)
     refine_saddle: int = field(default=0, kw_only=True)
+    match_by_cells: bool = field(default=True, kw_only=True)
 
     def __post_init__(self):
         if isinstance(self.K, bool) or int(self.K) != self.K or self.K < 1:
@@ -72,6 +73,7 @@ class Accuracy:
         object.__setattr__(self, "K", int(self.K))
         object.__setattr__(self, "tolerance", float(self.tolerance))
         object.__setattr__(self, "refine_saddle", int(r))
+        object.__setattr__(self, "match_by_cells", bool(self.match_by_cells))
         if self.path_ftol is not None:
             object.__setattr__(self, "path_ftol", float(self.path_ftol))
 
@@ -84,6 +86,7 @@ class Accuracy:
             "warm_start": self.warm_start,
             "path_ftol": self.path_ftol,
             "refine_saddle": self.refine_saddle,
+            "match_by_cells": self.match_by_cells,
         }
 
     def minimizer(self, model, **kwargs):
@@ -107,15 +110,16 @@ class Accuracy:
             warm_start=self.warm_start,
             path_ftol=self.path_ftol,
             refine_saddle=self.refine_saddle,
+            match_by_cells=self.match_by_cells,
             **kwargs,
         )
 
 
 #: The presets (provisional: see the module docstring).
 PRESETS: dict[str, Accuracy] = {
-    "fast": Accuracy(10, 1e-7, "fast"),
-    "default": Accuracy(20, 1e-9, "default"),
-    "precise": Accuracy(40, 1e-11, "precise"),
+    "fast": Accuracy(5, 1e-7, "fast"),
+    "default": Accuracy(10, 1e-9, "default", refine_saddle=8),
+    "precise": Accuracy(20, 1e-10, "precise", refine_saddle=16),
 }
 
 #: The preset used when a scene names none.
@@ -126,8 +130,9 @@ def resolve_accuracy(spec: str | Mapping | Accuracy | None = None) -> Accuracy:
     """An :class:`Accuracy` from a preset name, a mapping, or ``None`` (the default preset).
 
     A mapping may name a ``preset`` and override any of ``K``, ``tolerance``, ``method``,
-    ``warm_start``, ``path_ftol``, ``refine_saddle``; without a preset it must give ``K`` and
-    ``tolerance`` (the others then take the defaults of :class:`Accuracy`).
+    ``warm_start``, ``path_ftol``, ``refine_saddle``, ``match_by_cells``; without a preset it
+    must give ``K`` and ``tolerance`` (the others then take the defaults of
+    :class:`Accuracy`).
 
     Raises
     ------
@@ -144,7 +149,7 @@ def resolve_accuracy(spec: str | Mapping | Accuracy | None = None) -> Accuracy:
         return PRESETS[spec]
     if not isinstance(spec, Mapping):
         raise ValueError(f"accuracy must be a preset name or a table, got {spec!r}")
-    options = ("method", "warm_start", "path_ftol", "refine_saddle")
+    options = ("method", "warm_start", "path_ftol", "refine_saddle", "match_by_cells")
     known = {"preset", "K", "tolerance", *options}
     unknown = set(spec) - known
     if unknown:

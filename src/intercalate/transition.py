@@ -216,6 +216,11 @@ class T1Path:
         just after the flip) for the length at which a release starts to fall into C; the
         bisection states join the trace. The discrete saddle side overestimates the barrier
         by up to ``dE/dl * L / K`` there; each bisection halves that (K -> infinity limit).
+    match_by_cells : bool, default True
+        In the saddle test, also accept a released state as C when it is C with other vertex
+        ids (vertices matched by the cells around them). Without it a state that is C but
+        whose vertices were renumbered by merges and splits on the way (another edge closing
+        and reopening) is taken for another minimum, and the saddle side runs on.
 
     Examples
     --------
@@ -238,6 +243,7 @@ class T1Path:
         warm_start: str = "previous",
         path_ftol: float | None = None,
         refine_saddle: int = 0,
+        match_by_cells: bool = True,
     ):
         if not isinstance(model, VertexModel):
             raise ValueError(f"model must be a VertexModel, got {type(model).__name__}")
@@ -264,6 +270,7 @@ class T1Path:
         self.warm_start = warm_start
         self.path_ftol = None if path_ftol is None else float(path_ftol)
         self.refine_saddle = int(refine_saddle)
+        self.match_by_cells = bool(match_by_cells)
 
     def settings(self) -> dict:
         out = {
@@ -281,11 +288,18 @@ class T1Path:
             out["path_ftol"] = self.path_ftol
         if self.refine_saddle:
             out["refine_saddle"] = self.refine_saddle
+        if self.match_by_cells:
+            out["match_by_cells"] = True
         return out
 
     # ---------------------------------------------------------------------------------
     def run(self, tissue: Tissue, edge) -> T1Result:
         """Run the protocol on one edge (an index or the pair of cells sharing it).
+
+        With the speed options (``warm_start="linear"``, ``path_ftol``), a path on which a
+        relaxation fails is computed again by the reference protocol (warm start from the
+        previous state, every step at the minimiser's tolerance); the evaluations and time of
+        both count.
 
         Raises
         ------
@@ -295,6 +309,26 @@ class T1Path:
             If the T1 is not allowed: an end vertex is not three-fold, E1 or E2 is a triangle,
             or S1 and S2 already share an edge.
         """
+        fast = self.warm_start == "linear" or self._step_minimizer() is not None
+        res = self._run(tissue, edge, self.warm_start == "linear", self.path_ftol)
+        if res.converged or not fast:
+            return res
+        again = self._run(tissue, edge, False, None)
+        again.iterations += res.iterations
+        again.evaluations += res.evaluations
+        again.seconds += res.seconds
+        return again
+
+    def _step_minimizer(self, path_ftol=None):
+        """A copy of the minimiser at the path tolerance if that is looser, else None."""
+        f = self.path_ftol if path_ftol is None else path_ftol
+        if f is None or f <= self.minimizer.ftol:
+            return None
+        out = copy.copy(self.minimizer)
+        out.ftol = f
+        return out
+
+    def _run(self, tissue: Tissue, edge, linear: bool, path_ftol) -> T1Result:
         t_start = time.perf_counter()
         self.model.check_cells(tissue.n_cells)
         e = tissue.resolve_edge(edge)
@@ -330,12 +364,7 @@ class T1Path:
         iters = evals = 0
         ok = True
         reason = "ok"
-        linear = self.warm_start == "linear"
-        if self.path_ftol is None or self.path_ftol <= mini.ftol:
-            step_mini = mini
-        else:
-            step_mini = copy.copy(mini)
-            step_mini.ftol = self.path_ftol
+        step_mini = (None if path_ftol is None else self._step_minimizer(path_ftol)) or mini
         loose = step_mini is not mini
 
         def record(res, signed, step, relax=None, is_loose=False):
@@ -351,6 +380,22 @@ class T1Path:
             energies.append(res.energy)
             states.append(_snapshot(res.state))
             how.append((relax, is_loose))
+
+        last = None  # (positions, cells) of the relaxed state before the current one
+
+        def path_step(p, q, lk, allow, refp):
+            """One constrained path step, |p - q| = lk: (result, constraint, loose)."""
+            nonlocal last
+            before = (state.x.copy(), state.cells)
+            if linear and last is not None and last[1] is state.cells:
+                _extrapolate(mini, state, last[0], (p, q))
+            _set_length(state, p, q, lk)
+            con = EdgeLength(p, q, lk)
+            res = step_mini.minimize(
+                state, constraint=con, allowed_pairs=allow, reference_pairs=refp
+            )
+            last = before
+            return res, con, loose
 
         # --- A -----------------------------------------------------------------------
         closed_at_start = False
@@ -373,22 +418,10 @@ class T1Path:
             L = float(np.linalg.norm(state.edge_vector(a, b)))
             record(res, -L, 0)
             # --- shrink --------------------------------------------------------------
-            last = None  # (positions, cells) of the relaxed state before the current one
             for k in range(1, self.K):
                 lk = L * (1.0 - k / self.K)
-                before = (state.x.copy(), state.cells)
-                if linear and last is not None and last[1] is state.cells:
-                    _extrapolate(mini, state, last[0], (a, b))
-                _set_length(state, a, b, lk)
-                con = EdgeLength(a, b, lk)
-                res = step_mini.minimize(
-                    state,
-                    constraint=con,
-                    allowed_pairs=allowed,
-                    reference_pairs=ref,
-                )
-                record(res, -lk, k, (con, (), allowed, ref), loose)
-                last = before
+                res, con, was_loose = path_step(a, b, lk, allowed, ref)
+                record(res, -lk, k, (con, (), allowed, ref), was_loose)
             # --- the four-fold vertex --------------------------------------------------
             if linear and last is not None and last[1] is state.cells:
                 _extrapolate(mini, state, last[0], (a, b))
@@ -417,19 +450,10 @@ class T1Path:
         last = None
         for k in range(1, self.K + 1):
             lk = grow_to * k / self.K
-            before = (state.x.copy(), state.cells)
-            if linear and last is not None and last[1] is state.cells:
-                _extrapolate(mini, state, last[0], (v, b))
-            _set_length(state, v, b, lk)
-            con = EdgeLength(v, b, lk)
-            res = step_mini.minimize(
-                state,
-                constraint=con,
-                allowed_pairs=allowed_after,
-                reference_pairs=ref_after,
-            )
-            record(res, lk, flip_index + k, (con, (), allowed_after, ref_after), loose)
-            last = before if k > 1 else four
+            res, con, was_loose = path_step(v, b, lk, allowed_after, ref_after)
+            record(res, lk, flip_index + k, (con, (), allowed_after, ref_after), was_loose)
+            if k == 1:
+                last = four
 
         def polish(i):
             """Relax state ``i`` again at the minimiser's own (tighter) tolerance."""
@@ -476,7 +500,10 @@ class T1Path:
                 r.converged
                 and _has_pair(trial.cells, s1, s2)
                 and abs(r.energy - u_c) <= 1e-7 * max(1.0, abs(u_c))
-                and _same_positions(trial, cstate, cstate.x)
+                and (
+                    _same_positions(trial, cstate, cstate.x)
+                    or (self.match_by_cells and _same_by_cells(trial, cstate))
+                )
             )
 
         # --- the saddle side --------------------------------------------------------------
@@ -612,6 +639,38 @@ def _same_positions(s1: State, s2: State, x2, tol: float = 1e-4) -> bool:
     d = s1.x[live1] - x2[live2]
     d -= s1.box * np.round(d / s1.box)
     # allow a rigid translation (the energy's zero mode)
+    d -= d.mean(axis=0)
+    return bool(np.max(np.abs(d)) < tol)
+
+
+def _vertex_keys(state: State) -> dict | None:
+    """Each live vertex by the cells around it (sorted tuple); None if two share a key."""
+    cv, cc, _, _, _ = state.corners
+    order = np.lexsort((cc, cv))
+    v, c = cv[order], cc[order]
+    starts = np.flatnonzero(np.r_[True, v[1:] != v[:-1]])
+    keys = {}
+    for s0, s1 in zip(starts, np.r_[starts[1:], len(v)], strict=True):
+        k = tuple(c[s0:s1].tolist())
+        if k in keys:
+            return None
+        keys[k] = int(v[s0])
+    return keys
+
+
+def _same_by_cells(s1: State, s2: State, tol: float = 1e-4) -> bool:
+    """``_same_positions`` with vertices matched by the cells around them, not by id.
+
+    Merges and splits on the way renumber vertices, so the same configuration can carry other
+    vertex ids (a state released from another point of the path, say). Same cells around
+    every vertex, and the same positions up to a rigid translation, within ``tol``.
+    """
+    k1, k2 = _vertex_keys(s1), _vertex_keys(s2)
+    if k1 is None or k2 is None or k1.keys() != k2.keys():
+        return False
+    keys = list(k1)
+    d = s1.x[[k1[k] for k in keys]] - s2.x[[k2[k] for k in keys]]
+    d -= s1.box * np.round(d / s1.box)
     d -= d.mean(axis=0)
     return bool(np.max(np.abs(d)) < tol)
 

@@ -334,7 +334,7 @@ def _enumerate_edges(spec: TissueSpec, settings: SurveySettings):
 
 
 scene_barrier_task.enumerate_edges = _enumerate_edges
-scene_barrier_task.task_name = "scene-barrier/v1"
+scene_barrier_task.task_name = "scene-barrier/v2"
 
 
 # ------------------------------------------------------------------------------------------

@@ -91,7 +91,17 @@ def _path_for(spec: TissueSpec, settings: SurveySettings) -> T1Path:
         maxiter=int(settings.max_iterations),
         topology="fixed",
     )
-    return T1Path(model, K=int(settings.K), minimizer=mini, passive_t1=settings.passive_t1)
+    # Linear warm starts and a looser tolerance on the constrained steps (with the maximum
+    # polished to the full tolerance) give the same barriers to ~1e-12 at a third of the
+    # cost (benchmarks/bench_presets_survey.py); settings.extra can turn them off.
+    return T1Path(
+        model,
+        K=int(settings.K),
+        minimizer=mini,
+        passive_t1=settings.passive_t1,
+        warm_start=settings.extra.get("warm_start", "linear"),
+        path_ftol=settings.extra.get("path_ftol", 1e-5),
+    )
 
 
 def barrier_row(tissue: Tissue, path: T1Path, e: int, trace: bool = True) -> dict:
@@ -162,4 +172,6 @@ def _enumerate_edges(spec: TissueSpec, settings: SurveySettings):
 
 
 barrier_task.enumerate_edges = _enumerate_edges
-barrier_task.task_name = "barrier/v1"
+# v2: the saddle test recognises C when merges renumbered its vertices (T1Path
+# match_by_cells); v1 rows overestimated some barriers whose path had another edge close.
+barrier_task.task_name = "barrier/v2"
