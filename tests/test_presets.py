@@ -123,9 +123,9 @@ def test_fast_path_gives_the_reference_barriers(relaxed64, K):
     post = 0
     for e in (0, 17, 10, 49, 2, 42):
         a = reference_path(MODEL, K, 1e-9).run(relaxed64, e)
-        b = T1Path(
-            MODEL, K=K, warm_start="linear", path_ftol=1e-5, match_by_cells=False
-        ).run(relaxed64, e)
+        b = T1Path(MODEL, K=K, warm_start="linear", path_ftol=1e-5, match_by_cells=False).run(
+            relaxed64, e
+        )
         assert a.converged and b.converged
         assert b.barrier == pytest.approx(a.barrier, abs=1e-8)
         assert b.protocol_barrier == pytest.approx(a.protocol_barrier, abs=1e-8)

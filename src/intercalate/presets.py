@@ -1,22 +1,45 @@
 """Accuracy presets of the T1-barrier computation: ``fast``, ``default``, ``precise``.
 
-A preset fixes the two numbers that set the cost and the error of a barrier:
+A preset fixes what sets the cost and the error of a barrier:
 
 ``K``
     steps of the T1 path from the edge's length ``L`` to 0 (and back), see
     :class:`intercalate.transition.T1Path`;
 ``tolerance``
     the minimiser's force tolerance (largest force component at convergence), used for the
-    relaxation of the tissue and for every constrained relaxation along the path.
+    relaxed start A, the four-fold state, C, the saddle tests and every state that can be
+    the maximum;
+``method``, ``warm_start``, ``path_ftol``, ``refine_saddle``, ``match_by_cells``
+    the minimiser and the path options of ``T1Path`` (linear warm starts; path steps
+    relaxed to ``path_ftol`` with the maxima polished to ``tolerance``; bisections of a
+    post-flip saddle; the saddle test matching C by the cells around each vertex).
 
-.. note::
-   The values are **provisional**. They were chosen as round numbers around the settings the
-   project has used so far (``K = 20``, ``1e-9``); their cost and error are to be measured
-   (the accuracy issue) and the numbers may be retuned then. Changing a preset changes the
-   cache keys of every stage that uses it, so nothing stale is ever reused.
+Chosen from the Pareto front of ``benchmarks/bench_accuracy.py`` (30 barriers of three
+relaxed 64-cell tissues, kappa 1, p0 3.722, against a reference at ``K = 160``,
+``ftol = 1e-10``, 24 saddle bisections, which agrees with ``K = 80``, ``K = 320`` and
+``ftol = 1e-11`` to 4e-15), on an Intel Xeon, 2 cores (CPU time per barrier, one process
+per core):
+
+========  ===  =====  ===========  ==============  =========  ============  ==================
+preset    K    ftol   bisections   largest error   CPU ms     evaluations   six-tissue survey
+========  ===  =====  ===========  ==============  =========  ============  ==================
+fast      5    1e-7   0            4e-13           21         1,243         12 s (2 processes)
+default   10   1e-9   8            2e-15           24         1,773         17 s
+precise   20   1e-10  16           3e-15           32         2,268         22 s
+========  ===  =====  ===========  ==============  =========  ============  ==================
+
+(The reference protocol, ``K = 20``, ``1e-9``, every step at full tolerance, the saddle test
+by vertex ids: 8,902 evaluations, 101 ms, largest error 2e-2, from the saddle test.) Over all
+11,520 barriers of 60 tissues, fast and default agree with precise to 7e-13 and 5e-15
+(``benchmarks/bench_presets_survey.py``: ``<du>`` = 0.10216 and ``c`` = 1.666 at all three).
+On this set every point with ``match_by_cells`` lies within 1e-10 of the reference whatever
+``K`` (down to 2) and ``ftol`` (down to 1e-6): the maximum is the four-fold state, relaxed
+directly; the presets keep some ``K`` and bisections as a margin for paths where it is not
+(another edge closing on the way, other parameters). Changing a preset changes the cache
+keys of every stage that uses it, so nothing stale is ever reused.
 
 >>> PRESETS["default"].K, PRESETS["default"].tolerance
-(20, 1e-09)
+(10, 1e-09)
 >>> a = resolve_accuracy({"preset": "fast", "K": 12})
 >>> a.K, a.tolerance, a.name
 (12, 1e-07, 'fast+custom')
@@ -115,7 +138,7 @@ class Accuracy:
         )
 
 
-#: The presets (provisional: see the module docstring).
+#: The presets (measured error and cost: see the module docstring).
 PRESETS: dict[str, Accuracy] = {
     "fast": Accuracy(5, 1e-7, "fast"),
     "default": Accuracy(10, 1e-9, "default", refine_saddle=8),
