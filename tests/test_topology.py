@@ -170,7 +170,9 @@ def test_aboav_weaire_poisson_voronoi():
     edges = periodic_voronoi_edges(600, seed=3)
     aw = aboav_weaire(edges)
     assert aw.mean_sides == pytest.approx(6.0)  # Euler, periodic
-    assert 1.4 < aw.mu2 < 2.2  # Poisson-Voronoi: 1.781
+    # Poisson-Voronoi: mu2 = 1.781 in the infinite limit; one 600-cell sample scatters by
+    # about 0.1, so the band is wide but still excludes a wrong estimator (honeycomb: 0)
+    assert 1.4 < aw.mu2 < 2.2
     assert 0.2 < aw.a < 1.2
     assert aw.m[aw.n == 4][0] > aw.m[aw.n == 8][0]  # small cells have large neighbours
     assert aw.weaire_sum == pytest.approx(np.mean(aw.sides**2))

@@ -279,17 +279,29 @@ def t1_flip(cells: list[np.ndarray], a: int, b: int):
         share an edge (they would share two), or if ``a-b`` is not an interior edge of two
         three-fold vertices.
     """
+    roles = t1_allowed(cells, a, b)
+    merged = merge_edge(cells, a, b)
+    return split_vertex(merged, a, b, (roles["S1"], roles["S2"])), roles
+
+
+def t1_allowed(cells: list[np.ndarray], a: int, b: int) -> dict:
+    """The roles of edge ``a-b`` (see :func:`t1_roles`) if its T1 is allowed.
+
+    Raises
+    ------
+    TopologyError
+        If E1 or E2 is a triangle (it would lose a side) or S1 and S2 already share an edge.
+    """
     roles = t1_roles(cells, a, b)
-    e1, e2, s1, s2 = roles["E1"], roles["E2"], roles["S1"], roles["S2"]
-    for c in (e1, e2):
+    for c in (roles["E1"], roles["E2"]):
         if len(cells[c]) <= 3:
             raise TopologyError(f"T1 refused: cell {c} is a triangle and would lose a side")
+    s1, s2 = roles["S1"], roles["S2"]
     if cells_share_edge(cells, s1, s2):
         raise TopologyError(
             f"T1 refused: cells {s1} and {s2} already share an edge and would share two"
         )
-    merged = merge_edge(cells, a, b)
-    return split_vertex(merged, a, b, (s1, s2)), roles
+    return roles
 
 
 def t1_roles(cells: list[np.ndarray], a: int, b: int) -> dict:

@@ -334,17 +334,8 @@ class T1Path:
         e = tissue.resolve_edge(edge)
         a, b = (int(v) for v in tissue.edges[e])
         cells = tissue.cells
-        roles = topo.t1_roles(cells, a, b)
+        roles = topo.t1_allowed(cells, a, b)
         e1, e2, s1, s2 = roles["E1"], roles["E2"], roles["S1"], roles["S2"]
-        for c in (e1, e2):
-            if len(cells[c]) <= 3:
-                raise topo.TopologyError(
-                    f"T1 refused: cell {c} is a triangle and would lose a side"
-                )
-        if topo.cells_share_edge(cells, s1, s2):
-            raise topo.TopologyError(
-                f"T1 refused: cells {s1} and {s2} already share an edge and would share two"
-            )
         z = {k: len(cells[v]) for k, v in roles.items()}
         q_s = (6 - z["S1"]) + (6 - z["S2"])
         mini = self.minimizer
