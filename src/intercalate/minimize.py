@@ -716,6 +716,36 @@ class Minimizer:
         state.set_cells(cells)
         return Event("merge", shared, a, iteration=it)
 
+    def merge(self, state: State, a: int, b: int, *, iteration: int = 0) -> Event | None:
+        """Merge the edge ``a-b`` of ``state`` into one vertex at its midpoint, in place.
+
+        The public form of the step the minimiser takes when an edge closes (used by the
+        dynamics). Returns the merge :class:`Event`, or ``None`` if ``a-b`` is no longer an
+        edge; raises :class:`~intercalate.topology.TopologyError` if it cannot be merged.
+        """
+        ev = self._merge(state, a, b, None, set(), iteration)
+        if isinstance(ev, str):
+            raise topo.TopologyError(ev)
+        return ev
+
+    def open_vertex(self, state: State, reference_pairs: set, *, iteration: int = 0):
+        """Split one multi-fold vertex whose opening lowers the energy, in place.
+
+        The same test and opening the minimiser applies after convergence
+        (:meth:`split_rates`, then an energy check at ``100`` and ``10`` merge lengths).
+        Returns the split :class:`Event` (``passive_t1`` against ``reference_pairs``) or
+        ``None`` if no multi-fold vertex wants to open.
+        """
+        return self._try_splits(state, set(), None, reference_pairs, None, iteration)
+
+    def split_rates(self, state: State, v: int):
+        """For each way of splitting multi-fold vertex ``v``: (rate, pair, direction).
+
+        ``rate = T - |g_B - g_A| / 2`` is the first-order energy change per length of
+        opening (most negative first); see the module docstring.
+        """
+        return self._split_rates(state, v)
+
     def _split_rates(self, state: State, v: int, constraint: EdgeLength | None = None):
         """For each way of splitting vertex ``v``: (rate, pair, direction A->B).
 
