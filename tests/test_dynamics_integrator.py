@@ -216,3 +216,13 @@ def test_hot_run_keeps_a_valid_tiling_and_counts_t1s():
     assert ev.shape[1] == 6
     assert np.all(np.diff(ev[:, 0]) >= 0)
     assert np.mean(ev[:, 2] >= 0) > 0.8
+    # the incremental neighbour bookkeeping agrees with a recount from scratch
+    while sim.tissue.vertex_degrees().max() > 3:
+        sim.run(1)
+    assert sim.reference_pairs == topo.adjacency_pairs(sim.state.cells)
+    # and replaying the T1 table from the start gives the final neighbours
+    pairs = topo.adjacency_pairs(t.cells)
+    for e in sim.t1_events:
+        pairs.discard(e.lost)
+        pairs.add(e.gained)
+    assert pairs == topo.adjacency_pairs(sim.state.cells)

@@ -375,7 +375,6 @@ class Dynamics:
                     changed |= self._open()
                 if changed:
                     self._compact()
-                    self._track_t1()
                     self.energy = self._energy()
                 if self.step % s.sample_every == 0:
                     self._record()
@@ -478,39 +477,68 @@ class Dynamics:
                     flags[k] = 1
                     self._merge(flags)
                     self._compact()
+                    self.energy = self._energy()
                     return
         raise ValueError(f"cells {i} and {j} share no edge")
 
+    def _local(self, verts) -> tuple[list[int], State]:
+        """The cells at ``verts`` and a working state of just those (same vertex ids)."""
+        cv, cc = self.state.corners[0], self.state.corners[1]
+        ids = np.unique(cc[np.isin(cv, verts)]).tolist()
+        return ids, State(self.state.x, [self.state.cells[c] for c in ids], self.state.box)
+
+    def _put_back(self, ids, sub: State) -> None:
+        cells = list(self.state.cells)
+        for c, verts in zip(ids, sub.cells, strict=True):
+            cells[c] = verts
+        self.state.x = sub.x
+        self.state.set_cells(cells)
+        self._topo = None
+
     def _merge(self, flags: np.ndarray) -> None:
+        """Merge every edge flagged by the kernel (shortest first), as the minimiser does.
+
+        The minimiser's merge acts on the cells at the edge only (a local working state), so
+        the cost does not grow with the tissue.
+        """
         a = self._arrays()
         corners = np.flatnonzero(flags)
         d = _edge_vectors(self.state.x, a, self.state.box)
         ln = np.hypot(d[:, 0], d[:, 1])
         order = corners[np.argsort(ln[corners], kind="stable")]
-        done = set()
+        keys = []
         for k in order:
             u, v = int(a.cv[k]), int(a.cv[a.cn[k]])
             key = (min(u, v), max(u, v))
-            if key in done:
-                continue
-            done.add(key)
+            if key not in keys:
+                keys.append(key)
+        for key in keys:
+            ids, sub = self._local(list(key))
             try:
-                ev = self.helper.merge(self.state, key[0], key[1], iteration=self.step)
+                ev = self.helper.merge(sub, key[0], key[1], iteration=self.step)
             except topo.TopologyError as exc:
                 raise DynamicsError(f"step {self.step} (t = {self.t:.6g}): {exc}") from None
             if ev is not None:
                 self.merges += 1
+                self._put_back(ids, sub)
         self._topo = None
 
     def _open(self) -> bool:
+        """Offer every multi-fold vertex the minimiser's split test; True if one opened."""
         opened = False
-        for _ in range(64):
-            ref = self.reference_pairs if self.reference_pairs is not None else set()
-            ev = self.helper.open_vertex(self.state, ref, iteration=self.step)
-            if ev is None:
-                break
-            self.splits += 1
-            opened = True
+        deg = topo.vertex_degrees(self.state.cells, len(self.state.x))
+        for v in np.flatnonzero(deg > 3).tolist():
+            for _ in range(8):  # a rosette may open in several steps
+                ids, sub = self._local([v])
+                if len(ids) < 4:
+                    break
+                ev = self.helper.open_vertex(sub, set(), iteration=self.step)
+                if ev is None:
+                    break
+                self.splits += 1
+                opened = True
+                self._put_back(ids, sub)
+                self._count_t1(ids, tuple(ids[c] for c in ev.cells))  # sub-state cell ids
         if opened:
             self._topo = None
         return opened
@@ -520,37 +548,31 @@ class Dynamics:
         if len(keep) != len(self.state.x):
             self.state = State(self.state.x[keep], cells, self.state.box)
         self._topo = None
+        if self.reference_pairs is None and not self._arrays().multifold:
+            self.reference_pairs = topo.adjacency_pairs(self.state.cells)
 
-    def _track_t1(self) -> None:
-        now = topo.adjacency_pairs(self.state.cells)
-        if self.reference_pairs is None:
-            if not self._arrays().multifold:
-                self.reference_pairs = now
+    def _count_t1(self, fan, pair) -> None:
+        """After a split that gave ``pair`` an edge: a T1 if the pair is new.
+
+        The lost pair is the reference pair among the split vertex's cells, disjoint from
+        ``pair``, that no longer shares an edge.
+        """
+        ref = self.reference_pairs
+        pair = (min(pair), max(pair))
+        if ref is None or pair in ref:
             return
-        gained = sorted(now - self.reference_pairs)
-        lost = sorted(self.reference_pairs - now)
-        if not gained:
-            return
-        nb: dict = {}
-        for i, j in now:
-            nb.setdefault(i, set()).add(j)
-            nb.setdefault(j, set()).add(i)
-        for k, m in gained:
-            match = None
-            for i, j in lost:
-                if {i, j} & {k, m}:
-                    continue
-                if all(c in nb.get(k, ()) and c in nb.get(m, ()) for c in (i, j)):
-                    match = (i, j)
-                    break
-            if match is not None:
-                lost.remove(match)
-                self.reference_pairs.discard(match)
-            self.reference_pairs.add((k, m))
-            self.t1_events.append(T1Event(self.step, self.t, match or (-1, -1), (k, m)))
-        if not self._arrays().multifold:
-            # every vertex three-fold again: whatever was lost and not matched is gone
-            self.reference_pairs = now
+        lost = (-1, -1)
+        for i in fan:
+            for j in fan:
+                if i < j and (i, j) in ref and not {i, j} & set(pair):
+                    if not topo.cells_share_edge(self.state.cells, i, j):
+                        lost = (i, j)
+                        break
+            if lost[0] >= 0:
+                break
+        ref.discard(lost)
+        ref.add(pair)
+        self.t1_events.append(T1Event(self.step, self.t, lost, pair))
 
     # ----------------------------------------------------------------- samples
     def _record(self) -> None:
