@@ -99,7 +99,7 @@ def kramers(out, quick=False):
     du, conv, c_stable = _barriers(model, tissue)
     pairs = [tuple(sorted(map(int, p))) for p in tissue.edge_cells]
     temps = [0.007, 0.01, 0.014, 0.02]
-    n_runs = 300 if quick else 5000
+    n_runs = 300 if quick else 4000
     rows, rates, counts = [], [], []
     for i, T in enumerate(temps):
         runs = kr.escape_runs(model, tissue, T, n_runs=n_runs, t_max=400.0, seed=100 + i)
@@ -183,7 +183,7 @@ def kramers(out, quick=False):
 # --------------------------------------------------------------------------- dynamics runs
 def _measure(model, tissue, steps, sample_every=50, min_dwell=1.0, **kw):
     """One run: F_s, tau_alpha, MSD, alpha2, shape, T1 rate, neighbour persistence."""
-    sim = Dynamics(model, tissue, sample_every=sample_every, **kw)
+    sim = Dynamics(model, tissue, sample_every=sample_every, adaptive=True, **kw)
     burn = steps // 10
     sim.run(burn)
     sim.take_samples()
@@ -218,6 +218,7 @@ def _measure(model, tissue, steps, sample_every=50, min_dwell=1.0, **kw):
         "tau_cage_reached": reached_c,
         "duration": span,
         "merges": sim.merges,
+        "refined_steps": sim.refined_steps,
     }
 
 
