@@ -333,6 +333,11 @@ class _Builder:
             for key in self.output(name, o):
                 if key not in self.targets:
                     self.targets.append(key)
+        dyn = self.s.effects.get("dynamics")
+        if dyn is not None:  # runs only when the scene asks for it
+            key = self.add("dynamics", "dynamics", dict(dyn), [self.tissue(self.s.seeds[0])])
+            if key not in self.targets:
+                self.targets.append(key)
         return self.targets
 
 

@@ -648,6 +648,21 @@ SCHEMA: dict[str, dict] = {
             },
             "noise eps of the migration models (trap, SGR)",
         ),
+        "dynamics": Switch(
+            {
+                "T": Key(v_float(0.0), 0.01, "temperature (energy unit)"),
+                "v0": Key(v_float(0.0), 0.0, "self-propulsion speed (0: Brownian)"),
+                "Dr": Key(v_float(0.0), 1.0, "rotational diffusion of the polarities"),
+                "dt": Key(v_float(0.0, 0.1, lo_open=True), 0.01, "time step"),
+                "steps": Key(v_int(1, 100_000_000), 20000, "steps after a 10% burn-in"),
+                "sample_every": Key(v_int(1), 20, "steps between samples"),
+                "seed": Key(v_int(0), 0, "seed of the noise"),
+                "frames": Key(v_int(0, 2000), 24, "frames of the ParaView series and movie"),
+                "movie": Key(v_bool(), True, "render the frames as a GIF (needs off-screen VTK)"),
+            },
+            "overdamped Brownian / active dynamics of the first relaxed tissue: MSD, "
+            "alpha2, F_s, T1 rate (figures, JSON), a ParaView series and a movie",
+        ),
         "directed_motion": Switch(
             {
                 "b": Key(
@@ -855,7 +870,7 @@ class Scene:
 
     def needs_tissue(self) -> bool:
         """Whether any requested output needs a simulated tissue."""
-        if any(o in self.outputs for o in TISSUE_OUTPUTS):
+        if any(o in self.outputs for o in TISSUE_OUTPUTS) or "dynamics" in self.effects:
             return True
         if "meanfield" in self.outputs and self.outputs["meanfield"]["simulated"]:
             return True

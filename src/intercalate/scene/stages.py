@@ -1126,6 +1126,13 @@ def stage_report(params, inputs, ctx) -> Result:
     )
 
 
+def stage_dynamics(params, inputs, ctx) -> Result:
+    """Brownian / active dynamics of a relaxed tissue (:mod:`intercalate.dynamics`)."""
+    from .dynamics_stage import run_dynamics_stage
+
+    return run_dynamics_stage(params, inputs, ctx)
+
+
 #: Stage kinds: function, code version (part of the cache key: bump it when results change
 #: meaning), and a one-line description.
 STAGES: dict[str, tuple[Callable, int, str]] = {
@@ -1149,4 +1156,5 @@ STAGES: dict[str, tuple[Callable, int, str]] = {
     "tau_contour": (stage_tau_contour, 1, "Fig. S3 tau(x, b) contour"),
     "sweep": (stage_sweep, 1, "sweep summary"),
     "report": (stage_report, 1, "report (Markdown, HTML)"),
+    "dynamics": (stage_dynamics, 1, "Brownian / active dynamics: observables, series, movie"),
 }
