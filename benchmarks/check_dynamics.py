@@ -25,11 +25,10 @@ import time
 
 import numpy as np
 
-from intercalate.dynamics import Dynamics
-from intercalate.dynamics import kramers as kr
-
 from intercalate.analysis.sgr import SGRModel
 from intercalate.analysis.trap import EmpiricalBarriers, TrapModel
+from intercalate.dynamics import Dynamics
+from intercalate.dynamics import kramers as kr
 from intercalate.dynamics.caging import (
     cell_trap_caging_time,
     committed,
@@ -53,6 +52,16 @@ from intercalate.transition import T1Path
 P0 = 3.7
 KAPPA = 1.0
 Q = 2 * np.pi  # wavenumber of F_s: a cell diameter (lengths in sqrt(A0))
+
+
+def _row(*cells) -> None:
+    """Print one Markdown table row."""
+    print("| " + " | ".join(str(c) for c in cells) + " |")
+
+
+def _header(*cells) -> None:
+    _row(*cells)
+    _row(*["---"] * len(cells))
 
 
 def _relaxed(n, seed, p0=P0):
@@ -141,13 +150,18 @@ def kramers(out, quick=False):
         "per_edge": per_edge,
         "seconds": time.time() - t0,
     }
-    print(
-        f"## Kramers (16 cells, p0 = {P0}, {len(du)} edges, barriers {du.min():.4f}..{du.max():.4f})"
+    print(f"## Kramers (16 cells, p0 = {P0}, {len(du)} edges, ", end="")
+    print(f"barriers {du.min():.4f}..{du.max():.4f})")
+    _header(
+        "T",
+        "runs",
+        "escapes",
+        "edges with >= 3",
+        "slope (all)",
+        "prefactor (all)",
+        "slope (du >= 2T)",
+        "prefactor (du >= 2T)",
     )
-    print(
-        "| T | runs | escapes | edges with >= 3 | slope (all) | prefactor (all) | slope (du >= 2T) | prefactor (du >= 2T) |"
-    )
-    print("|---|---|---|---|---|---|---|---|")
     for r in rows:
         cells = []
         for label in ("all", "du>=2T"):
@@ -172,9 +186,13 @@ def kramers(out, quick=False):
         print("| edge | du (T1Path) | du (Arrhenius) | +- se | prefactor | temperatures |")
         print("|---|---|---|---|---|---|")
         for e in np.flatnonzero(ok):
-            print(
-                f"| {e} | {du[e]:.4f} | {per_edge['barrier'][e]:.4f} | {per_edge['barrier_se'][e]:.4f} | "
-                f"{per_edge['prefactor'][e]:.3g} | {per_edge['n_temperatures'][e]} |"
+            _row(
+                e,
+                f"{du[e]:.4f}",
+                f"{per_edge['barrier'][e]:.4f}",
+                f"{per_edge['barrier_se'][e]:.4f}",
+                f"{per_edge['prefactor'][e]:.3g}",
+                per_edge["n_temperatures"][e],
             )
     print(f"({data['seconds']:.0f} s)")
     return _dump(out, "kramers", data)
@@ -279,27 +297,48 @@ def trap(out, quick=False):
         "seconds": time.time() - t0,
     }
     print(f"## Trap model (64 cells, p0 = {P0}; {len(du)} barriers, mean {eps0:.4f}; {note})")
-    print(
-        "| T | x = T/eps0 | tau_cage (dynamics) | trap, edge traps | trap, cell traps | tau_alpha (F_s) | T1/cell/time (committed) |"
+    _header(
+        "T",
+        "x = T/eps0",
+        "tau_cage (dynamics)",
+        "trap, edge traps",
+        "trap, cell traps",
+        "tau_alpha (F_s)",
+        "T1/cell/time (committed)",
     )
-    print("|---|---|---|---|---|---|---|")
     for r in rows:
         tc = f"{r['tau_cage']:.3g}" + ("" if r["tau_cage_reached"] else " (>)")
         tq = f"{r['tau_alpha']:.3g}" + ("" if r["tau_alpha_reached"] else " (>)")
-        print(
-            f"| {r['T']} | {r['x']:.3f} | {tc} | {r['trap_edge']:.3g} | {r['trap_cell']:.3g} | {tq} | "
-            f"{r['t1_committed']['rate_per_cell']:.3g} |"
+        _row(
+            r["T"],
+            f"{r['x']:.3f}",
+            tc,
+            f"{r['trap_edge']:.3g}",
+            f"{r['trap_cell']:.3g}",
+            tq,
+            f"{r['t1_committed']['rate_per_cell']:.3g}",
         )
     print()
-    print(
-        "| v0 (Dr = 1, T = 0) | eps = v0^2/(2 mu Dr) | b = v0^2/mu | tau_cage (dynamics) | SGR | trap (b = 0) | tau_alpha |"
+    _header(
+        "v0 (Dr = 1, T = 0)",
+        "eps = v0^2/(2 mu Dr)",
+        "b = v0^2/mu",
+        "tau_cage (dynamics)",
+        "SGR",
+        "trap (b = 0)",
+        "tau_alpha",
     )
-    print("|---|---|---|---|---|---|---|")
     for r in active:
         tc = f"{r['tau_cage']:.3g}" + ("" if r["tau_cage_reached"] else " (>)")
         tq = f"{r['tau_alpha']:.3g}" + ("" if r["tau_alpha_reached"] else " (>)")
-        print(
-            f"| {r['v0']} | {r['eps']:.4f} | {r['b']:.3f} | {tc} | {r['sgr']:.3g} | {r['trap_edge']:.3g} | {tq} |"
+        _row(
+            r["v0"],
+            f"{r['eps']:.4f}",
+            f"{r['b']:.3f}",
+            tc,
+            f"{r['sgr']:.3g}",
+            f"{r['trap_edge']:.3g}",
+            tq,
         )
     print(f"((>) = not reached within the run: a lower bound; {data['seconds']:.0f} s)")
     return _dump(out, "trap", data)
@@ -317,10 +356,14 @@ def rigidity(out, quick=False):
         rows.append({"p0": p0, **m})
     data = {"T": T, "n_cells": 64, "rows": rows, "p0_star": 3.86, "seconds": time.time() - t0}
     print(f"## Rigidity (64 cells, T = {T}, {steps} steps of dt = 0.01; p0* = 3.86)")
-    print(
-        "| p0 | mean shape index | tau_alpha (F_s, q = 2 pi) | tau_cage | T1/cell/time (committed) | MSD at the longest lag |"
+    _header(
+        "p0",
+        "mean shape index",
+        "tau_alpha (F_s, q = 2 pi)",
+        "tau_cage",
+        "T1/cell/time (committed)",
+        "MSD at the longest lag",
     )
-    print("|---|---|---|---|---|---|")
     for r in rows:
         tq = f"{r['tau_alpha']:.3g}" + ("" if r["tau_alpha_reached"] else " (>)")
         tc = f"{r['tau_cage']:.3g}" + ("" if r["tau_cage_reached"] else " (>)")
@@ -332,13 +375,48 @@ def rigidity(out, quick=False):
     return _dump(out, "rigidity", data)
 
 
+# --------------------------------------------------------------------------- figures
+def figures(out, quick=False):
+    """PNG figures from the JSON of the other parts (whichever exist) into ``out``."""
+    from intercalate.render import dynamics as rd
+
+    made = []
+
+    def load(name):
+        path = os.path.join(out, f"{name}.json")
+        if not os.path.exists(path):
+            return None
+        with open(path) as f:
+            return json.load(f)
+
+    k, t, r = load("kramers"), load("trap"), load("rigidity")
+    if k:
+        rd.figure_kramers(k).savefig(os.path.join(out, "dynamics_kramers.png"), dpi=130)
+        made.append("dynamics_kramers.png")
+    if t:
+        rd.figure_trap(t).savefig(os.path.join(out, "dynamics_trap.png"), dpi=130)
+        runs = t["thermal"] + t["active"]
+        labels = [f"T = {x['T']}" for x in t["thermal"]] + [f"v0 = {x['v0']}" for x in t["active"]]
+        rd.figure_observables(runs, labels).savefig(
+            os.path.join(out, "dynamics_observables_T.png"), dpi=130
+        )
+        made += ["dynamics_trap.png", "dynamics_observables_T.png"]
+    if r:
+        rd.figure_rigidity(r).savefig(os.path.join(out, "dynamics_rigidity.png"), dpi=130)
+        rd.figure_observables(r["rows"], [f"p0 = {x['p0']}" for x in r["rows"]]).savefig(
+            os.path.join(out, "dynamics_observables_p0.png"), dpi=130
+        )
+        made += ["dynamics_rigidity.png", "dynamics_observables_p0.png"]
+    print("figures:", ", ".join(made) or "none (run the other parts first)")
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("part", choices=["kramers", "trap", "rigidity", "all", "figures"])
     ap.add_argument("--out", default="dynamics_checks")
     ap.add_argument("--quick", action="store_true")
     args = ap.parse_args(argv)
-    parts = ["kramers", "trap", "rigidity"] if args.part == "all" else [args.part]
+    parts = ["kramers", "rigidity", "trap", "figures"] if args.part == "all" else [args.part]
     for p in parts:
         globals()[p](args.out, args.quick)
     return 0
