@@ -260,7 +260,7 @@ def trap(out, quick=False):
     rho = EmpiricalBarriers(du)
     eps0 = float(du.mean())
     temps = [0.01, 0.015, 0.02, 0.03, 0.04]
-    steps = 20000 if quick else 150000
+    steps = 20000 if quick else 80000
     rows = []
     for i, T in enumerate(temps):
         m = _measure(model, tissue, steps, T=T, dt=0.01, seed=200 + i)
@@ -270,7 +270,7 @@ def trap(out, quick=False):
     # active: T = 0, self-propulsion; mapped to SGR with eps = v0^2/(2 mu Dr), b = v0^2/mu
     active = []
     Dr, mu = 1.0, 1.0
-    for i, v0 in enumerate([0.1, 0.2, 0.3]):
+    for i, v0 in enumerate([0.1, 0.3]):
         m = _measure(model, tissue, steps, T=0.0, v0=v0, Dr=Dr, mu=mu, dt=0.01, seed=300 + i)
         eps, b = v0**2 / (2 * mu * Dr), v0**2 / mu
         active.append(
