@@ -186,7 +186,7 @@ class Dynamics:
     step : int
         Steps taken.
     t : float
-        Time (``step * dt`` plus nothing: refined steps still count as one step).
+        Time, ``step * dt`` (a step refined by halving still counts as one step of ``dt``).
     t1_events : list of T1Event
     merges, splits : int
         Topological events so far (merges and openings of multi-fold vertices).
