@@ -1,12 +1,14 @@
 # Two entry points do all the set-up on a fresh machine:
 #   make run    -> main job on the embedded default
 #   make test   -> the test suite
+#   make docs   -> the documentation site in docs/_build/html (gallery run; after `make run`
+#                  its data come from the scene cache); `make docs-fast` skips the gallery
 PY ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: run test lint bench clean system
+.PHONY: run test lint bench clean system docs docs-fast
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -16,6 +18,21 @@ $(STAMP): pyproject.toml
 	@$(BIN)/python -m intercalate.render --check >/dev/null 2>&1 \
 		|| echo "warning: off-screen rendering unavailable: run '$(BIN)/python -m intercalate.render --check'"
 	touch $(STAMP)
+
+# The docs extra, for a .venv made before it existed (`all` includes it).
+$(VENV)/.docs-installed: $(STAMP)
+	$(BIN)/python -c "import sphinx, numpydoc, myst_parser, pydata_sphinx_theme, sphinx_gallery" \
+		2>/dev/null || $(BIN)/pip install --quiet -e ".[docs]"
+	touch $@
+
+DOCS_OPTS ?=
+docs: $(VENV)/.docs-installed
+	$(BIN)/python -m sphinx -b html -j auto $(DOCS_OPTS) docs docs/_build/html
+	@echo "site: docs/_build/html/index.html"
+
+docs-fast: $(VENV)/.docs-installed
+	$(BIN)/python -m sphinx -b html -j auto -D plot_gallery=0 $(DOCS_OPTS) docs docs/_build/html
+	@echo "site (gallery not run): docs/_build/html/index.html"
 
 run: $(STAMP)
 	$(BIN)/intercalate run
@@ -31,4 +48,4 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_core.py
 
 clean:
-	rm -rf $(VENV) build *.egg-info
+	rm -rf $(VENV) build *.egg-info docs/_build docs/api docs/gallery

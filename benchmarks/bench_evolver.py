@@ -4,7 +4,7 @@ Run: ``.venv/bin/python benchmarks/bench_evolver.py [--quick] [--evolver PATH]``
 
 Installs nothing. Uses the ``evolver`` binary when it is on PATH (or given by ``--evolver``;
 on Debian ``apt-get install evolver-nox``); without it, it says so and stops (exit 0).
-Prints a table; asserts nothing. ``docs/readme/evolver.md`` explains every step.
+Prints a table; asserts nothing. ``docs/guide/evolver.md`` explains every step.
 
 1. **Energy**: a 64-cell Voronoi tissue written by :func:`intercalate.io.evolver.write_evolver`
    (string model on the torus, one ``edge_torus_area`` and one ``edge_length`` method

@@ -7,7 +7,7 @@ through a T1 (:class:`intercalate.transition.T1Path`, ``K = 20``) and its barrie
 stored in a survey. The density of ``du/<du>`` on semi-log axes has an exponential tail,
 ``rho ~ exp(-c du/<du>)``; the paper reports ``c = 1.18``. ``c`` is the ratio of the mean of all
 barriers to the maximum-likelihood scale of the tail above a threshold, with a 95 % bootstrap
-interval (``docs/readme/statistics.md``). Left: all paths at fixed topology (other edges that
+interval (``docs/guide/statistics.md``). Left: all paths at fixed topology (other edges that
 close on the way stay closed while their tension holds them). Right: the clean single-T1
 paths only, on which no other edge collapsed. A second figure shows how ``c`` depends on the
 threshold.

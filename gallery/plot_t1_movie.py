@@ -1,6 +1,6 @@
 """
 A T1 transition of the default tissue: ParaView series, GIF, MP4 and the energy trace
-====================================================================================
+=====================================================================================
 
 The default tissue (64 cells, RSA seed 1, relaxed at ``kappa = 1``, ``p0 = 3.722``) and the
 T1 of its edge 0 with ``K = 20`` steps each way. Every state of the path is exported through
@@ -12,7 +12,7 @@ re-rendered with other colours and sizes without simulating it again::
 
 Outputs in ``out/gallery/``: ``t1/`` (open ``t1/t1.pvd`` in ParaView), ``t1_movie.gif``,
 ``t1_movie.mp4``, ``t1_frame.png`` (the barrier's frame) and ``t1_trace.png``.
-Run with ``--readme`` to also refresh the frame shown in ``docs/readme/render.md``.
+Run with ``--readme`` to also refresh the frame shown in ``docs/guide/render.md``.
 """
 
 # %%
@@ -62,6 +62,6 @@ plot_energy_trace(files.pvd, OUT / "t1_trace.png")
 
 # %%
 if "--readme" in sys.argv:
-    dest = Path("docs/readme/t1_frame.png")
+    dest = Path("docs/guide/t1_frame.png")
     shutil.copyfile(OUT / "t1_frame.png", dest)
     print(f"copied the frame to {dest}")

@@ -10,7 +10,7 @@
   threshold, tolerant to one-pixel shifts) and the plain mean absolute difference.
 
 Regenerate the references with ``python tests/regenerate_references.py`` (see
-docs/readme/render.md).
+docs/guide/render.md).
 """
 
 from __future__ import annotations

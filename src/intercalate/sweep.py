@@ -1338,7 +1338,7 @@ def tail_by_point(
 
 #: p0 values of the 64-cell sweep: 3.60 .. 3.90 in steps of 0.02, plus 3.79, 3.81, 3.83.
 P0_VALUES_64 = sorted(set(parse_values("3.60:3.90:0.02")) | {3.79, 3.81, 3.83})
-#: p0 values of the 256-cell sweep (the run in docs/readme/rigidity.md; ``full`` uses
+#: p0 values of the 256-cell sweep (the run in docs/guide/rigidity.md; ``full`` uses
 #: :data:`P0_VALUES_64`).
 P0_VALUES_256 = [3.70, 3.78, 3.82]
 
@@ -1357,7 +1357,7 @@ def p0_study(
     ``edges_per_tissue`` edges each; ``"N64-tissues"`` and ``"N256-tissues"``: only the
     relaxed tissues (energy, shape index, floppiness; cheap) of ``tissue_seeds`` tissues of
     each size on the 64-cell grid. The defaults are the run reported in
-    docs/readme/rigidity.md; edge subsets are prefixes of one permutation, so a larger
+    docs/guide/rigidity.md; edge subsets are prefixes of one permutation, so a larger
     ``edges_per_tissue`` extends a store made with a smaller one. ``full=True``: the issue's
     full size, every edge of 20 tissues at both sizes on the 64-cell grid.
     """

@@ -2,7 +2,7 @@
 
 Bi, Lopez, Schwarz & Manning (Soft Matter 2014) measured every T1 barrier of six relaxed
 64-cell tissues (``kappa = 1``, ``p0 = 3.722``). This module ties the survey
-(:mod:`intercalate.survey`) to the statistics (:mod:`.barriers`, :mod:`.topology`):
+(:mod:`intercalate.survey`) to the statistics (:mod:`.barriers`, :mod:`intercalate.analysis.topology`):
 
 * :func:`paper_specs`, :func:`survey_table`: the paper's tissues, and their survey table read
   from a store, computed (or completed) first when the store lacks rows. The gallery scripts
@@ -14,7 +14,7 @@ Bi, Lopez, Schwarz & Manning (Soft Matter 2014) measured every T1 barrier of six
   statistics of several sets of paths side by side (all paths, clean single-T1 paths, paths
   with passive T1s allowed) and whether they agree.
 * :func:`paper_numbers`: every number of the "Paper vs intercalate" table of
-  ``docs/readme/statistics.md``. ``python -m intercalate.analysis.paper`` prints it.
+  ``docs/guide/statistics.md``. ``python -m intercalate.analysis.paper`` prints it.
 """
 
 from __future__ import annotations
@@ -206,7 +206,7 @@ class GalleryConfig:
         return paper_specs(self.n_tissues)
 
     def table(self, settings=None):
-        """The survey table (computed into :attr:`store` if it is missing)."""
+        """The survey table (computed into ``store`` if it is missing)."""
         return survey_table(self.specs, self.store, settings, executor=self.jobs)
 
     def path(self, name: str) -> Path:

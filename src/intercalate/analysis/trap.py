@@ -456,7 +456,9 @@ def _check_x_steady(x: float) -> None:
 def trap_correlation(t, x: float, omega0: float = 1.0):
     """Stationary ``C(t) = phi_{x-1}(omega0 t)`` of the trap model, exponential barriers.
 
-    Raises :class:`NoSteadyStateError` for ``x <= 1``. Examples
+    Raises :class:`NoSteadyStateError` for ``x <= 1``.
+
+    Examples
     --------
     >>> float(trap_correlation(0.0, 2.0))
     1.0

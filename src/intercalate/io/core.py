@@ -1,7 +1,7 @@
 """Tissues to and from meshio meshes: the format-independent half of :mod:`intercalate.io`.
 
 Layout of an exported tissue (what every writer puts in the file)
-----------------------------------------------------------------
+-----------------------------------------------------------------
 * **points**: every cell is written whole, as its own polygon, so a cell crossing the
   periodic box sticks out of it instead of being cut; the points are therefore duplicated
   (one copy per cell corner). Each point is ``x[v] + k * box`` for an integer image ``k``,

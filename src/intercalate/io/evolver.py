@@ -3,7 +3,7 @@
 Bi, Lopez, Schwarz & Manning (Soft Matter 2014) computed their T1 barriers with Surface
 Evolver. :func:`write_evolver` writes the same periodic tissue and the same vertex-model
 energy as an Evolver datafile, so that both codes can relax it and walk the same T1 path
-(``benchmarks/bench_evolver.py``; how Evolver is driven is in ``docs/readme/evolver.md``).
+(``benchmarks/bench_evolver.py``; how Evolver is driven is in ``docs/guide/evolver.md``).
 
 The datafile
 ------------

@@ -5,13 +5,9 @@ field data (the box above all) is added to the file as a ``<FieldData>`` block o
 arrays, written with 17 significant digits so that every float reads back bit for bit.
 ParaView, pyvista and meshio all read that block.
 
-Functions
----------
-write(path, tissue, **arrays)
-    A tissue to ``.vtu`` (layout: :mod:`intercalate.io.core`).
-read(path, **options) -> Tissue
-read_snapshot(path, **options) -> Snapshot
-    The tissue and every array stored with it.
+Functions: ``write(path, tissue, **arrays)`` writes a tissue to ``.vtu`` (layout:
+:mod:`intercalate.io.core`); ``read(path, **options)`` gives the :class:`~intercalate.tissue.Tissue`
+back, ``read_snapshot(path, **options)`` the tissue and every array stored with it.
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """Scenes: declarative runs that compute only what their outputs need, with an on-disk cache.
 
 A scene is a TOML file naming a tissue, the physics effects to include, the transitions and
-the outputs wanted (see :mod:`.schema` and ``docs/readme/scenes.md``)::
+the outputs wanted (see :mod:`.schema` and ``docs/guide/scenes.md``)::
 
     from intercalate.scene import load_scene, plan, run_scene
 

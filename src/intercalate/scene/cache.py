@@ -223,7 +223,7 @@ class Cache:
 
     def load(self, key: str) -> CacheEntry | None:
         """The entry of ``key``, or None when there is none or it is damaged (then it is
-        removed and ``key`` added to :attr:`corrupt`)."""
+        removed and ``key`` added to ``corrupt``)."""
         p = self.path(key)
         if not p.is_file():
             return None

@@ -14,8 +14,8 @@ outputs wanted; :mod:`intercalate.scene.plan` works out what to compute. The sec
     [sweep]        parameter, values
 
 Every effect and output is a switch: ``true`` (its defaults), a table of its parameters, or
-``false`` / absent (off). :data:`SCHEMA` holds every key with its check, default and meaning;
-:func:`schema_markdown` prints it as the reference table of ``docs/readme/scenes.md``.
+``false`` / absent (off). ``SCHEMA`` holds every key with its check, default and meaning;
+:func:`schema_markdown` prints it as the reference table of the scenes page of the guide (``docs/guide/scenes.md``).
 
 ``tomllib`` reports no positions for the values it parses, so :func:`key_lines` finds the line
 of every key in the source text itself (table headers, dotted keys, inline tables). An
@@ -1419,7 +1419,7 @@ def _default_text(k: Key) -> str:
 
 
 def schema_markdown() -> str:
-    """Every section and key of a scene as Markdown tables (for ``docs/readme/scenes.md``)."""
+    """Every section and key of a scene as Markdown tables (for ``docs/guide/scenes.md``)."""
     out = []
     for sec, keys in SCHEMA.items():
         out.append(f"**[{sec}]**\n")

@@ -7,7 +7,7 @@
 The pieces: :mod:`.store` (specs, settings, keys and the SQLite store), :mod:`.executors`
 (serial, local processes, Dask), :mod:`.runner` (the resumable runner and its command line)
 and :mod:`.progress` (the progress bar). The barrier task itself lives in :mod:`.tasks`.
-See docs/readme/survey.md.
+See docs/guide/survey.md.
 """
 
 from __future__ import annotations

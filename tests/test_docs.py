@@ -1,0 +1,144 @@
+"""The documentation site builds with warnings as errors, and its internal links resolve.
+
+The gallery scripts are not run here (``plot_gallery=0``: their pages are built from the code
+alone); ``make docs`` runs them. Every cross-reference must resolve (nitpicky), so a renamed
+function that a docstring or a guide page still names fails this test, and so does a link to
+a page or an anchor that does not exist.
+"""
+
+from __future__ import annotations
+
+import os
+import pkgutil
+import subprocess
+import sys
+from html.parser import HTMLParser
+from pathlib import Path
+from urllib.parse import unquote, urlsplit
+
+import pytest
+
+import intercalate
+
+ROOT = Path(__file__).resolve().parent.parent
+DOCS = ROOT / "docs"
+
+pytestmark = pytest.mark.docs
+
+
+class LinkParser(HTMLParser):
+    """The ``id`` of every element and the ``href`` / ``src`` of every link of one page."""
+
+    def __init__(self):
+        super().__init__()
+        self.ids: set[str] = set()
+        self.links: list[str] = []
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        if a.get("id"):
+            self.ids.add(a["id"])
+        if tag == "a" and a.get("name"):
+            self.ids.add(a["name"])
+        for key in ("href", "src"):
+            if a.get(key) and tag in ("a", "img", "link", "script", "source", "video"):
+                self.links.append(a[key])
+
+
+def parse(page: Path) -> LinkParser:
+    p = LinkParser()
+    p.feed(page.read_text(encoding="utf-8"))
+    return p
+
+
+def broken_internal_links(html_root: Path) -> list[str]:
+    """Every relative link of every page whose file, or whose ``#anchor``, does not exist."""
+    pages = {p.resolve(): parse(p) for p in html_root.rglob("*.html")}
+    broken = []
+    for page, parsed in pages.items():
+        for link in parsed.links:
+            u = urlsplit(link)
+            if u.scheme or u.netloc or link.startswith(("mailto:", "javascript:", "data:")):
+                continue  # external: not checked here
+            target = (page.parent / unquote(u.path)).resolve() if u.path else page
+            if target.is_dir():
+                target = target / "index.html"
+            if not target.exists():
+                broken.append(f"{page.relative_to(html_root)}: {link} (no such file)")
+                continue
+            if u.fragment and target.suffix == ".html":
+                ids = pages[target].ids if target in pages else parse(target).ids
+                if unquote(u.fragment) not in ids:
+                    broken.append(f"{page.relative_to(html_root)}: {link} (no such anchor)")
+    return broken
+
+
+def test_link_checker_finds_broken_links(tmp_path):
+    (tmp_path / "a.html").write_text(
+        '<p id="here"><a href="b.html#there">x</a><a href="#here">y</a>'
+        '<a href="missing.html">z</a><a href="b.html#nowhere">w</a>'
+        '<a href="https://example.org/none">ext</a><img src="img/p.png"></p>'
+    )
+    (tmp_path / "b.html").write_text('<h1 id="there">b</h1>')
+    found = broken_internal_links(tmp_path)
+    assert sorted(found) == [
+        "a.html: b.html#nowhere (no such anchor)",
+        "a.html: img/p.png (no such file)",
+        "a.html: missing.html (no such file)",
+    ]
+
+
+@pytest.fixture(scope="module")
+def site(tmp_path_factory) -> Path:
+    """The site, built once without running the gallery, warnings as errors."""
+    out = tmp_path_factory.mktemp("site")
+    env = {**os.environ, "PYTHONPATH": str(ROOT / "src"), "MPLBACKEND": "Agg"}
+    cmd = [sys.executable, "-m", "sphinx", "-b", "html", "-n", "-W", "--keep-going", "-q"]
+    cmd += ["-j", "2", "-D", "plot_gallery=0", "-d", str(out / "doctrees")]
+    cmd += [str(DOCS), str(out / "html")]
+    proc = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, env=env)
+    assert proc.returncode == 0, f"sphinx failed:\n{proc.stdout[-4000:]}\n{proc.stderr[-8000:]}"
+    return out / "html"
+
+
+def test_no_broken_internal_links(site):
+    broken = broken_internal_links(site)
+    assert not broken, "\n".join(broken[:50])
+
+
+def test_every_module_has_an_api_page(site):
+    # autosummary is recursive over the package: a new or moved module needs no list edited.
+    modules = [
+        m.name
+        for m in pkgutil.walk_packages(intercalate.__path__, "intercalate.")
+        if not m.name.rsplit(".", 1)[-1].startswith("_")
+        and not any(part.startswith("_") for part in m.name.split("."))
+    ]
+    assert len(modules) > 20
+    missing = [m for m in modules if not (site / "api" / f"{m}.html").exists()]
+    assert not missing, missing
+
+
+def test_t1path_page_shows_parameters_and_methods(site):
+    page = (site / "api" / "intercalate.transition.T1Path.html").read_text(encoding="utf-8")
+    assert "intercalate.transition.T1Path.run" in page  # the method is documented
+    assert "Parameters" in page
+    ids = parse(site / "api" / "intercalate.transition.T1Path.html").ids
+    assert "intercalate.transition.T1Path" in ids
+
+
+def test_every_gallery_script_has_a_page(site):
+    scripts = sorted(p.stem for p in (ROOT / "gallery").glob("plot_*.py"))
+    assert len(scripts) >= 12
+    missing = [s for s in scripts if not (site / "gallery" / f"{s}.html").exists()]
+    assert not missing, missing
+    index = (site / "gallery" / "index.html").read_text(encoding="utf-8")
+    assert all(f"{s}.html" in index for s in scripts)  # each one has a thumbnail
+
+
+def test_guide_pages_are_in_the_site(site):
+    pages = sorted(p.stem for p in (DOCS / "guide").glob("*.md"))
+    missing = [p for p in pages if not (site / "guide" / f"{p}.html").exists()]
+    assert not missing, missing
+    index = (site / "guide" / "index.html").read_text(encoding="utf-8")
+    assert all(f"{p}.html" in index for p in pages if p != "index")
