@@ -54,8 +54,8 @@ import numpy as np
 from intercalate import topology as topo
 from intercalate.minimize import Minimizer
 from intercalate.presets import PRESETS
+from intercalate.recipe import model_for, relax
 from intercalate.survey.store import TissueSpec
-from intercalate.survey.tasks import model_for, relaxed_tissue
 from intercalate.transition import T1Path
 
 SEEDS = (1001, 1002, 1003)
@@ -64,6 +64,11 @@ EDGE_SEED = 8
 FAST_PATH_FTOL = 1e-5
 GRID_REFINE = 12
 REF = {"K": 160, "ftol": 1e-10, "refine": 24}
+
+
+def relaxed_tissue(spec):
+    """The relaxed tissue of a spec (the recipe's, default preset)."""
+    return relax(spec).tissue
 
 
 @dataclass(frozen=True)

@@ -33,8 +33,8 @@ import bench_accuracy as acc  # noqa: E402
 
 from intercalate.analysis.barriers import bootstrap_tail, fit_exponential_tail  # noqa: E402
 from intercalate.presets import PRESETS  # noqa: E402
+from intercalate.recipe import model_for, relax  # noqa: E402
 from intercalate.survey.store import TissueSpec  # noqa: E402
-from intercalate.survey.tasks import model_for, relaxed_tissue  # noqa: E402
 from intercalate.topology import TopologyError  # noqa: E402
 
 
@@ -42,7 +42,7 @@ def _tissue(args):
     """All barriers of one tissue at one preset: (barrier, CPU seconds, converged) per edge."""
     name, seed, n_edges = args
     spec = TissueSpec(64, seed=seed, method="rsa")
-    t = relaxed_tissue(spec)
+    t = relax(spec).tissue
     path = PRESETS[name].t1_path(model_for(spec))
     out = []
     for e in range(t.n_edges if n_edges is None else n_edges):

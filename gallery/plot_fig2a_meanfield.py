@@ -117,7 +117,7 @@ for on, start in (("shared", "edge"), ("ends", "unit_area"), ("shared", "unit_ar
 # Each trace is rescaled by its own saddle barrier (the survey's ``barrier``); paths with a
 # barrier below 1e-3 are left out of the collapse. The mean over traces is drawn in black.
 try:
-    import intercalate.survey.tasks  # noqa: F401
+    import intercalate.recipe  # noqa: F401
     from intercalate.analysis import survey_arrays
     from intercalate.analysis.paper import GalleryConfig
     from intercalate.survey import survey  # noqa: F401

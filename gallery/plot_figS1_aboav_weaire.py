@@ -5,7 +5,7 @@ Fig. S1: the Aboav-Weaire law of the relaxed tissues
 ``m(n)`` is the mean side number of the neighbours of ``n``-sided cells. The Aboav-Weaire law
 says ``n m(n) = (6 - a) n + 6 a + mu2``, with ``mu2`` the variance of the side numbers. The
 relaxed tissues are rebuilt exactly as the survey's barrier task builds them
-(``intercalate.survey.tasks.relaxed_tissue``, cached per process, about a second per 64-cell
+(``intercalate.recipe.relax``, cached per process, about a second per 64-cell
 tissue), and their cell pairs (``tissue.edge_cells``, one row per shared edge) and side numbers
 (``tissue.neighbour_counts()``) are pooled. ``a`` is also fitted tissue by tissue, whose spread
 is the honest error (neighbouring cells are not independent).

@@ -14,6 +14,8 @@ def test_barrier_command_writes_trace_and_summary(tmp_path, capsys):
             "16",
             "--seed",
             "3",
+            "--accuracy",
+            "fast",
             "-K",
             "4",
             "--edge",
@@ -28,7 +30,7 @@ def test_barrier_command_writes_trace_and_summary(tmp_path, capsys):
     lengths = np.array([float(r["signed_length"]) for r in rows])
     assert lengths[0] < 0 < lengths[-1] and lengths[4] == 0
     summary = json.loads((tmp_path / "barrier.json").read_text())
-    du = np.array([float(r["energy_minus_UA"]) for r in rows])
+    du = np.array([float(r["delta_energy"]) for r in rows])
     # the saddle barrier is the maximum of the trace up to the saddle step
     assert summary["barrier"] <= du.max() + 1e-12
     assert summary["barrier"] >= du[4] - 1e-12

@@ -69,7 +69,7 @@ def test_rosette_on_a_random_tissue(random16):
     tissue, model = random16
     mini = Minimizer(model, topology="fixed")
     rp = RosettePath(model, K=K, minimizer=mini)
-    t1 = T1Path(model, K=K, minimizer=mini)
+    t1 = T1Path(model, K=K, minimizer=mini, warm_start="previous", path_ftol=None, refine_saddle=0)
     checked = 0
     for e1 in (0, 5):
         r1 = t1.run(tissue, e1)

@@ -20,6 +20,7 @@ def reference_path(model, K, ftol, **kw):
     and (unless asked) the saddle test by vertex ids, as before ``match_by_cells``."""
     mini = Minimizer(model, ftol=ftol, topology="fixed")
     kw.setdefault("match_by_cells", False)
+    kw.setdefault("refine_saddle", 0)
     return T1Path(model, K=K, minimizer=mini, warm_start="previous", path_ftol=None, **kw)
 
 
@@ -58,7 +59,7 @@ def test_resolve_accuracy_keeps_the_preset_options():
     )
     c = resolve_accuracy({"K": 5, "tolerance": 1e-7, "refine_saddle": 3})
     assert (c.K, c.tolerance, c.refine_saddle, c.name) == (5, 1e-7, 3, "custom")
-    with pytest.raises(ValueError, match="unknown accuracy keys"):
+    with pytest.raises(ValueError, match="unknown accuracy key 'steps'"):
         resolve_accuracy({"preset": "fast", "steps": 3})
     with pytest.raises(ValueError, match="unknown accuracy preset"):
         resolve_accuracy("fastest")
@@ -123,9 +124,9 @@ def test_fast_path_gives_the_reference_barriers(relaxed64, K):
     post = 0
     for e in (0, 17, 10, 49, 2, 42):
         a = reference_path(MODEL, K, 1e-9).run(relaxed64, e)
-        b = T1Path(MODEL, K=K, warm_start="linear", path_ftol=1e-5, match_by_cells=False).run(
-            relaxed64, e
-        )
+        b = T1Path(
+            MODEL, K=K, warm_start="linear", path_ftol=1e-5, refine_saddle=0, match_by_cells=False
+        ).run(relaxed64, e)
         assert a.converged and b.converged
         assert b.barrier == pytest.approx(a.barrier, abs=1e-8)
         assert b.protocol_barrier == pytest.approx(a.protocol_barrier, abs=1e-8)
@@ -147,7 +148,7 @@ def test_fast_path_with_another_edge_closing():
     """Seed 3, edge 6: the edge between cells 14 and 26 closes on the way (a flagged path)."""
     t = Minimizer(MODEL).relax(voronoi_tissue(64, seed=3)).tissue
     a = reference_path(MODEL, 10, 1e-9).run(t, 6)
-    b = T1Path(MODEL, K=10, warm_start="linear", path_ftol=1e-5).run(t, 6)
+    b = T1Path(MODEL, K=10, warm_start="linear", path_ftol=1e-5, refine_saddle=0).run(t, 6)
     assert a.flagged and b.flagged
     assert b.barrier == pytest.approx(a.barrier, abs=1e-8)
     assert b.protocol_barrier == pytest.approx(a.protocol_barrier, abs=1e-8)

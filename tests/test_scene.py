@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from intercalate.recipe import ModelSpec, SurveySettings
 from intercalate.scene import (
     Cache,
     SceneError,
@@ -27,7 +28,12 @@ from intercalate.scene import (
 )
 from intercalate.scene.cache import MAGIC, stage_key
 from intercalate.scene.schema import key_lines
-from intercalate.scene.stages import build_model, model_params, t1_path
+from intercalate.scene.stages import model_params
+
+
+def build_model(params, n_cells, seed):
+    return ModelSpec.from_params(params).model(n_cells, seed)
+
 
 ROOT = Path(__file__).resolve().parents[1]
 TOP = ROOT / "data" / "scenes"
@@ -243,7 +249,7 @@ def test_trap_only_scene_builds_no_tissue(tmp_path, monkeypatch):
         raise AssertionError("a tissue was built")
 
     monkeypatch.setattr("intercalate.generate.voronoi_tissue", boom)
-    monkeypatch.setattr("intercalate.scene.stages.relaxed_tissue", boom)
+    monkeypatch.setattr("intercalate.scene.stages.relax", boom)
     p = plan("trap_only", cache=False, overrides=small("trap_only"))
     assert {"tissue", "survey", "path"} <= set(p.skipped)
     r = run("trap_only", tmp_path, Cache(tmp_path / "c"), overrides=small("trap_only"))
@@ -464,7 +470,7 @@ def test_effects_map_onto_energy_terms():
         trace = true
     """)
     mp = model_params(s.effects)
-    assert mp == {"area_k": 2.0, "a0": 1.0, "gamma": 0.1, "a0_spread": 0.2}
+    assert mp == {"area_k": 2.0, "a0": 1.0, "kappa": None, "gamma": 0.1, "a0_spread": 0.2}
     m = build_model(mp, 16, 1)
     assert [type(t).__name__ for t in m.terms] == ["AreaElasticity", "LineTension"]
     a0 = m.terms[0].a0
@@ -474,12 +480,8 @@ def test_effects_map_onto_energy_terms():
 
 
 def test_passive_t1_effect_reaches_the_path_and_does_not_change_the_results(tmp_path):
-    path = t1_path(
-        build_model({"kappa": 1.0, "p0": 3.7, "area_k": 1.0, "a0": 1.0}, 16, 1),
-        K=4,
-        tolerance=1e-7,
-        passive_t1=True,
-        threshold=1e-3,
+    path = SurveySettings(K=4, tolerance=1e-7, passive_t1=True, threshold=1e-3).path(
+        build_model({"kappa": 1.0, "p0": 3.7, "area_k": 1.0, "a0": 1.0}, 16, 1)
     )
     assert path.passive_t1 and path.minimizer.merge_length == 1e-3
     cache = Cache(tmp_path / "c")
@@ -760,3 +762,41 @@ def test_key_lines_finds_headers_dotted_and_inline_keys():
     assert lines[("outputs", "render")] == 12 and lines[("outputs", "render", "fps")] == 13
     assert lines[("effects", "perimeter_elasticity", "p0")] == 15
     assert lines[("effects", "area_elasticity", "k")] == 16
+
+
+def test_every_accuracy_option_reaches_the_scene_paths(tmp_path):
+    """``match_by_cells = false`` (and every other accuracy option) reaches the T1 paths of
+    the path stage and of the survey, and relaxes the tissues at the accuracy's tolerance."""
+    text = TRACE.replace(
+        "accuracy = { K = 4, tolerance = 1e-7 }",
+        'accuracy = { preset = "fast", K = 4, match_by_cells = false, refine_saddle = 2 }',
+    )
+    p = plan(parse_scene(text), cache=False)
+    (path,) = [s for s in p.stages.values() if s.kind == "path"]
+    (tissue,) = [s for s in p.stages.values() if s.kind == "tissue"]
+    settings = SurveySettings.from_dict(path.params["settings"])
+    t1 = settings.path(build_model({"kappa": 1.0, "p0": 3.722}, 16, 3))
+    assert (t1.match_by_cells, t1.refine_saddle, t1.K) == (False, 2, 4)
+    assert t1.minimizer.ftol == 1e-7 and tissue.params["accuracy"]["tolerance"] == 1e-7
+    stats = plan(
+        parse_scene(
+            STATS.format(extra="", bins=20).replace(
+                "accuracy = { K = 4, tolerance = 1e-7 }",
+                'accuracy = { preset = "default", match_by_cells = false }',
+            )
+        ),
+        cache=False,
+    )
+    (sv,) = [s for s in stats.stages.values() if s.kind == "survey"]
+    acc = SurveySettings.from_dict(sv.params["settings"]).accuracy
+    assert acc.match_by_cells is False and acc.refine_saddle == 8
+    assert sv.params["task"] == "barrier/v3"
+
+
+def test_an_unknown_accuracy_key_names_it_and_the_nearest():
+    text = TRACE.replace(
+        "accuracy = { K = 4, tolerance = 1e-7 }",
+        'accuracy = { preset = "fast", match_by_cell = false }',
+    )
+    with pytest.raises(SceneError, match="match_by_cell.*did you mean 'match_by_cells'"):
+        parse_scene(text)

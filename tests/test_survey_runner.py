@@ -496,7 +496,7 @@ def test_command_line(tmp_path, capsys):
         "--seeds", "1-2",
         "--param", "p0=3.7,3.9",
         "--setting", "K=50",
-        "--setting", "steps=20",
+        "--setting", "extra.steps=20",
         "--edges", "0-2,5",
         "--task", TASK,
         "--store", str(store),
@@ -516,7 +516,7 @@ def test_command_line(tmp_path, capsys):
     assert capsys.readouterr().err == ""
     spec_file = tmp_path / "specs.json"
     spec_file.write_text(
-        '{"specs": [{"n_cells": 3, "seed": 9}], "settings": {"K": 50, "steps": 20}, "edges": [1]}'
+        '{"specs": [{"n_cells": 3, "seed": 9}], "settings": {"K": 50, "extra": {"steps": 20}}, "edges": [1]}'
     )
     args = [str(spec_file), "--task", TASK, "--store", str(store), "-j", "1", "-q"]
     assert runner_mod.main(args) == 0
@@ -585,5 +585,9 @@ def test_survey_reports_progress_and_summary(capsys):
 
 
 def test_settings_from_a_dict():
-    cfg = runner_mod._as_settings({"K": 10.0, "steps": 5, "extra": {"a": 1}})
-    assert cfg == SurveySettings(K=10.0, extra={"a": 1, "steps": 5})
+    cfg = runner_mod._as_settings({"K": 12.0, "extra": {"a": 1, "steps": 5}})
+    assert cfg == SurveySettings(K=12, extra={"a": 1, "steps": 5}) and cfg.K == 12
+    with pytest.raises(ValueError, match="unknown survey setting key 'steps'"):
+        runner_mod._as_settings({"K": 10.0, "steps": 5})
+    with pytest.raises(ValueError, match="K must be a positive integer, got 2.5"):
+        runner_mod._as_settings({"K": 2.5})

@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import csv
-import importlib.util
 import json
 import math
+import os
 import sqlite3
 import subprocess
 import sys
@@ -87,7 +87,8 @@ def test_keys_are_stable_and_discriminating():
     ]
     assert len({a.key, *(o.key for o in others)}) == len(others) + 1
     assert SurveySettings().key == SurveySettings().key
-    assert SurveySettings(K=10.0).key != SurveySettings().key
+    assert SurveySettings(K=12.0).key != SurveySettings().key
+    assert SurveySettings(K=10.0).key == SurveySettings().key  # the default preset's K
     assert SurveySettings(extra={"n": 3}).key != SurveySettings().key
 
 
@@ -103,7 +104,7 @@ def test_key_does_not_depend_on_the_process():
         capture_output=True,
         text=True,
         check=True,
-        env={"PYTHONHASHSEED": "123", "PATH": ""},
+        env={"PYTHONHASHSEED": "123", "PATH": "", "PYTHONPATH": os.environ.get("PYTHONPATH", "")},
     )
     assert out.stdout.split() == [spec().key, SurveySettings().key]
 

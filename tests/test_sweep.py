@@ -15,7 +15,10 @@ import sqlite3
 import numpy as np
 import pytest
 
+from intercalate.recipe import barrier_task
 from intercalate.survey import SurveySettings, SurveyStore, TissueSpec, comparable
+
+BARRIER = barrier_task.task_name
 from intercalate.sweep import (
     FLOPPY_ENERGY_TOL,
     PointSummary,
@@ -63,8 +66,8 @@ def test_names_are_routed_to_specs_params_and_settings():
         (16, 1),
         (36, 2),
     ]
-    with pytest.raises(ValueError, match="unknown sweep parameter"):
-        Sweep({"gamma": [1.0]})
+    with pytest.raises(ValueError, match="unknown sweep parameter 'gama'.*did you mean 'gamma'"):
+        Sweep({"gama": [1.0]})
     with pytest.raises(ValueError, match="equal lengths"):
         Sweep({"kappa": [1, 2], "p0": [3.7]}, zip_axes=True)
 
@@ -140,7 +143,7 @@ def test_at_p0_4_tissues_are_floppy_and_only_pentagon_barriers_survive(tmp_path)
     with SurveyStore(store) as st:
         rows = {
             r["edge_id"]: r
-            for r in st.rows(task="barrier/v2", tissue_keys=[t.spec.key])
+            for r in st.rows(task=BARRIER, tissue_keys=[t.spec.key])
             if r["edge_id"] in set(t.edge_ids.tolist())
         }
     hexagonal = [
@@ -168,7 +171,7 @@ def test_a_sweep_resumes_computing_only_the_missing_rows(tmp_path):
         # lose three barrier rows and one tissue row, as a kill would
         key = "task, tissue_key, settings_key, edge_id"
         lost = con.execute(
-            f"SELECT {key} FROM transitions WHERE task='barrier/v2' ORDER BY {key} LIMIT 3"
+            f"SELECT {key} FROM transitions WHERE task='{BARRIER}' ORDER BY {key} LIMIT 3"
         ).fetchall()
         lost += con.execute(
             f"SELECT {key} FROM transitions WHERE task='sweep-tissue/v1' LIMIT 1"

@@ -260,12 +260,12 @@ def test_passive_t1_option(relaxed64):
 def test_four_fold_vertex_at_a_constrained_end_reopens_without_cycling():
     """Regression: a four-fold vertex at an end of the constrained edge must split with the
     constraint's reaction force on the half that keeps the edge (it used to cycle)."""
-    from intercalate.survey.store import SurveySettings, TissueSpec
-    from intercalate.survey.tasks import _path_for, relaxed_tissue
+    from intercalate.recipe import SurveySettings, TissueSpec, model_for, relax
 
     spec = TissueSpec(16, seed=2)
-    t = relaxed_tissue(spec)
-    path = _path_for(spec, SurveySettings(K=6, extra={"warm_start": "previous", "path_ftol": None}))
+    t = relax(spec).tissue
+    settings = SurveySettings(K=6, warm_start="previous", path_ftol=None, refine_saddle=0)
+    path = settings.path(model_for(spec))
     r = path.run(t, 3)
     assert r.converged, r.reason
     assert any(e.kind == "split" for e in r.events)
@@ -278,7 +278,8 @@ def test_other_edge_closes_into_a_stable_four_fold_vertex_and_reopens():
     it reopens."""
     model = VertexModel()
     t = Minimizer(model).relax(voronoi_tissue(64, seed=3)).tissue
-    r = T1Path(model, K=10).run(t, 6)
+    # the reference protocol (the default preset's warm starts reach another, equal, path)
+    r = T1Path(model, K=10, warm_start="previous", path_ftol=None, refine_saddle=0).run(t, 6)
     assert r.converged, r.reason
     merges = [ev for ev in r.events if ev.kind == "merge" and ev.cells == (14, 26)]
     assert merges and r.flagged

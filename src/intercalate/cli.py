@@ -14,7 +14,6 @@ could not be made), 2 usage errors (including an invalid scene file: nothing ran
 from __future__ import annotations
 
 import argparse
-import csv
 import json
 import os
 import sys
@@ -50,10 +49,16 @@ def _tissue_args(p: argparse.ArgumentParser) -> None:
 
 def _path_args(p: argparse.ArgumentParser) -> None:
     p.add_argument(
-        "-K", "--steps", type=int, default=20, help="path steps from L to 0 (default 20)"
+        "--accuracy",
+        default=None,
+        metavar="PRESET",
+        help="accuracy preset: fast, default or precise (default: default)",
     )
-    p.add_argument("--ftol", type=float, default=1e-9, help="force tolerance (default 1e-9)")
-    p.add_argument("--minimizer", choices=["lbfgs", "fire"], default="lbfgs")
+    p.add_argument(
+        "-K", "--steps", type=int, default=None, help="path steps from L to 0 (default: preset's)"
+    )
+    p.add_argument("--ftol", type=float, default=None, help="force tolerance (default: preset's)")
+    p.add_argument("--minimizer", choices=["lbfgs", "fire"], default=None)
     p.add_argument(
         "--passive-t1",
         action="store_true",
@@ -61,57 +66,41 @@ def _path_args(p: argparse.ArgumentParser) -> None:
     )
 
 
-def _build_tissue(args):
-    from .energy import VertexModel
-    from .generate import voronoi_tissue
-    from .minimize import Minimizer
+def _spec_of(args):
+    """The recipe's tissue spec and accuracy of ``barrier``/``export`` options."""
+    from .recipe import TissueSpec, resolve_accuracy, with_accuracy_options
 
-    model = VertexModel(kappa=args.kappa, p0=args.p0)
+    params = {"kappa": args.kappa, "p0": args.p0}
     if args.mesh is not None:
         from .io import read
 
-        tissue = read(args.mesh)
+        n = read(args.mesh).n_cells
+        spec = TissueSpec(n, params=params, mesh=str(args.mesh))
     else:
-        tissue = voronoi_tissue(args.cells, seed=args.seed, method=args.method)
-    res = Minimizer(model).relax(tissue)
-    if not res.converged:
-        raise RuntimeError(f"relaxing the tissue failed: {res.reason}")
-    return model, res
-
-
-def _pick_edge(tissue, spec: str):
-    if spec in ("shortest", "longest", "median"):
-        lengths = tissue.edge_lengths()
-        order = np.argsort(lengths)
-        return int(
-            {"shortest": order[0], "longest": order[-1], "median": order[len(order) // 2]}[spec]
-        )
-    if "," in spec:
-        i, j = (int(s) for s in spec.split(","))
-        return tissue.edge(i, j)
-    return int(spec)
+        spec = TissueSpec(args.cells, seed=args.seed, method=args.method, params=params)
+    acc = resolve_accuracy(args.accuracy)
+    changes = {"K": args.steps, "tolerance": args.ftol, "method": args.minimizer}
+    acc = with_accuracy_options(acc, {k: v for k, v in changes.items() if v is not None})
+    return spec, acc
 
 
 def write_trace(path: Path, result) -> None:
-    """Write a T1 path's energy trace as CSV: step, signed length, energy, energy - U_A."""
+    """Write a T1 path's energy trace as CSV (:func:`intercalate.io.csv.write`)."""
+    from .io.csv import write
+
     path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path, "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(["step", "signed_length", "energy", "energy_minus_UA"])
-        for i, (l, e) in enumerate(zip(result.lengths, result.energies, strict=True)):
-            w.writerow([i, f"{l:.12g}", f"{e:.15g}", f"{e - result.u_a:.15g}"])
+    write(path, result)
 
 
 def cmd_barrier(args) -> int:
-    from .minimize import Minimizer
-    from .transition import T1Path
+    from .recipe import SurveySettings, model_for, relax, select_edges
 
     t0 = time.perf_counter()
-    model, relax = _build_tissue(args)
-    tissue = relax.tissue
-    edge = _pick_edge(tissue, args.edge)
-    mini = Minimizer(model, args.minimizer, ftol=args.ftol, topology="fixed")
-    path = T1Path(model, K=args.steps, minimizer=mini, passive_t1=args.passive_t1)
+    spec, acc = _spec_of(args)
+    relaxed = relax(spec, acc)
+    tissue = relaxed.tissue
+    edge = select_edges(tissue, args.edge, single=True)[0]
+    path = SurveySettings(acc, passive_t1=args.passive_t1).path(model_for(spec))
     res = path.run(tissue, edge)
     out = Path(args.out)
     write_trace(out / "trace.csv", res)
@@ -122,14 +111,17 @@ def cmd_barrier(args) -> int:
         seed=getattr(args, "seed", None),
         kappa=args.kappa,
         p0=args.p0,
-        K=args.steps,
-        relax_passive_t1=relax.passive_t1,
+        K=acc.K,
+        accuracy=acc.to_dict(),
+        accuracy_name=acc.name,
+        relax_passive_t1=relaxed.passive_t1,
         total_seconds=time.perf_counter() - t0,
     )
     (out / "barrier.json").write_text(json.dumps(summary, indent=2, default=float))
     print(
         f"tissue: {tissue.n_cells} cells (seed {args.seed}), relaxed with "
-        f"{relax.passive_t1} passive T1s, U = {relax.energy:.10f}"
+        f"{relaxed.passive_t1} passive T1s, U = {relaxed.energy:.10f}; accuracy {acc.name} "
+        f"(K = {acc.K}, tolerance {acc.tolerance:g})"
     )
     r = res.roles
     print(

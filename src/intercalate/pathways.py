@@ -345,7 +345,10 @@ def compare_rosette(
 
     mini = minimizer or Minimizer(model, topology="fixed")
     e = tissue.resolve_edge(e1)
-    path = T1Path(model, K=K, minimizer=mini)
+    # the reference protocol, as the rosette's own stages are run
+    path = T1Path(
+        model, K=K, minimizer=mini, warm_start="previous", path_ftol=None, refine_saddle=0
+    )
     r1 = path.run(tissue, e)
     out = {
         "e1": e,

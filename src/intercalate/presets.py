@@ -126,16 +126,7 @@ class Accuracy:
         """
         from .transition import T1Path
 
-        return T1Path(
-            model,
-            K=self.K,
-            minimizer=self.minimizer(model),
-            warm_start=self.warm_start,
-            path_ftol=self.path_ftol,
-            refine_saddle=self.refine_saddle,
-            match_by_cells=self.match_by_cells,
-            **kwargs,
-        )
+        return T1Path.from_accuracy(model, self, **kwargs)
 
 
 #: The presets (measured error and cost: see the module docstring).
@@ -174,12 +165,9 @@ def resolve_accuracy(spec: str | Mapping | Accuracy | None = None) -> Accuracy:
         raise ValueError(f"accuracy must be a preset name or a table, got {spec!r}")
     options = ("method", "warm_start", "path_ftol", "refine_saddle", "match_by_cells")
     known = {"preset", "K", "tolerance", *options}
-    unknown = set(spec) - known
-    if unknown:
-        raise ValueError(
-            f"unknown accuracy keys {sorted(unknown)} (known: preset, K, tolerance, "
-            f"{', '.join(options)})"
-        )
+    from .keys import check_keys
+
+    check_keys(spec, ["preset", "K", "tolerance", *options], "accuracy")
     preset = spec.get("preset")
     if preset is not None:
         base = resolve_accuracy(str(preset))

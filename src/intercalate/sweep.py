@@ -19,12 +19,15 @@ Where the parameters go
 =============================================  ==========================================
 name                                           goes to
 =============================================  ==========================================
-``kappa``, ``p0``, ``a0_spread``               ``TissueSpec.params`` (the model)
+``kappa``, ``p0``, ``a0_spread``, ``area_k``,  ``TissueSpec.params`` (the model)
+``a0``, ``gamma``
 ``n_cells``, ``method``, ``packing_fraction``  the :class:`TissueSpec` fields (generation)
-``K``, ``tolerance``, ``max_iterations``,      the :class:`SurveySettings` fields (the
-``minimizer``, ``passive_t1``                  barrier computation)
-``extra.NAME``                                 ``TissueSpec.extra`` (e.g.
-                                               ``extra.relax_topology``)
+``K``, ``tolerance``, ``minimizer``, the       the :class:`SurveySettings` (its accuracy
+other :class:`~intercalate.presets.Accuracy`   and the path options of the barrier
+fields, ``passive_t1``, ``threshold``,         computation)
+``max_iterations``, ``trace``
+``relax``                                      ``TissueSpec.relax`` (``passive``/``fixed``)
+``extra.NAME``                                 ``TissueSpec.extra`` (custom tasks)
 ``settings.NAME``                              ``SurveySettings.extra``
 ``params.NAME``                                ``TissueSpec.params`` (custom tasks)
 =============================================  ==========================================
@@ -81,12 +84,21 @@ import math
 import os
 import sys
 from collections.abc import Callable, Iterable, Mapping, Sequence
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
 
-from .survey import SurveySettings, SurveyStore, TissueSpec, failed_row, survey
+from .recipe import (
+    ACCURACY_KEYS,
+    DEFAULT_PRESET,
+    PRESETS,
+    SurveySettings,
+    TissueSpec,
+    failed_row,
+    with_accuracy_options,
+)
+from .survey import SurveyStore, survey
 from .survey.executors import Executor, make_executor
 from .survey.runner import resolve_task
 
@@ -117,14 +129,39 @@ __all__ = [
 #: A relaxed tissue with energy per cell at or below this is floppy (zero-energy ground state).
 FLOPPY_ENERGY_TOL = 1e-10
 
-SPEC_FIELDS = ("n_cells", "method", "packing_fraction")
-SETTINGS_FIELDS = ("K", "tolerance", "max_iterations", "minimizer", "passive_t1")
-MODEL_PARAMS = ("kappa", "p0", "a0_spread")
+SPEC_FIELDS = ("n_cells", "method", "packing_fraction", "relax")
+SETTINGS_FIELDS = (
+    *ACCURACY_KEYS, "minimizer", "passive_t1", "threshold", "max_iterations", "trace"
+)  # fmt: skip
+MODEL_PARAMS = ("kappa", "p0", "a0_spread", "area_k", "a0", "gamma")
 
-#: Rows of the tissue task are keyed by these (default) settings whatever the sweep's
-#: settings: the relaxed tissue does not depend on them.
-TISSUE_SETTINGS = SurveySettings()
-BARRIER_TASK = "intercalate.survey.tasks:barrier_task"
+BARRIER_TASK = "intercalate.recipe:barrier_task"
+
+
+def tissue_settings(settings: SurveySettings) -> SurveySettings:
+    """The settings the tissue task's rows are keyed by: what the relaxation depends on.
+
+    The default preset with the minimiser and tolerance of ``settings`` (the relaxed tissue
+    is :func:`intercalate.recipe.relax` at that accuracy, as in the barrier task).
+
+    Parameters
+    ----------
+    settings : SurveySettings
+
+    Returns
+    -------
+    SurveySettings
+    """
+    a = settings.accuracy
+    return SurveySettings(
+        with_accuracy_options(
+            PRESETS[DEFAULT_PRESET], {"tolerance": a.tolerance, "method": a.method}
+        )
+    )
+
+
+#: Rows of the tissue task of a sweep at the default settings.
+TISSUE_SETTINGS = tissue_settings(SurveySettings())
 
 
 def regular_polygon_shape_index(n: int | np.ndarray) -> float | np.ndarray:
@@ -162,16 +199,17 @@ def is_floppy(energy_per_cell: float, tol: float = FLOPPY_ENERGY_TOL) -> bool:
 def tissue_task(spec: TissueSpec, edge_ids, settings: SurveySettings):
     """Survey task: one row (``edge_id`` 0) with the relaxed tissue's energy and shape.
 
-    The tissue is the barrier task's (:func:`intercalate.survey.tasks.relaxed_tissue`, cached
-    per process). ``U_A`` holds the total energy; ``extra`` holds ``energy_per_cell``,
+    The tissue is the barrier task's (:func:`intercalate.recipe.relax` at the settings'
+    accuracy, cached per process). ``U_A`` holds the total energy; ``extra`` holds
+    ``energy_per_cell``,
     ``shape_index_mean`` (``<p/sqrt(a)>``), ``shape_index_std``, ``perimeter_mean``,
     ``area_std``, ``n_edges``, ``n_multifold`` (vertices of degree > 3), ``min_sides`` and
     ``n_few_sided`` (cells of fewer than 5 sides).
     """
-    from .survey.tasks import model_for, relaxed_tissue
+    from .recipe import model_for, relax
 
     try:
-        t = relaxed_tissue(spec)
+        t = relax(spec, settings.accuracy).tissue
     except Exception as exc:  # noqa: BLE001 - a failed relaxation is a result
         yield failed_row(0, f"relaxation failed: {type(exc).__name__}: {exc}")
         return
@@ -277,8 +315,12 @@ def _route(name: str) -> tuple[str, str]:
         where = {"extra": "extra", "settings": "sextra", "params": "params"}.get(head)
         if where:
             return where, tail
+    import difflib
+
+    hint = difflib.get_close_matches(name, [*MODEL_PARAMS, *SPEC_FIELDS, *SETTINGS_FIELDS], n=1)
+    did = f" (did you mean {hint[0]!r}?)" if hint else ""
     raise ValueError(
-        f"unknown sweep parameter {name!r}: use a model parameter {MODEL_PARAMS}, a "
+        f"unknown sweep parameter {name!r}{did}: use a model parameter {MODEL_PARAMS}, a "
         f"generation option {SPEC_FIELDS}, a survey setting {SETTINGS_FIELDS}, or "
         "extra.NAME / settings.NAME / params.NAME"
     )
@@ -341,7 +383,7 @@ class Sweep:
     edge_seed : int, default 0
     zip_axes : bool, default False
     task_fn : callable or str, optional
-        Barrier task (default :func:`intercalate.survey.tasks.barrier_task`).
+        Barrier task (default :func:`intercalate.recipe.barrier_task`).
     name : str, optional
         A name for reports.
 
@@ -385,13 +427,7 @@ class Sweep:
         if settings is None:
             settings = SurveySettings()
         elif isinstance(settings, Mapping):
-            known = {f.name for f in fields(SurveySettings)}
-            d = {k: v for k, v in settings.items() if k in known}
-            d["extra"] = {
-                **dict(settings.get("extra", {})),
-                **{k: v for k, v in settings.items() if k not in known},
-            }
-            settings = SurveySettings(**d)
+            settings = SurveySettings.from_dict(settings)
         self.settings = settings
         if edges_per_tissue is not None and int(edges_per_tissue) < 0:
             raise ValueError(f"edges_per_tissue must be >= 0, got {edges_per_tissue}")
@@ -515,8 +551,9 @@ class Sweep:
                     retry_failed=retry_failed,
                     progress=progress,
                 )
-                t = survey(self.specs, None, TISSUE_SETTINGS, task_fn=tissue_task, **common)
-                summaries.append(t.summary)
+                for ts, specs in self._tissue_groups().items():
+                    t = survey(specs, None, ts, task_fn=tissue_task, **common)
+                    summaries.append(t.summary)
                 for settings, specs in self._groups().items():
                     if self.edges_per_tissue == 0:
                         break
@@ -536,6 +573,13 @@ class Sweep:
                 ex.close()
             if own_store:
                 st.close()
+
+    def _tissue_groups(self) -> dict[SurveySettings, list[TissueSpec]]:
+        out: dict[SurveySettings, list[TissueSpec]] = {}
+        for p in self.points:
+            lst = out.setdefault(tissue_settings(p.settings), [])
+            lst.extend(s for s in p.specs if s not in lst)
+        return out
 
     def _groups(self) -> dict[SurveySettings, list[TissueSpec]]:
         out: dict[SurveySettings, list[TissueSpec]] = {}
@@ -557,12 +601,15 @@ class Sweep:
         try:
             _, task = resolve_task(self.task_fn or BARRIER_TASK)
             _, ttask = resolve_task(tissue_task)
-            trows = {
-                r["tissue_key"]: r
-                for r in st.rows(task=ttask, tissue_keys=self.specs, settings_key=TISSUE_SETTINGS)
-            }
+            trows_by: dict = {}
+            for ts, specs in self._tissue_groups().items():
+                trows_by[ts] = {
+                    r["tissue_key"]: r
+                    for r in st.rows(task=ttask, tissue_keys=specs, settings_key=ts)
+                }
             points = []
             for p in self.points:
+                trows = trows_by[tissue_settings(p.settings)]
                 ztol = zero_tolerance(p.settings) if zero_tol is None else float(zero_tol)
                 rows = st.rows(task=task, tissue_keys=p.specs, settings_key=p.settings)
                 by_tissue: dict[str, list[dict]] = {}

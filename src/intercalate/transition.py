@@ -41,6 +41,7 @@ from . import topology as topo
 from .energy import VertexModel
 from .geometry import minimum_image
 from .minimize import EdgeLength, Minimizer, State, _cells_at
+from .presets import DEFAULT_PRESET, PRESETS, Accuracy, resolve_accuracy
 from .tissue import Tissue
 
 __all__ = ["T1Path", "T1Result"]
@@ -183,10 +184,15 @@ class T1Path:
     Parameters
     ----------
     model : VertexModel
-    K : int, default 20
+    K : int, optional
         Number of steps from ``L`` to 0 (and from 0 back to ``L``).
     minimizer : Minimizer, optional
-        Default: L-BFGS with ``ftol=1e-9`` at fixed topology.
+        Default: the default preset's (L-BFGS with ``ftol=1e-9``) at fixed topology.
+
+    Every option left out (``None``) takes the value of the ``default`` accuracy preset
+    (:data:`intercalate.presets.PRESETS`): ``T1Path(model)`` is
+    ``T1Path.from_accuracy(model)``. The reference protocol of the paper is ``K=20,
+    warm_start="previous", path_ftol=None, refine_saddle=0``.
     passive_t1 : bool, default False
         Allow other edges that close on the way to reopen the other way (passive T1s).
         By default they may only reopen as they were (they stay merged while their tension
@@ -196,7 +202,7 @@ class T1Path:
     find_saddle : bool, default True
         Release post-flip states to find the saddle side (the default ``barrier``); without
         it, ``barrier`` is the maximum up to and including the four-fold state.
-    warm_start : {"previous", "linear"}, default "previous"
+    warm_start : {"previous", "linear"}, optional
         Where each path step's relaxation starts: the previous step's relaxed state (with
         the constrained edge set to the new length), or the linear extrapolation of the two
         previous relaxed states, ``x_k + (x_k - x_{k-1})`` (refused, falling back to the
@@ -210,13 +216,13 @@ class T1Path:
         one is such a polished state: a loosely converged state lies above its own
         minimum, so the barriers are those of the tight path, while the other recorded
         energies are off by about ``path_ftol**2 / stiffness`` (1e-5 gives below 1e-8).
-    refine_saddle : int, default 0
+    refine_saddle : int, optional
         When the first post-flip state that falls into C is not the four-fold point, bisect
         this many times between it and the previous state (the hair-opened four-fold state
         just after the flip) for the length at which a release starts to fall into C; the
         bisection states join the trace. The discrete saddle side overestimates the barrier
         by up to ``dE/dl * L / K`` there; each bisection halves that (K -> infinity limit).
-    match_by_cells : bool, default True
+    match_by_cells : bool, optional
         In the saddle test, also accept a released state as C when it is C with other vertex
         ids (vertices matched by the cells around them). Without it a state that is C but
         whose vertices were renumbered by merges and splits on the way (another edge closing
@@ -234,19 +240,27 @@ class T1Path:
     def __init__(
         self,
         model: VertexModel,
-        K: int = 20,
+        K: int | None = None,
         minimizer: Minimizer | None = None,
         *,
         passive_t1: bool = False,
         relax_start: bool = True,
         find_saddle: bool = True,
-        warm_start: str = "previous",
-        path_ftol: float | None = None,
-        refine_saddle: int = 0,
-        match_by_cells: bool = True,
+        warm_start: str | None = None,
+        path_ftol: float | None | str = "preset",
+        refine_saddle: int | None = None,
+        match_by_cells: bool | None = None,
     ):
         if not isinstance(model, VertexModel):
             raise ValueError(f"model must be a VertexModel, got {type(model).__name__}")
+        preset = PRESETS[DEFAULT_PRESET]
+        K = preset.K if K is None else K
+        warm_start = preset.warm_start if warm_start is None else warm_start
+        path_ftol = preset.path_ftol if path_ftol == "preset" else path_ftol
+        refine_saddle = preset.refine_saddle if refine_saddle is None else refine_saddle
+        match_by_cells = preset.match_by_cells if match_by_cells is None else match_by_cells
+        if minimizer is None:
+            minimizer = preset.minimizer(model)
         if int(K) != K or K < 1:
             raise ValueError(f"K must be a positive integer, got {K}")
         if warm_start not in ("previous", "linear"):
@@ -261,7 +275,7 @@ class T1Path:
             raise ValueError(f"refine_saddle must be an integer >= 0, got {refine_saddle}")
         self.model = model
         self.K = int(K)
-        self.minimizer = minimizer or Minimizer(model, topology="fixed")
+        self.minimizer = minimizer
         if self.minimizer.model is not model:
             self.minimizer.model = model
         self.passive_t1 = bool(passive_t1)
@@ -271,6 +285,52 @@ class T1Path:
         self.path_ftol = None if path_ftol is None else float(path_ftol)
         self.refine_saddle = int(refine_saddle)
         self.match_by_cells = bool(match_by_cells)
+
+    @classmethod
+    def from_accuracy(
+        cls,
+        model: VertexModel,
+        accuracy: Accuracy | str | None = None,
+        *,
+        threshold: float = 1e-6,
+        max_iterations: int = 20_000,
+        **kwargs,
+    ) -> T1Path:
+        """The T1 path of an accuracy (``None``: the default preset).
+
+        Parameters
+        ----------
+        model : VertexModel
+        accuracy : Accuracy, preset name or None
+        threshold : float
+            Length below which another edge closes (the minimiser's ``merge_length``).
+        max_iterations : int
+            Iteration cap of one minimisation stretch.
+        **kwargs
+            Further ``T1Path`` options (``passive_t1``, ``relax_start``, ``find_saddle``).
+
+        Returns
+        -------
+        T1Path
+
+        Examples
+        --------
+        >>> p = T1Path.from_accuracy(VertexModel(), "fast")
+        >>> p.K, p.minimizer.ftol
+        (5, 1e-07)
+        """
+        acc = resolve_accuracy(accuracy)
+        mini = acc.minimizer(model, maxiter=int(max_iterations), merge_length=float(threshold))
+        return cls(
+            model,
+            K=acc.K,
+            minimizer=mini,
+            warm_start=acc.warm_start,
+            path_ftol=acc.path_ftol,
+            refine_saddle=acc.refine_saddle,
+            match_by_cells=acc.match_by_cells,
+            **kwargs,
+        )
 
     def settings(self) -> dict:
         out = {

@@ -120,7 +120,7 @@ def survey_table(
 
     settings = SurveySettings() if settings is None else settings
     if isinstance(settings, Mapping):
-        settings = SurveySettings(**settings)
+        settings = SurveySettings.from_dict(settings)
     specs = list(specs)
     store = Path(store)
     _, task = resolve_task(None)
@@ -221,10 +221,10 @@ class GalleryConfig:
 
 
 def relaxed_tissues(specs) -> list:
-    """The relaxed tissue of each spec, as the survey's barrier task builds it (cached)."""
-    from intercalate.survey.tasks import relaxed_tissue
+    """The relaxed tissue of each spec, as the barrier task builds it (recipe, cached)."""
+    from intercalate.recipe import relax
 
-    return [relaxed_tissue(s) for s in specs]
+    return [relax(s).tissue for s in specs]
 
 
 def tissue_topology(tissues) -> tuple[list[np.ndarray], list[np.ndarray]]:

@@ -2,7 +2,7 @@
 
 Examples::
 
-    # the default tissue (64 cells, seed 1, kappa = 1, p0 = 3.722), T1 of edge 0, K = 20
+    # the default tissue (64 cells, seed 1, kappa = 1, p0 = 3.722), T1 of edge 0, default preset
     intercalate export out/t1.pvd
     # another tissue and edge, the step index as time
     intercalate export out/t1.pvd --cells 256 --seed 3 --edge 17 -K 30 --time step
@@ -102,7 +102,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
         default=0,
         help="edge index or the two cells sharing it, e.g. 12 or 3,7 (default 0)",
     )
-    path.add_argument("-K", type=int, default=20, help="steps to shrink the edge (default 20)")
+    path.add_argument(
+        "--accuracy",
+        default=None,
+        metavar="PRESET",
+        help="accuracy preset of the path: fast, default or precise (default: default)",
+    )
+    path.add_argument(
+        "-K", type=int, default=None, help="steps to shrink the edge (default: the preset's)"
+    )
     path.add_argument(
         "--time",
         choices=("length", "step"),
@@ -132,9 +140,13 @@ def run_from_args(args: argparse.Namespace) -> int:
             )
         out = args.output
         if out.lower().endswith(".pvd") or not out.lower().endswith(tuple(_TISSUE_EXTS)):
+            from ..recipe import resolve_accuracy, with_accuracy_options
             from ..transition import T1Path
 
-            result = T1Path(model, K=args.K).run(tissue, args.edge)
+            acc = resolve_accuracy(args.accuracy)
+            if args.K is not None:
+                acc = with_accuracy_options(acc, {"K": args.K})
+            result = T1Path.from_accuracy(model, acc).run(tissue, args.edge)
             files = io.write_path(out, result, model, time=args.time)
             if not args.quiet:
                 print(

@@ -12,11 +12,10 @@ version, its parameters, the keys of its upstream stages, ``intercalate.__versio
 fingerprint of the stage code (:func:`code_fingerprint`). The same inputs give the same key on
 every machine; any changed input gives another key, so an entry is never stale, only unused.
 A development install's version number does not change when its code does; the fingerprint
-covers the stage functions (``scene/stages.py``, ``presets.py``, and ``scene/report.py`` for
-the report), and ``INTERCALATE_CACHE_FINGERPRINT=package`` extends it to every module of
-``intercalate`` (any edit then recomputes everything), ``=version`` drops it. Changes to the
-physics modules are otherwise covered by the version number, as for the survey's own store
-(``task_name``).
+covers every module of ``intercalate`` (:func:`intercalate.keys.source_fingerprint`, computed
+once per process): any edit recomputes what follows. ``INTERCALATE_CACHE_FINGERPRINT=version``
+drops it. The survey stage's parameters also carry the barrier task's versioned name
+(``barrier/v3``), the one version the survey store keys its rows by.
 
 **Entries.** A header line, then a JSON line with the payload's SHA-256, its size and some
 metadata (stage, parameters, seconds, time), then the pickled payload. Reading checks all
@@ -54,7 +53,7 @@ except ImportError:  # pragma: no cover - not POSIX
     fcntl = None
 
 from .. import __version__
-from ..survey.store import canonical_json
+from ..keys import canonical_json, source_fingerprint
 
 __all__ = ["Cache", "NullCache", "CacheEntry", "default_cache_dir", "stage_key", "MAGIC"]
 
@@ -73,47 +72,31 @@ def default_cache_dir() -> Path:
     return base / "intercalate"
 
 
-_FINGERPRINTS: dict = {}
-
-#: The files whose code makes each stage's results (default mode): the stage functions and the
-#: presets for every stage, and the report module for the report.
-_STAGE_FILES = ("stages.py", "../presets.py")
-_REPORT_FILES = ("report.py",)
-
-
 def code_fingerprint(kind: str = "") -> str:
-    """SHA-256 (16 hex digits) of the code behind a stage's results.
+    """The fingerprint of the code behind a stage's results.
 
-    ``INTERCALATE_CACHE_FINGERPRINT`` selects the files:
+    ``INTERCALATE_CACHE_FINGERPRINT`` selects it:
 
-    ``stages`` (the default)
-        ``scene/stages.py`` and ``presets.py`` (plus ``scene/report.py`` for the report):
-        editing the planner, the schema or the report leaves the survey's key alone;
-    ``package``
-        every ``.py`` file of ``intercalate``: any edit recomputes everything;
+    ``package`` (the default)
+        :func:`intercalate.keys.source_fingerprint`: every ``.py`` file of ``intercalate``
+        (computed once per process), so an edit anywhere (the minimiser, the energy, a stage)
+        recomputes what it could change;
     ``version``
         none (returns ``"version"``): keys follow ``intercalate.__version__`` only.
 
-    Computed once per process and kind.
+    Parameters
+    ----------
+    kind : str
+        The stage kind (every kind has the same fingerprint).
+
+    Returns
+    -------
+    str
     """
-    mode = os.environ.get("INTERCALATE_CACHE_FINGERPRINT", "stages").lower()
+    mode = os.environ.get("INTERCALATE_CACHE_FINGERPRINT", "package").lower()
     if mode == "version":
         return "version"
-    tag = (mode, kind == "report")
-    if tag not in _FINGERPRINTS:
-        here = Path(__file__).resolve().parent
-        root = here.parent
-        if mode == "package":
-            files = sorted(root.rglob("*.py"))
-        else:
-            names = _STAGE_FILES + (_REPORT_FILES if kind == "report" else ())
-            files = [(here / n).resolve() for n in names]
-        h = hashlib.sha256(mode.encode())
-        for f in files:
-            h.update(f.relative_to(root).as_posix().encode() + b"\0")
-            h.update(f.read_bytes() + b"\0")
-        _FINGERPRINTS[tag] = h.hexdigest()[:16]
-    return _FINGERPRINTS[tag]
+    return source_fingerprint()
 
 
 def stage_key(

@@ -47,10 +47,11 @@ from pathlib import Path
 from typing import Any
 
 from .. import __version__
+from ..recipe import barrier_task, file_sha256
 from ..survey.store import SurveySettings, TissueSpec
 from .cache import Cache, NullCache, stage_key
 from .schema import SCHEMA, Scene, SceneError, load_scene
-from .stages import STAGES, Context, Result, file_sha256, model_params
+from .stages import STAGES, Context, Result, model_params
 
 __all__ = [
     "Plan",
@@ -126,18 +127,30 @@ def _defaults(output: str) -> dict:
 
 
 def tissue_spec(scene: Scene, seed: int) -> TissueSpec:
-    """The survey spec of one of the scene's tissues (also the ``tissue`` stage's input)."""
+    """The recipe's spec of one of the scene's tissues (also the ``tissue`` stage's input).
+
+    Parameters
+    ----------
+    scene : Scene
+    seed : int
+
+    Returns
+    -------
+    TissueSpec
+    """
     t = scene.tissue
-    extra = {"relax": t["relax"], "ftol": scene.accuracy.tolerance, "minimizer": scene.minimizer}
     mp = model_params(scene.effects)
     if t["mesh"]:
         # a mesh-file tissue: the file (by content) is the tissue; "method" is a placeholder
-        extra["mesh"] = t["mesh"]
-        extra["mesh_sha256"] = file_sha256(t["mesh"])
-        if t["box"]:
-            extra["box"] = list(t["box"])
         return TissueSpec(
-            _mesh_cells(t["mesh"], t["box"]), seed=0, method="rsa", params=mp, extra=extra
+            _mesh_cells(t["mesh"], t["box"]),
+            seed=0,
+            method="rsa",
+            params=mp,
+            relax=t["relax"],
+            mesh=t["mesh"],
+            mesh_sha256=file_sha256(t["mesh"]),
+            box=list(t["box"]) if t["box"] else None,
         )
     return TissueSpec(
         t["cells"],
@@ -145,7 +158,28 @@ def tissue_spec(scene: Scene, seed: int) -> TissueSpec:
         method=t["method"],
         packing_fraction=t["packing_fraction"],
         params=mp,
-        extra=extra,
+        relax=t["relax"],
+    )
+
+
+def path_settings(scene: Scene) -> SurveySettings:
+    """The recipe's settings of the scene's T1 paths: its accuracy and passive-T1 effect.
+
+    Parameters
+    ----------
+    scene : Scene
+
+    Returns
+    -------
+    SurveySettings
+    """
+    e = scene.effects
+    passive = "passive_t1" in e
+    return SurveySettings(
+        scene.accuracy,
+        passive_t1=passive,
+        threshold=e["passive_t1"]["threshold"] if passive else 1e-6,
+        trace=True,
     )
 
 
@@ -188,38 +222,20 @@ class _Builder:
     def tissue(self, seed: int) -> str:
         spec = tissue_spec(self.s, seed)
         name = "tissue[mesh]" if self.s.tissue["mesh"] else f"tissue[seed={seed}]"
-        return self.add("tissue", name, {"spec": spec.to_dict()}, [])
-
-    def _path_settings(self) -> dict:
-        e = self.s.effects
-        passive = "passive_t1" in e
-        return {
-            "K": self.s.accuracy.K,
-            "tolerance": self.s.accuracy.tolerance,
-            "minimizer": self.s.minimizer,
-            "passive_t1": passive,
-            "threshold": e["passive_t1"]["threshold"] if passive else 1e-6,
-            "options": self.s.path_options(),
-        }
+        params = {"spec": spec.to_dict(), "accuracy": self.s.accuracy.to_dict()}
+        return self.add("tissue", name, params, [])
 
     def path(self) -> str:
         tr = self.s.transitions
         return self.add(
             "path",
             "path",
-            {"edge": tr["path"], **self._path_settings()},
+            {"edge": tr["path"], "settings": path_settings(self.s).to_dict()},
             [self.tissue(tr["path_seed"])],
         )
 
     def survey(self) -> str:
-        ps = self._path_settings()
-        settings = SurveySettings(
-            K=ps["K"],
-            tolerance=ps["tolerance"],
-            minimizer=ps["minimizer"],
-            passive_t1=ps["passive_t1"],
-            extra={"threshold": ps["threshold"], "trace": True, **ps["options"]},
-        )
+        settings = path_settings(self.s)
         edges = self.s.transitions["edges"]
         plain = edges == "all" or (
             isinstance(edges, list) and all(isinstance(x, int) for x in edges)
@@ -231,7 +247,12 @@ class _Builder:
         return self.add(
             "survey",
             "survey",
-            {"specs": specs, "settings": settings.to_dict(), "edges": edges},
+            {
+                "specs": specs,
+                "settings": settings.to_dict(),
+                "edges": edges,
+                "task": barrier_task.task_name,
+            },
             deps,
         )
 

@@ -844,11 +844,6 @@ class Scene:
         """The minimiser of every relaxation: the accuracy's ``method``."""
         return getattr(self.accuracy, "method", "lbfgs")
 
-    def path_options(self) -> dict:
-        """Options of the T1 path beyond K and the tolerance (those the accuracy has)."""
-        d = self.accuracy.to_dict()
-        return {k: d[k] for k in ("warm_start", "path_ftol", "refine_saddle") if k in d}
-
     @property
     def seeds(self) -> list[int]:
         return list(self.tissue["seeds"])

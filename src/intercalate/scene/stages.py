@@ -23,7 +23,6 @@ per energy effect, and no term for an effect the scene leaves out),
 
 from __future__ import annotations
 
-import hashlib
 import io as _io
 import json
 import math
@@ -33,37 +32,25 @@ import tempfile
 import warnings
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from ..energy import AreaElasticity, LineTension, PerimeterElasticity, VertexModel
-from ..minimize import Minimizer
-from ..survey.store import SurveySettings, TissueSpec
-from ..tissue import Tissue
-from ..transition import T1Path
+from ..recipe import SurveySettings, TissueSpec, model_for, relax, select_edges
 
 __all__ = [
     "Context",
     "Result",
     "STAGES",
     "StageNotAvailable",
-    "build_model",
     "model_params",
-    "relaxed_tissue",
-    "resolve_edges",
-    "scene_barrier_task",
-    "t1_path",
     "TASK",
 ]
 
-#: Options of the T1 path an accuracy may set besides K and the tolerance.
-PATH_OPTIONS = ("warm_start", "path_ftol", "refine_saddle")
-
-#: The survey task of scene surveys (workers import it by this name).
-TASK = "intercalate.scene.stages:scene_barrier_task"
+#: The survey task of scene surveys: the recipe's barrier task (the survey's own), so scene
+#: surveys and plain surveys share their rows in one store.
+TASK = "intercalate.recipe:barrier_task"
 
 
 class StageNotAvailable(RuntimeError):
@@ -107,17 +94,27 @@ class Context:
 
 
 # ------------------------------------------------------------------------------------------
-# models, tissues, paths
+# models
 # ------------------------------------------------------------------------------------------
 
 
 def model_params(effects: Mapping) -> dict:
-    """The JSON-able model parameters of a scene's energy effects (only those enabled).
+    """The :class:`~intercalate.recipe.ModelSpec` parameters of a scene's energy effects.
 
-    Keys: ``area_k``, ``a0`` (area elasticity), ``kappa``, ``p0`` (perimeter elasticity),
-    ``gamma`` (line tension), ``a0_spread`` (preferred-area variation).
+    Keys: ``area_k``, ``a0`` (area elasticity; ``area_k = None`` without it), ``kappa``,
+    ``p0`` (perimeter elasticity; ``kappa = None`` without it), ``gamma`` (line tension),
+    ``a0_spread`` (preferred-area variation).
+
+    Parameters
+    ----------
+    effects : mapping
+        The scene's validated ``[effects]`` table.
+
+    Returns
+    -------
+    dict
     """
-    p: dict = {}
+    p: dict = {"area_k": None, "kappa": None}
     if "area_elasticity" in effects:
         p["area_k"] = float(effects["area_elasticity"]["k"])
         p["a0"] = float(effects["area_elasticity"]["a0"])
@@ -129,212 +126,6 @@ def model_params(effects: Mapping) -> dict:
     if "preferred_area_variation" in effects:
         p["a0_spread"] = float(effects["preferred_area_variation"]["spread"])
     return p
-
-
-def preferred_areas(n_cells: int, seed: int, spread: float) -> np.ndarray:
-    """``A0_i / A0``: the survey's convention (:func:`intercalate.survey.tasks.model_for`):
-    normal of mean 1 and standard deviation ``spread``, seeded by the tissue seed, clipped to
-    [0.2, 1.8] and rescaled to mean 1."""
-    from ..survey.tasks import model_for
-
-    m = model_for(TissueSpec(int(n_cells), seed=int(seed), params={"a0_spread": spread}))
-    return np.asarray(m.params()["a0"], dtype=float) * np.ones(int(n_cells))
-
-
-def build_model(params: Mapping, n_cells: int, seed: int) -> VertexModel:
-    """The vertex model of :func:`model_params` output: one term per enabled effect.
-
-    >>> m = build_model({"area_k": 1.0, "a0": 1.0, "kappa": 1.0, "p0": 3.722}, 16, 1)
-    >>> [type(t).__name__ for t in m.terms]
-    ['AreaElasticity', 'PerimeterElasticity']
-    """
-    unknown = set(params) - {"area_k", "a0", "kappa", "p0", "gamma", "a0_spread"}
-    if unknown:
-        raise ValueError(f"unknown model parameters {sorted(unknown)}")
-    terms = []
-    if "area_k" in params:
-        a0 = float(params.get("a0", 1.0))
-        if params.get("a0_spread"):
-            a0 = a0 * preferred_areas(n_cells, seed, float(params["a0_spread"]))
-        terms.append(AreaElasticity(float(params["area_k"]), a0))
-    elif "a0_spread" in params:
-        raise ValueError("a0_spread needs the area term")
-    if "kappa" in params:
-        terms.append(PerimeterElasticity(float(params["kappa"]), float(params["p0"])))
-    if "gamma" in params:
-        terms.append(LineTension(float(params["gamma"])))
-    if not terms:
-        raise ValueError("the model has no energy term")
-    return VertexModel(terms=terms)
-
-
-def spec_model(spec: TissueSpec) -> VertexModel:
-    """The model of a scene tissue spec."""
-    return build_model(spec.params, spec.n_cells, spec.seed)
-
-
-def file_sha256(path: str | os.PathLike) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for chunk in iter(lambda: fh.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()
-
-
-def _initial_tissue(spec: TissueSpec) -> Tissue:
-    ex = spec.extra
-    if ex.get("mesh"):
-        from .. import io as tio
-
-        box = ex.get("box")
-        return tio.read(ex["mesh"], **({"box": tuple(box)} if box else {}))
-    from ..survey.tasks import initial_tissue
-
-    return initial_tissue(spec)
-
-
-@lru_cache(maxsize=16)
-def relaxed_tissue(spec: TissueSpec) -> tuple[Tissue, dict]:
-    """Generate (or read) and relax the tissue of a scene spec; cached per process.
-
-    The same function builds the tissue in the scene's own process (the ``tissue`` stage) and
-    in every survey worker, so both see the same tissue, edge for edge.
-
-    Returns
-    -------
-    tissue, info
-        ``info``: relaxed energy, passive T1s during the relaxation, iterations.
-
-    Raises
-    ------
-    RuntimeError
-        If the relaxation does not converge.
-    """
-    ex = spec.extra
-    model = spec_model(spec)
-    t0 = _initial_tissue(spec)
-    mini = Minimizer(
-        model,
-        ex.get("minimizer", "lbfgs"),
-        ftol=float(ex.get("ftol", 1e-9)),
-        topology=ex.get("relax", "passive"),
-    )
-    res = mini.relax(t0)
-    if not res.converged:
-        raise RuntimeError(f"relaxing tissue {spec.label} failed: {res.reason}")
-    info = {
-        "energy": float(res.energy),
-        "passive_t1": int(res.passive_t1),
-        "iterations": int(res.iterations),
-        "n_cells": res.tissue.n_cells,
-        "n_edges": res.tissue.n_edges,
-    }
-    return res.tissue, info
-
-
-def t1_path(
-    model: VertexModel,
-    *,
-    K: int,
-    tolerance: float,
-    minimizer: str = "lbfgs",
-    passive_t1: bool = False,
-    threshold: float = 1e-6,
-    max_iterations: int = 20_000,
-    options: Mapping | None = None,
-) -> T1Path:
-    """The :class:`T1Path` of a scene: fixed-topology minimiser; with the ``passive_t1``
-    effect, other edges shorter than ``threshold`` close and may reopen the other way.
-
-    ``options``: the accuracy's path options (``warm_start``, ``path_ftol``,
-    ``refine_saddle``, see :class:`intercalate.presets.Accuracy`), passed to ``T1Path``.
-    """
-    mini = Minimizer(
-        model,
-        minimizer,
-        ftol=float(tolerance),
-        maxiter=int(max_iterations),
-        topology="fixed",
-        merge_length=float(threshold),
-    )
-    kw = {k: v for k, v in (options or {}).items() if k in PATH_OPTIONS}
-    return T1Path(model, K=int(K), minimizer=mini, passive_t1=bool(passive_t1), **kw)
-
-
-def resolve_edges(tissue: Tissue, edges, *, single: bool = False) -> list[int]:
-    """Edge ids named by a scene's ``edges`` (or, with ``single``, ``path``) value.
-
-    ``"all"``; ``"shortest"``, ``"longest"``, ``"median"`` (by length); an index; a list of
-    indices and cell pairs ``[i, j]``; with ``single``, a list is one pair ``[i, j]`` of
-    neighbouring cells.
-
-    Raises
-    ------
-    ValueError
-        For an index that is not in the tissue, or cells that share no edge.
-    """
-    ne = tissue.n_edges
-    if isinstance(edges, str):
-        if edges == "all":
-            return list(range(ne))
-        order = np.argsort(tissue.edge_lengths(), kind="stable")
-        pick = {"shortest": order[0], "longest": order[-1], "median": order[len(order) // 2]}
-        if edges not in pick:
-            raise ValueError(f"unknown edge rule {edges!r}")
-        return [int(pick[edges])]
-    items = [edges] if single or not isinstance(edges, list) else edges
-    out = []
-    for it in items:
-        if isinstance(it, (list, tuple)):
-            out.append(int(tissue.edge(int(it[0]), int(it[1]))))
-        else:
-            e = int(it)
-            if not 0 <= e < ne:
-                raise ValueError(f"edge {e} is not in the tissue (edges 0..{ne - 1})")
-            out.append(e)
-    return out
-
-
-# ------------------------------------------------------------------------------------------
-# the survey task (run in worker processes)
-# ------------------------------------------------------------------------------------------
-
-
-def scene_barrier_task(spec: TissueSpec, edge_ids, settings: SurveySettings):
-    """Survey task of scenes: one row per edge, like the survey's own ``barrier_task``, with
-    the scene's model (every energy effect) and passive-T1 threshold."""
-    from ..survey.runner import failed_row
-    from ..survey.tasks import barrier_row
-
-    tissue, _ = relaxed_tissue(spec)
-    model = spec_model(spec)
-    ex = settings.extra
-    path = t1_path(
-        model,
-        K=int(settings.K),
-        tolerance=settings.tolerance,
-        minimizer=settings.minimizer,
-        passive_t1=settings.passive_t1,
-        threshold=float(ex.get("threshold", 1e-6)),
-        max_iterations=int(settings.max_iterations),
-        options={k: ex[k] for k in PATH_OPTIONS if k in ex},
-    )
-    trace = bool(ex.get("trace", True))
-    ids = range(tissue.n_edges) if edge_ids is None else edge_ids
-    for e in ids:
-        e = int(e)
-        if not 0 <= e < tissue.n_edges:
-            yield failed_row(e, f"edge {e} is not in the tissue (0..{tissue.n_edges - 1})")
-            continue
-        yield barrier_row(tissue, path, e, trace)
-
-
-def _enumerate_edges(spec: TissueSpec, settings: SurveySettings):
-    return range(relaxed_tissue(spec)[0].n_edges)
-
-
-scene_barrier_task.enumerate_edges = _enumerate_edges
-scene_barrier_task.task_name = "scene-barrier/v2"
 
 
 # ------------------------------------------------------------------------------------------
@@ -391,12 +182,12 @@ def _num(x) -> float | None:
 def stage_tissue(params, inputs, ctx) -> Result:
     """Generate (or read) and relax one tissue."""
     spec = TissueSpec.from_dict(params["spec"])
-    tissue, info = relaxed_tissue(spec)
+    r = relax(spec, params["accuracy"])
     return Result(
         {
-            "tissue": tissue,
+            "tissue": r.tissue,
             "spec": spec.to_dict(),
-            "info": info,
+            "info": r.info(),
             "seed": spec.seed,
             "label": spec.label,
         }
@@ -408,17 +199,8 @@ def stage_path(params, inputs, ctx) -> Result:
     tres = inputs[0].value
     spec = TissueSpec.from_dict(tres["spec"])
     tissue = tres["tissue"]
-    edge = resolve_edges(tissue, params["edge"], single=True)[0]
-    model = spec_model(spec)
-    path = t1_path(
-        model,
-        K=params["K"],
-        tolerance=params["tolerance"],
-        minimizer=params["minimizer"],
-        passive_t1=params["passive_t1"],
-        threshold=params["threshold"],
-        options=params.get("options"),
-    )
+    edge = select_edges(tissue, params["edge"], single=True)[0]
+    path = SurveySettings.from_dict(params["settings"]).path(model_for(spec))
     res = path.run(tissue, edge)
     notes = [] if res.converged else [f"the T1 path did not converge: {res.reason}"]
     return Result(
@@ -435,7 +217,7 @@ def stage_path(params, inputs, ctx) -> Result:
 
 def stage_trace(params, inputs, ctx) -> Result:
     """Fig. 1: the energy trace of the path (CSV + PNG)."""
-    from ..cli import write_trace
+    from ..io.csv import write as write_trace
 
     pv = inputs[0].value
     res = pv["result"]
@@ -477,7 +259,7 @@ def stage_render(params, inputs, ctx) -> Result:
     render_path, render_frame, render_tissue = _render_modules()
     pv = inputs[0].value
     res = pv["result"]
-    model = spec_model(TissueSpec.from_dict(pv["spec"]))
+    model = model_for(TissueSpec.from_dict(pv["spec"]))
     style = {"color_by": None if params["color_by"] in ("", "none") else params["color_by"]}
     files = {}
     with tempfile.TemporaryDirectory(prefix="intercalate-render-") as d:
@@ -518,16 +300,14 @@ def stage_paraview(params, inputs, ctx) -> Result:
         k = 0
         if params["path"]:
             pv = inputs[0].value
-            model = spec_model(TissueSpec.from_dict(pv["spec"]))
+            model = model_for(TissueSpec.from_dict(pv["spec"]))
             tio.write_path(Path(d) / "t1.pvd", pv["result"], model, time=params["time"])
             written.append("t1.pvd")
             k = 1
         for tr in inputs[k:]:
             tv = tr.value
-            model = spec_model(TissueSpec.from_dict(tv["spec"]))
-            name = (
-                "tissue.vtu" if tv["spec"]["extra"].get("mesh") else f"tissue_seed{tv['seed']}.vtu"
-            )
+            model = model_for(TissueSpec.from_dict(tv["spec"]))
+            name = "tissue.vtu" if tv["spec"].get("mesh") else f"tissue_seed{tv['seed']}.vtu"
             tio.write(Path(d) / name, tv["tissue"], model=model)
             written.append(name)
         files.update(_read_dir(d, "paraview"))
@@ -552,7 +332,7 @@ def stage_survey(params, inputs, ctx) -> Result:
         edges_arg = list(edges)
     else:
         by_key = {TissueSpec.from_dict(r.value["spec"]).key: r.value["tissue"] for r in inputs}
-        edges_arg = {s.key: resolve_edges(by_key[s.key], edges) for s in specs}
+        edges_arg = {s.key: select_edges(by_key[s.key], edges) for s in specs}
     ex = ctx.executor
     table = survey(
         specs,

@@ -61,9 +61,10 @@ from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from ..recipe import SurveySettings, TissueSpec, failed_row
 from .executors import Executor, WorkerCrashed, make_executor
 from .progress import Progress, format_duration
-from .store import STATUSES, SurveySettings, SurveyStore, Table, TissueSpec
+from .store import STATUSES, SurveyStore, Table
 
 __all__ = [
     "DEFAULT_TASK",
@@ -77,12 +78,7 @@ __all__ = [
 ]
 
 #: The task a survey runs unless told otherwise (imported by name when first needed).
-DEFAULT_TASK = "intercalate.survey.tasks:barrier_task"
-
-
-def failed_row(edge_id: int, reason: str, **fields) -> dict:
-    """A row for a transition that failed, with its reason (for task authors)."""
-    return {"edge_id": int(edge_id), "status": "failed", "reason": str(reason), **fields}
+DEFAULT_TASK = "intercalate.recipe:barrier_task"
 
 
 def resolve_task(task_fn: Callable | str | None = None) -> tuple[Callable, str]:
@@ -110,6 +106,12 @@ def resolve_task(task_fn: Callable | str | None = None) -> tuple[Callable, str]:
     if not isinstance(name, str) or not name:
         name = f"{task_fn.__module__}:{getattr(task_fn, '__qualname__', repr(task_fn))}"
     return task_fn, name
+
+
+def _default_task() -> Callable:
+    from ..recipe import barrier_task
+
+    return barrier_task
 
 
 # --------------------------------------------------------------------------------------------
@@ -255,12 +257,7 @@ def _as_settings(s) -> SurveySettings:
     if isinstance(s, SurveySettings):
         return s
     if isinstance(s, Mapping):
-        fields = {f.name for f in dataclasses.fields(SurveySettings)}
-        known = {k: v for k, v in s.items() if k in fields}
-        extra = {k: v for k, v in s.items() if k not in fields}
-        if extra:
-            known["extra"] = {**known.get("extra", {}), **extra}
-        return SurveySettings(**known)
+        return SurveySettings.from_dict(s)
     raise TypeError(f"settings must be SurveySettings or a dict, got {s!r}")
 
 
@@ -332,7 +329,8 @@ def survey(
         a mapping from spec (or its key) to a list (or ``None`` for all); or a function of the
         spec returning either.
     settings : SurveySettings or dict
-        Settings of the barrier computation (a dict's unknown keys go to ``extra``).
+        Settings of the barrier computation (default: the default accuracy preset); a dict
+        as :meth:`SurveySettings.from_dict` (an unknown key is an error naming it).
     store : SurveyStore, path or None
         Where rows go as they finish; a path opens (or creates) that SQLite file, ``None`` an
         in-memory store (nothing survives the process). Re-running with the same store
@@ -371,6 +369,9 @@ def survey(
     task_fn, task = resolve_task(task_fn)
     specs = list(dict.fromkeys(_as_spec(s) for s in specs))
     settings = _as_settings(settings)
+    if task_fn is _default_task():
+        for s in specs:  # the model's parameters fail here, not in every worker
+            s.model_spec  # noqa: B018
     if isinstance(store, SurveyStore):
         st, own_store = store, False
     else:
@@ -591,7 +592,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
     )
     p.add_argument("--edges", default=None, help="edge ids, e.g. 0,3,10-20 (default all)")
     p.add_argument(
-        "--setting", action="append", metavar="NAME=VALUE", help="survey setting (repeatable)"
+        "--setting",
+        action="append",
+        metavar="NAME=VALUE",
+        help="survey setting, e.g. accuracy=fast, K=20, refine_saddle=4, passive_t1=true; "
+        "extra.NAME=VALUE for a custom task (repeatable; an unknown name is an error)",
     )
     p.add_argument("--store", default="survey.sqlite", help="SQLite store (default survey.sqlite)")
     p.add_argument(
@@ -643,7 +648,11 @@ def _specs_from_args(args) -> tuple[list[TissueSpec], dict, list[int] | None]:
     if not specs:
         raise SystemExit("no tissues: give a spec file or --cells (see --help)")
     for k, v in _key_values(args.setting).items():
-        settings[k] = v[0] if len(v) == 1 else v
+        value = v[0] if len(v) == 1 else v
+        if k.startswith("extra."):  # a custom task's own setting
+            settings.setdefault("extra", {})[k[len("extra.") :]] = value
+        else:
+            settings[k] = value
     if args.edges is not None:
         edges = _int_list(args.edges)
     return specs, settings, edges
@@ -673,7 +682,7 @@ def run_from_args(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return 130
-    except RuntimeError as exc:
+    except (RuntimeError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1
     if args.csv:

@@ -26,8 +26,6 @@ equal (:data:`NONDETERMINISTIC_FIELDS`, :func:`comparable`).
 from __future__ import annotations
 
 import csv
-import dataclasses
-import hashlib
 import json
 import math
 import os
@@ -35,11 +33,12 @@ import socket
 import sqlite3
 import time
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass, field
-from functools import cached_property
 from typing import Any
 
 import numpy as np
+
+from ..keys import canonical_json, plain, stable_key
+from ..recipe import METHODS, SurveySettings, TissueSpec
 
 __all__ = [
     "METHODS",
@@ -57,232 +56,8 @@ __all__ = [
 
 SCHEMA_VERSION = 1
 
-#: Generation methods a :class:`TissueSpec` accepts.
-METHODS = ("rsa", "poisson", "honeycomb")
-
 #: Values of the ``status`` column.
 STATUSES = ("ok", "failed", "flagged")
-
-# --------------------------------------------------------------------------------------------
-# canonical JSON and keys
-# --------------------------------------------------------------------------------------------
-
-
-def _canon(x: Any) -> Any:
-    """Plain JSON data for ``x``, with equal values mapped to equal data.
-
-    Mappings get sorted string keys, tuples become lists, numpy scalars and arrays become
-    Python numbers and lists, and a float with an integral value becomes an int, so that
-    ``{"kappa": 1}`` and ``{"kappa": 1.0}`` (which compare equal) hash equal.
-    """
-    if x is None or isinstance(x, (bool, str)):
-        return x
-    if isinstance(x, np.generic):
-        return _canon(x.item())
-    if isinstance(x, int):
-        return int(x)
-    if isinstance(x, float):
-        if math.isfinite(x) and x.is_integer() and abs(x) < 2.0**53:
-            return int(x)
-        return float(x)
-    if isinstance(x, Mapping):
-        out = {}
-        for k, v in x.items():
-            if not isinstance(k, str):
-                raise TypeError(f"keys must be strings to be hashed, got {k!r}")
-            out[k] = _canon(v)
-        return dict(sorted(out.items()))
-    if isinstance(x, np.ndarray):
-        return _canon(x.tolist())
-    if isinstance(x, (list, tuple)):
-        return [_canon(v) for v in x]
-    if dataclasses.is_dataclass(x) and not isinstance(x, type):
-        return _canon(x.to_dict() if hasattr(x, "to_dict") else dataclasses.asdict(x))
-    raise TypeError(f"cannot put a {type(x).__name__} into a survey key: {x!r}")
-
-
-def canonical_json(obj: Any) -> str:
-    """The canonical JSON text of ``obj``: sorted keys, no spaces, equal values equal text."""
-    return json.dumps(_canon(obj), sort_keys=True, separators=(",", ":"))
-
-
-def stable_key(obj: Any, length: int = 16) -> str:
-    """A stable hex key of ``obj``: the first ``length`` hex digits of SHA-256 of its
-    canonical JSON. The same on every machine, Python version and run (unlike ``hash``)."""
-    return hashlib.sha256(canonical_json(obj).encode()).hexdigest()[:length]
-
-
-def _plain(x: Any) -> Any:
-    """JSON-able copy of ``x`` that keeps the user's types (used for storage, not keys)."""
-    if isinstance(x, np.generic):
-        return x.item()
-    if isinstance(x, np.ndarray):
-        return x.tolist()
-    if isinstance(x, Mapping):
-        return {str(k): _plain(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_plain(v) for v in x]
-    return x
-
-
-# --------------------------------------------------------------------------------------------
-# specs and settings
-# --------------------------------------------------------------------------------------------
-
-
-@dataclass(frozen=True, eq=True)
-class TissueSpec:
-    """Everything that determines one tissue of a survey.
-
-    Parameters
-    ----------
-    n_cells : int
-        Number of cells.
-    seed : int
-        Seed of the point process (and of anything random the task does for this tissue).
-    method : {"rsa", "poisson", "honeycomb"}
-        How the seed points are generated.
-    packing_fraction : float, optional
-        RSA packing fraction; ``None`` lets the generator use its default.
-    params : dict
-        Model parameters, e.g. ``{"p0": 3.8, "kappa": 1.0}``.
-    extra : dict
-        Free-form further settings of the tissue (JSON-able), hashed into the key too.
-
-    Notes
-    -----
-    The spec is hashable and its hash and equality follow :attr:`key`, so a task can cache
-    the relaxed tissue of a spec per worker process with ``functools.lru_cache``. Do not
-    mutate ``params`` or ``extra`` after construction (they are copied in, and the key is
-    computed once).
-
-    Examples
-    --------
-    >>> s = TissueSpec(64, seed=1, params={"p0": 3.8})
-    >>> s.key == TissueSpec(64, seed=1, params={"p0": 3.8}).key
-    True
-    >>> s.key == TissueSpec(64, seed=2, params={"p0": 3.8}).key
-    False
-    """
-
-    n_cells: int
-    seed: int = 0
-    method: str = "rsa"
-    packing_fraction: float | None = None
-    params: dict = field(default_factory=dict)
-    extra: dict = field(default_factory=dict)
-
-    def __post_init__(self):
-        if isinstance(self.n_cells, bool) or not isinstance(self.n_cells, (int, np.integer)):
-            raise TypeError(f"n_cells must be an int, got {self.n_cells!r}")
-        if self.n_cells < 1:
-            raise ValueError(f"n_cells must be positive, got {self.n_cells}")
-        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)):
-            raise TypeError(f"seed must be an int, got {self.seed!r}")
-        if self.method not in METHODS:
-            raise ValueError(f"method must be one of {METHODS}, got {self.method!r}")
-        if self.packing_fraction is not None and not 0.0 < float(self.packing_fraction) < 1.0:
-            raise ValueError(f"packing_fraction must lie in (0, 1), got {self.packing_fraction}")
-        object.__setattr__(self, "n_cells", int(self.n_cells))
-        object.__setattr__(self, "seed", int(self.seed))
-        if self.packing_fraction is not None:
-            object.__setattr__(self, "packing_fraction", float(self.packing_fraction))
-        object.__setattr__(self, "params", _plain(dict(self.params)))
-        object.__setattr__(self, "extra", _plain(dict(self.extra)))
-        canonical_json(self.to_dict())  # fail now, not in the middle of a survey
-
-    def to_dict(self) -> dict:
-        """The spec as plain JSON-able data (the inverse of :meth:`from_dict`)."""
-        return {
-            "n_cells": self.n_cells,
-            "seed": self.seed,
-            "method": self.method,
-            "packing_fraction": self.packing_fraction,
-            "params": dict(self.params),
-            "extra": dict(self.extra),
-        }
-
-    @classmethod
-    def from_dict(cls, d: Mapping) -> TissueSpec:
-        """Build a spec from :meth:`to_dict` output (unknown keys are an error)."""
-        return cls(**dict(d))
-
-    @cached_property
-    def key(self) -> str:
-        """The tissue id: a stable hash of the spec's canonical JSON."""
-        return stable_key({"tissue": self.to_dict()})
-
-    @property
-    def label(self) -> str:
-        """A short human-readable name, e.g. ``N64-rsa-s1``."""
-        return f"N{self.n_cells}-{self.method}-s{self.seed}"
-
-    def __hash__(self) -> int:
-        return hash(self.key)
-
-    def __eq__(self, other):
-        if not isinstance(other, TissueSpec):
-            return NotImplemented
-        return self.key == other.key
-
-
-@dataclass(frozen=True, eq=True)
-class SurveySettings:
-    """Settings of the barrier computation shared by all tissues of a survey.
-
-    Every field goes into :attr:`key`, so rows computed with other settings are never taken
-    for these; changing a default changes the key, which is what should happen.
-
-    Parameters
-    ----------
-    K : int
-        Number of steps of the T1 path from ``L`` to 0 (and back), see
-        :class:`intercalate.transition.T1Path`.
-    tolerance : float
-        Convergence tolerance of the minimiser (largest force component).
-    max_iterations : int
-        Iteration cap of one minimisation stretch.
-    minimizer : str
-        Minimiser name, ``"lbfgs"`` or ``"fire"``.
-    passive_t1 : bool
-        Whether other edges that close along the path may reopen the other way.
-    extra : dict
-        Anything else the task reads (JSON-able), e.g. ``{"trace": False}``.
-    """
-
-    K: float = 20
-    tolerance: float = 1e-9
-    max_iterations: int = 20_000
-    minimizer: str = "lbfgs"
-    passive_t1: bool = False
-    extra: dict = field(default_factory=dict)
-
-    def __post_init__(self):
-        object.__setattr__(self, "extra", _plain(dict(self.extra)))
-        canonical_json(self.to_dict())
-
-    def to_dict(self) -> dict:
-        d = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
-        d["extra"] = dict(self.extra)
-        return d
-
-    @classmethod
-    def from_dict(cls, d: Mapping) -> SurveySettings:
-        return cls(**dict(d))
-
-    @cached_property
-    def key(self) -> str:
-        """A stable hash of the settings' canonical JSON."""
-        return stable_key({"settings": self.to_dict()})
-
-    def __hash__(self) -> int:
-        return hash(self.key)
-
-    def __eq__(self, other):
-        if not isinstance(other, SurveySettings):
-            return NotImplemented
-        return self.key == other.key
-
 
 # --------------------------------------------------------------------------------------------
 # row schema
@@ -350,7 +125,7 @@ def _to_sql(name: str, value: Any) -> Any:
     if isinstance(value, np.generic):
         value = value.item()
     if kind == "json":
-        return json.dumps(_plain(value), sort_keys=True, separators=(",", ":"))
+        return json.dumps(plain(value), sort_keys=True, separators=(",", ":"))
     if kind == "bool":
         return int(bool(value))
     if kind == "int":

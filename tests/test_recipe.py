@@ -1,4 +1,4 @@
-"""End-to-end surveys with the real barrier task (``intercalate.survey.tasks``).
+"""The recipe (``intercalate.recipe``) and end-to-end surveys with its barrier task.
 
 Small and fast: 16-cell RSA tissues, ``K = 4`` steps, a few edges. The rows are checked
 against the relaxed tissue they came from and against the T1Path conventions. The same
@@ -20,6 +20,18 @@ import time
 import numpy as np
 import pytest
 
+from intercalate.energy import AreaElasticity, PerimeterElasticity, VertexModel
+from intercalate.generate import voronoi_tissue
+from intercalate.minimize import Minimizer
+from intercalate.presets import PRESETS
+from intercalate.recipe import (
+    ModelSpec,
+    barrier_task,
+    model_for,
+    relax,
+    select_edges,
+    with_accuracy_options,
+)
 from intercalate.survey import (
     RESULT_FIELDS,
     DaskExecutor,
@@ -30,7 +42,12 @@ from intercalate.survey import (
     comparable,
     survey,
 )
-from intercalate.survey.tasks import barrier_task, relaxed_tissue
+from intercalate.transition import T1Path
+
+
+def relaxed_tissue(spec):
+    return relax(spec).tissue
+
 
 SETTINGS = SurveySettings(K=4)
 EDGES = [0, 3, 7, 11]
@@ -203,3 +220,134 @@ def test_a_killed_survey_resumes_to_the_uninterrupted_rows(tmp_path):
         got = st.rows()
     assert len(got) == total
     assert comparable(got) == comparable(ref.rows())  # both ordered by key
+
+
+# -- the recipe: one default, the same numbers as the explicit old code paths -----------------
+
+
+RECIPE_EDGES = (0, 5, 9)
+
+
+def _old_survey_path(model, K, ftol, refine, match=True, passive=False):
+    """The path the survey task used to build, spelled out option by option."""
+    mini = Minimizer(model, "lbfgs", ftol=ftol, maxiter=20_000, topology="fixed")
+    return T1Path(
+        model,
+        K=K,
+        minimizer=mini,
+        passive_t1=passive,
+        warm_start="linear",
+        path_ftol=1e-5,
+        refine_saddle=refine,
+        match_by_cells=match,
+    )
+
+
+@pytest.mark.parametrize("preset", ["fast", "default"])
+def test_barrier_task_matches_the_explicit_old_code_path_to_1e12(preset):
+    acc = PRESETS[preset]
+    spec = TissueSpec(16, seed=2, params={"p0": 3.7})
+    model = VertexModel(kappa=1.0, p0=3.7)
+    tissue = Minimizer(model, ftol=acc.tolerance, topology="passive")
+    tissue = tissue.relax(voronoi_tissue(16, seed=2)).tissue
+    old = _old_survey_path(model, acc.K, acc.tolerance, acc.refine_saddle)
+    rows = list(barrier_task(spec, RECIPE_EDGES, SurveySettings(acc)))
+    for e, row in zip(RECIPE_EDGES, rows, strict=True):
+        r = old.run(tissue, e)
+        assert row["status"] == "ok"
+        assert abs(row["barrier"] - r.barrier) <= 1e-12
+        assert abs(row["protocol_barrier"] - r.protocol_barrier) <= 1e-12
+        assert row["evaluations"] == r.evaluations
+
+
+def test_scene_terms_give_the_same_barriers_as_the_default_model():
+    """A scene's explicit area + perimeter terms and the survey's default model: one model."""
+    spec = TissueSpec(16, seed=3, params={"area_k": 1.0, "a0": 1.0, "kappa": 1.0, "p0": 3.722})
+    plain = TissueSpec(16, seed=3)
+    terms = VertexModel(terms=[AreaElasticity(1.0, 1.0), PerimeterElasticity(1.0, 3.722)])
+    t = relax(plain).tissue
+    settings = SurveySettings(passive_t1=True, threshold=1e-6)
+    a = settings.path(model_for(spec)).run(t, 4)
+    b = settings.path(terms).run(t, 4)
+    c = settings.path(model_for(plain)).run(t, 4)
+    assert a.barrier == b.barrier == c.barrier
+
+
+def test_t1path_without_options_is_the_default_preset():
+    model = VertexModel()
+    plain, preset = T1Path(model), T1Path.from_accuracy(model)
+    assert plain.settings() == preset.settings() == PRESETS["default"].t1_path(model).settings()
+    d = PRESETS["default"]
+    assert (plain.K, plain.warm_start, plain.path_ftol, plain.refine_saddle) == (
+        d.K,
+        d.warm_start,
+        d.path_ftol,
+        d.refine_saddle,
+    )
+    assert plain.match_by_cells and plain.minimizer.ftol == d.tolerance
+    # the reference protocol is still there, spelled out
+    ref = T1Path(model, K=20, warm_start="previous", path_ftol=None, refine_saddle=0)
+    assert (ref.K, ref.warm_start, ref.path_ftol, ref.refine_saddle) == (20, "previous", None, 0)
+
+
+def test_survey_without_settings_runs_the_default_preset():
+    spec = TissueSpec(16, seed=2)
+    t = survey([spec], [5], executor="serial", **quiet())
+    r = PRESETS["default"].t1_path(model_for(spec)).run(relax(spec).tissue, 5)
+    assert int(t["evaluations"][0]) == r.evaluations
+    assert float(t["barrier"][0]) == r.barrier
+    assert SurveySettings() == SurveySettings("default") == SurveySettings.from_dict({})
+
+
+def test_every_accuracy_option_reaches_the_survey_path():
+    s = SurveySettings(refine_saddle=3, match_by_cells=False, warm_start="previous", K=7)
+    p = s.path(VertexModel())
+    assert (p.refine_saddle, p.match_by_cells, p.warm_start, p.K) == (3, False, "previous", 7)
+    s2 = SurveySettings.from_dict(json.loads(json.dumps(s.to_dict())))
+    assert s2 == s and s2.accuracy.match_by_cells is False
+
+
+def test_surveys_relax_at_the_accuracy_tolerance():
+    spec = TissueSpec(16, seed=4)
+    fast = relax(spec, "fast")
+    direct = Minimizer(VertexModel(), ftol=1e-7).relax(voronoi_tissue(16, seed=4))
+    assert fast.energy == direct.energy and fast.iterations == direct.iterations
+    assert relax(spec).energy <= fast.energy + 1e-12
+
+
+@pytest.mark.parametrize(
+    "bad, word",
+    [
+        (lambda: SurveySettings(K=2.5), "K must be a positive integer"),
+        (lambda: SurveySettings.from_dict({"K": 2.5}), "K must be a positive integer"),
+        (lambda: SurveySettings.from_dict({"toleranse": 1e-9}), "did you mean 'tolerance'"),
+        (lambda: SurveySettings(refine_sadle=2), "did you mean 'refine_saddle'"),
+        (lambda: TissueSpec.from_dict({"n_cells": 4, "sed": 1}), "did you mean 'seed'"),
+        (lambda: ModelSpec.from_params({"kapa": 1.0}), "did you mean 'kappa'"),
+        (lambda: with_accuracy_options(PRESETS["fast"], {"k": 3}), "did you mean 'K'"),
+        (lambda: ModelSpec(area_k=None, a0_spread=0.1), "a0_spread needs the area term"),
+    ],
+)
+def test_bad_settings_are_errors_that_name_the_key(bad, word):
+    with pytest.raises(ValueError, match=re.escape(word)):
+        bad()
+
+
+def test_survey_refuses_an_unknown_model_parameter_before_any_work():
+    with pytest.raises(ValueError, match="did you mean 'p0'"):
+        survey([TissueSpec(16, params={"p00": 3.8})], [0], executor="serial", **quiet())
+
+
+def test_select_edges_is_the_one_edge_picker():
+    t = relax(TissueSpec(16, seed=2)).tissue
+    L = t.edge_lengths()
+    assert select_edges(t, "shortest") == [int(np.argmin(L))]
+    assert select_edges(t, "longest", single=True) == [int(np.argmax(L))]
+    assert select_edges(t, "3") == [3] and select_edges(t, 3) == [3]
+    i, j = (int(c) for c in t.edge_cells[3])
+    assert select_edges(t, f"{i},{j}", single=True) == [3]
+    assert select_edges(t, [[i, j], 5]) == [3, 5]
+    with pytest.raises(ValueError, match="not in the tissue"):
+        select_edges(t, 10_000)
+    with pytest.raises(ValueError, match="unknown edge"):
+        select_edges(t, "middle")
