@@ -263,6 +263,16 @@ class VertexModel:
         _, g = energy_and_gradient(self, tissue.vertices, tissue._corners, tissue.box)
         return g
 
+    def hessian(self, tissue: Tissue):
+        """Exact Hessian of the total energy in vertex positions, sparse, shape (2V, 2V).
+
+        Coordinates ordered ``(x_0, y_0, x_1, y_1, ...)``; see :mod:`intercalate.hessian`.
+        """
+        from .hessian import hessian
+
+        self.check_cells(tissue.n_cells)
+        return hessian(self, tissue.vertices, tissue._corners, tissue.box)
+
     def forces(self, tissue: Tissue) -> np.ndarray:
         """Forces on the vertices, ``-gradient``, shape (V, 2)."""
         return -self.gradient(tissue)

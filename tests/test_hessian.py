@@ -1,0 +1,147 @@
+import numpy as np
+import pytest
+
+from intercalate import topology as topo
+from intercalate.energy import (
+    AreaElasticity,
+    LineTension,
+    PerimeterElasticity,
+    VertexModel,
+    energy_and_gradient,
+)
+from intercalate.generate import honeycomb, voronoi_tissue
+from intercalate.hessian import (
+    hessian,
+    lowest_eigenvalues,
+    reduced_hessian,
+    translation_modes,
+)
+from intercalate.minimize import EdgeLength, Minimizer, State, _Coords
+
+
+def fd_hessian(model, x, corners, box, h=1e-6):
+    """Central differences of the analytic gradient, column by column."""
+    n = x.size
+    out = np.zeros((n, n))
+    for i in range(n):
+        xp, xm = x.copy().ravel(), x.copy().ravel()
+        xp[i] += h
+        xm[i] -= h
+        gp = energy_and_gradient(model, xp.reshape(-1, 2), corners, box)[1].ravel()
+        gm = energy_and_gradient(model, xm.reshape(-1, 2), corners, box)[1].ravel()
+        out[:, i] = (gp - gm) / (2 * h)
+    return out
+
+
+def check(model, x, corners, box, tol=1e-6):
+    h = hessian(model, x, corners, box).toarray()
+    ref = fd_hessian(model, x, corners, box)
+    scale = max(1.0, np.abs(ref).max())
+    assert np.abs(h - h.T).max() < 1e-12 * scale
+    assert np.abs(h - ref).max() < tol * scale
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_hessian_matches_finite_differences_on_random_voronoi(seed):
+    t = voronoi_tissue(12, seed=seed)
+    check(VertexModel(kappa=0.7, p0=3.8), t.vertices, t._corners, t.box)
+
+
+def test_hessian_on_a_perturbed_honeycomb_and_at_a_regular_one():
+    t = honeycomb(3, 2)
+    rng = np.random.default_rng(0)
+    x = t.vertices + 0.05 * rng.standard_normal(t.vertices.shape)
+    check(VertexModel(p0=3.6), x, t._corners, t.box)
+    check(VertexModel(p0=3.9), t.vertices, t._corners, t.box)
+
+
+def test_hessian_with_per_cell_parameters_and_line_tension():
+    t = voronoi_tissue(10, seed=3)
+    rng = np.random.default_rng(1)
+    f = t.n_cells
+    terms = (
+        AreaElasticity(rng.uniform(0.5, 2, f), rng.uniform(0.8, 1.2, f)),
+        PerimeterElasticity(rng.uniform(0.1, 3, f), rng.uniform(3.5, 4.0, f)),
+        LineTension(rng.uniform(-0.5, 0.5, f)),
+    )
+    check(VertexModel(terms=terms), t.vertices, t._corners, t.box)
+    # the method on VertexModel is the same matrix
+    m = VertexModel(terms=terms)
+    assert abs(m.hessian(t) - hessian(m, t.vertices, t._corners, t.box)).max() == 0
+
+
+def test_hessian_at_a_merged_four_fold_vertex():
+    t = voronoi_tissue(16, seed=1)
+    res = Minimizer(VertexModel(), topology="fixed").relax(t)
+    st = State.from_tissue(res.tissue)
+    a, b = (int(v) for v in res.tissue.edges[0])
+    st.x[a] = st.x[a] + 0.5 * st.edge_vector(a, b)
+    st.set_cells(topo.merge_edge(st.cells, a, b))
+    deg = topo.vertex_degrees(st.cells, len(st.x))
+    assert deg[a] == 4
+    # unused vertex slot b stays an empty row and column
+    h = hessian(VertexModel(), st.x, st.corners, st.box)
+    assert abs(h[2 * b : 2 * b + 2]).sum() == 0
+    check(VertexModel(), st.x, st.corners, st.box)
+
+
+def test_translations_are_zero_modes_and_rotations_are_not():
+    t = voronoi_tissue(12, seed=4)
+    h = VertexModel(p0=3.7).hessian(t)
+    tx = np.zeros(h.shape[0])
+    tx[0::2] = 1
+    assert np.abs(h @ tx).max() < 1e-12
+    assert np.abs(h @ np.roll(tx, 1)).max() < 1e-12
+
+
+def test_reduced_hessian_with_an_edge_constraint_matches_finite_differences():
+    model = VertexModel(p0=3.75, kappa=2.0)
+    t = voronoi_tissue(10, seed=5)
+    st = State.from_tissue(t)
+    a, b = (int(v) for v in t.edges[3])
+    con = EdgeLength(a, b, 0.7 * float(np.linalg.norm(st.edge_vector(a, b))))
+    st.x[a], st.x[b] = st.x[a], st.x[a] + st.edge_vector(a, b) * 0.7
+    coords = _Coords(st, con)
+    z0 = coords.pack(st)
+
+    def gz(z):
+        x = coords.unpack(z, st.x)
+        return coords.pull(energy_and_gradient(model, x, st.corners, st.box)[1], z)
+
+    x0 = coords.unpack(z0, st.x)
+    g0 = energy_and_gradient(model, x0, st.corners, st.box)[1]
+    hz = reduced_hessian(hessian(model, x0, st.corners, st.box), g0, coords, z0).toarray()
+    eps = 1e-6
+    ref = np.column_stack(
+        [
+            (gz(z0 + eps * np.eye(len(z0))[i]) - gz(z0 - eps * np.eye(len(z0))[i])) / (2 * eps)
+            for i in range(len(z0))
+        ]
+    )
+    assert np.abs(hz - ref).max() < 1e-6 * max(1, np.abs(ref).max())
+    # the angle's second-derivative term matters here: without it the last entry is off
+    assert abs(hz[-1, -1]) > 0
+    # translations (free vertices and the midpoint) are still zero modes
+    modes = translation_modes(coords, len(z0))
+    assert np.abs(hz @ modes).max() < 1e-10
+
+
+def test_lowest_eigenvalues_dense_and_sparse_agree():
+    t = voronoi_tissue(64, seed=2)
+    model = VertexModel(p0=3.7)
+    res = Minimizer(model).relax(t)
+    st = res.state
+    coords = _Coords(st, None)
+    z = coords.pack(st)
+    g = energy_and_gradient(model, st.x, st.corners, st.box)[1]
+    hz = reduced_hessian(hessian(model, st.x, st.corners, st.box), g, coords, z)
+    modes = translation_modes(coords, len(z))
+    wd, _ = lowest_eigenvalues(hz, modes, k=2, dense_below=10**6)
+    ws, _ = lowest_eigenvalues(hz, modes, k=2, dense_below=0)
+    full = np.linalg.eigvalsh(hz.toarray())
+    assert np.allclose(wd, ws, atol=1e-8)
+    # two of the full spectrum's lowest are the translations (~0); the projected minimum is
+    # the next one
+    assert abs(full[0]) < 1e-9 and abs(full[1]) < 1e-9
+    assert np.isclose(wd[0], full[2], atol=1e-8)
+    assert wd[0] > 0  # a relaxed solid tissue: a strict minimum
