@@ -156,7 +156,7 @@ def hessian(model: VertexModel, x: np.ndarray, corners, box: np.ndarray) -> sp.c
     >>> from intercalate.generate import voronoi_tissue
     >>> t = voronoi_tissue(16, seed=1)
     >>> h = hessian(VertexModel(), t.vertices, t._corners, t.box)
-    >>> abs(h - h.T).max() < 1e-12
+    >>> bool(abs(h - h.T).max() < 1e-12)
     True
     """
     return HessianAssembler(corners, len(x)).matrix(model, x, box)
