@@ -12,7 +12,7 @@ def max_component(model, tissue):
     return float(np.abs(model.gradient(tissue)).max())
 
 
-@pytest.mark.parametrize("method", ["lbfgs", "fire"])
+@pytest.mark.parametrize("method", ["lbfgs", "fire", "newton"])
 def test_random_tissue_relaxes_to_a_minimum(method):
     m = VertexModel()
     res = Minimizer(m, method, ftol=1e-9).relax(voronoi_tissue(64, seed=1))
@@ -145,7 +145,7 @@ def test_honeycomb_is_already_a_minimum():
 @pytest.mark.parametrize(
     "kwargs, message",
     [
-        (dict(method="newton"), "method"),
+        (dict(method="bfgs"), "method"),
         (dict(topology="frozen"), "topology"),
         (dict(ftol=-1.0), "ftol"),
         (dict(kernel="gpu"), "kernel"),

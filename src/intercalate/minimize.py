@@ -52,7 +52,10 @@ from .energy import VertexModel, cell_geometry, energy_gradient_geometry
 from .geometry import minimum_image, segments_intersect
 from .tissue import Tissue
 
-__all__ = ["EdgeLength", "Minimizer", "MinimizeResult", "ConvergenceError", "State"]
+__all__ = ["EdgeLength", "Minimizer", "MinimizeResult", "ConvergenceError", "State", "METHODS"]
+
+#: The minimisation methods (``"newton"``: :mod:`intercalate.newton`).
+METHODS = ("lbfgs", "fire", "newton")
 
 
 class ConvergenceError(RuntimeError):
@@ -266,7 +269,9 @@ class Minimizer:
     Parameters
     ----------
     model : VertexModel
-    method : {"lbfgs", "fire"}, default "lbfgs"
+    method : {"lbfgs", "fire", "newton"}, default "lbfgs"
+        ``"newton"``: exact-Hessian Newton with sparse factorisations, negative-curvature
+        steps at saddles, and the energy rule for sums of squares (:mod:`intercalate.newton`).
     ftol : float, default 1e-9
         Converged when the largest force component is below this (energy units per length).
     maxiter : int, default 20000
@@ -311,8 +316,8 @@ class Minimizer:
     ):
         if not isinstance(model, VertexModel):
             raise ValueError(f"model must be a VertexModel, got {type(model).__name__}")
-        if method not in ("lbfgs", "fire"):
-            raise ValueError(f"method must be 'lbfgs' or 'fire', got {method!r}")
+        if method not in METHODS:
+            raise ValueError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
         if topology not in ("passive", "fixed"):
             raise ValueError(f"topology must be 'passive' or 'fixed', got {topology!r}")
         for name, v in (("ftol", ftol), ("merge_length", merge_length), ("max_step", max_step)):
@@ -405,7 +410,7 @@ class Minimizer:
         fmax = np.inf
         while True:
             coords = _Coords(state, constraint)
-            run = self._lbfgs if self.method == "lbfgs" else self._fire
+            run = {"lbfgs": self._lbfgs, "fire": self._fire, "newton": self._newton}[self.method]
             status, energy, fmax, it, nev, closing = run(state, coords, protect)
             total_it += it
             total_ev += nev
@@ -525,6 +530,17 @@ class Minimizer:
                 out.append((length_new[k], key))
         out.sort()
         return [k for _, k in out]
+
+    # public names of the pieces a stretch in another module uses (intercalate.newton)
+    full_evaluation = _full
+    protect_mask = _protect_mask
+    reverses = _reverses
+    closing_edges = _closing_edges
+
+    def _newton(self, state: State, coords: _Coords, protect):
+        from .newton import newton_stretch
+
+        return newton_stretch(self, state, coords, protect)
 
     def _lbfgs(self, state: State, coords: _Coords, protect):
         if self.kernel_name == "numba":

@@ -82,8 +82,8 @@ class Accuracy:
             raise ValueError(f"K must be a positive integer, got {self.K!r}")
         if not (math.isfinite(float(self.tolerance)) and self.tolerance > 0):
             raise ValueError(f"tolerance must be a positive number, got {self.tolerance!r}")
-        if self.method not in ("lbfgs", "fire"):
-            raise ValueError(f"method must be 'lbfgs' or 'fire', got {self.method!r}")
+        if self.method not in ("lbfgs", "fire", "newton"):
+            raise ValueError(f"method must be 'lbfgs', 'fire' or 'newton', got {self.method!r}")
         if self.warm_start not in ("previous", "linear"):
             raise ValueError(f"warm_start must be 'previous' or 'linear', got {self.warm_start!r}")
         if self.path_ftol is not None and not (

@@ -1,0 +1,223 @@
+"""Newton minimisation stretch: the ``method="newton"`` of :class:`~intercalate.minimize.Minimizer`.
+
+One stretch relaxes a state with fixed cells (between merges and splits), with the same
+contract as the L-BFGS and FIRE stretches: it returns ``(status, energy, max_force,
+iterations, evaluations, closing_edges)``, refuses trial steps that invert a cell, make an
+edge of zero length or turn an unprotected edge through zero, and stops with ``"event"`` as
+soon as edges close (shorter than ``merge_length`` and pulled shut), so merges and the split
+tests are exactly those of the other methods.
+
+Each iteration
+--------------
+1. The exact Hessian ``H`` in the minimiser's coordinates (:mod:`intercalate.hessian`).
+2. ``H + lam I`` is factorised by SuperLU with symmetric ordering and no pivoting, so the
+   signs of the pivots are the inertia (Sylvester): the number of eigenvalues below
+   ``-lam``. ``lam = 1e-10 * scale + min(fmax, 1e-2 * scale)`` (``scale``: the largest
+   diagonal entry) regularises the two translations and the floppy modes, whose eigenvalues
+   are zero, and vanishes as the force does (Levenberg-Marquardt-like; quadratic
+   convergence at an isolated minimum, no blow-up along degenerate directions).
+3. Positive definite: the Newton step ``p = -(H + lam I)^-1 g``. Indefinite: ``lam`` grows
+   tenfold from ``1e-4 * scale`` until the factor is positive definite, the lowest
+   eigenpair ``(mu, v)`` of ``H`` is found by shift-invert with that factor, and the step is
+   the shifted Newton step plus a move down ``v`` (sign against the gradient, largest
+   component ``max_step``): a saddle is left even where the force vanishes.
+4. Backtracking line search (halving, at most 40 times), largest vertex move capped at
+   ``max_step``: accepted on Armijo's condition with the curvature term of negative
+   directions, or -- where the energy change is below rounding -- when the largest force
+   decreases.  If the Newton direction fails, a steepest-descent step is tried; if that
+   fails too the stretch reports ``"stalled"`` (the minimiser then merges a closing edge,
+   as for L-BFGS).
+
+Convergence
+-----------
+* ``max |g_z| < ftol`` (the force criterion of every method);
+* for a model that is a sum of squares (no line tension: every term is ``k (X - X0)**2``
+  with ``k >= 0``) the energy is non-negative, so a state with ``energy <= ftol**2`` is a
+  global minimum to within ``ftol**2``: the stretch stops there. This is what ends
+  relaxations of floppy tissues (``p0`` above the rigidity transition), whose zero-energy
+  manifold is flat in many directions and where the force criterion alone converges slowly.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.linalg import LinearOperator, eigsh, splu
+
+from .hessian import HessianAssembler, reduced_hessian
+
+__all__ = ["newton_stretch", "factor_with_inertia", "is_sum_of_squares", "NEWTON_OPTIONS"]
+
+#: Fixed numerical constants of the Newton stretch (documented in the module docstring).
+NEWTON_OPTIONS = {"rel_reg": 1e-10, "first_shift": 1e-4, "armijo": 1e-4, "backtracks": 40}
+
+
+def factor_with_inertia(a: sp.spmatrix):
+    """SuperLU factor of symmetric ``a`` with symmetric ordering and no pivoting.
+
+    Returns
+    -------
+    lu : scipy.sparse.linalg.SuperLU or None
+        None if the factorisation broke down (a zero pivot).
+    negatives : int
+        Number of negative pivots, i.e. of negative eigenvalues of ``a`` (Sylvester's law
+        of inertia), or -1 if the pivoting was not symmetric (the count is then unknown).
+    """
+    try:
+        lu = splu(
+            a.tocsc(),
+            permc_spec="MMD_AT_PLUS_A",
+            diag_pivot_thresh=0.0,
+            options={"SymmetricMode": True},
+        )
+    except RuntimeError:
+        return None, -1
+    if not np.array_equal(lu.perm_r, lu.perm_c):
+        return lu, -1
+    diag = lu.U.diagonal()
+    if not np.all(np.isfinite(diag)):
+        return None, -1
+    return lu, int(np.count_nonzero(diag < 0))
+
+
+def is_sum_of_squares(coeffs) -> bool:
+    """Whether per-cell ``(ka, a0, kp, p0, lam)`` make a non-negative energy (no tension)."""
+    ka, _, kp, _, lam = coeffs
+    return bool(np.all(lam == 0) and np.all(ka >= 0) and np.all(kp >= 0))
+
+
+def _coefficients(mini, n_cells: int):
+    return tuple(
+        np.ascontiguousarray(q, dtype=np.float64) * np.ones(n_cells)
+        for q in mini.model.quadratic_form(n_cells)
+    )
+
+
+def _direction(hz, gz, fmax, max_step):
+    """Search direction and its curvature term ``min(p^T H p, 0)``; see the module doc."""
+    n = hz.shape[0]
+    opts = NEWTON_OPTIONS
+    diag = np.abs(hz.diagonal())
+    scale = float(diag.max()) if n else 1.0
+    scale = scale if scale > 0 else 1.0
+    eye = sp.identity(n, format="csc")
+    lam = opts["rel_reg"] * scale + min(fmax, 1e-2 * scale)
+    lu, neg = factor_with_inertia(hz + lam * eye)
+    if lu is not None and neg == 0:
+        return -lu.solve(gz), 0.0
+    bound = float(abs(hz).sum(axis=1).max())  # no eigenvalue below -bound
+    shift = opts["first_shift"] * scale
+    while True:
+        lam2 = lam + shift
+        lu, neg = factor_with_inertia(hz + lam2 * eye)
+        if lu is not None and neg == 0:
+            break
+        if lam2 > 2.0 * bound:
+            return -gz, 0.0  # cannot certify a positive definite shift: gradient step
+        shift *= 10.0
+    p = -lu.solve(gz)
+    try:
+        opinv = LinearOperator((n, n), matvec=lambda y: lu.solve(np.asarray(y).ravel()))
+        mu, v = eigsh(hz, k=1, sigma=-lam2, which="LM", OPinv=opinv, tol=1e-8)
+        mu, v = float(mu[0]), v[:, 0]
+    except Exception:  # noqa: BLE001 -- ARPACK non-convergence: no curvature step
+        return p, 0.0
+    if mu < 0:
+        if np.dot(v, gz) > 0:
+            v = -v
+        v = v * (max_step / max(np.max(np.abs(v)), 1e-300))
+        p = p + v
+        return p, mu * float(np.dot(v, v))
+    return p, 0.0
+
+
+def newton_stretch(mini, state, coords, protect):
+    """One Newton stretch of :class:`~intercalate.minimize.Minimizer` (see the module doc).
+
+    Parameters
+    ----------
+    mini : Minimizer
+        Supplies the model, the kernel and the tolerances.
+    state : State
+        Relaxed in place (positions only).
+    coords
+        The minimiser's coordinate map for this stretch.
+    protect : set of (int, int)
+        Vertex pairs whose edge must not be merged.
+
+    Returns
+    -------
+    tuple
+        ``(status, energy, max_force, iterations, evaluations, closing)`` with status one of
+        ``"converged"``, ``"maxiter"``, ``"stalled"``, ``"event"``.
+    """
+    x0 = state.x
+    mask = mini.protect_mask(state, protect)
+    z = coords.pack(state)
+    nf = len(state.cells)
+    coeffs = _coefficients(mini, nf)
+    sos = is_sum_of_squares(coeffs)
+    asm = HessianAssembler(state.corners, len(x0))
+    nev = 0
+    opts = NEWTON_OPTIONS
+
+    def fg(zz):
+        nonlocal nev
+        nev += 1
+        xx = coords.unpack(zz, x0)
+        e, g, d, length, area, _ = mini.full_evaluation(xx, state)
+        if area.min() <= 0 or length.min() == 0 or not np.isfinite(e):
+            return np.inf, None, xx, d, length
+        return e, g, xx, d, length
+
+    f, g, x, d, length = fg(z)
+    if g is None:
+        return "stalled", f, np.inf, 0, nev, []
+    gz = coords.pull(g, z)
+    fmax = float(np.max(np.abs(gz), initial=0.0))
+    it = 0
+    while True:
+        if fmax < mini.ftol or (sos and f <= mini.ftol**2):
+            state.x = x
+            return "converged", f, fmax, it, nev, []
+        if it >= mini.maxiter:
+            state.x = x
+            return "maxiter", f, fmax, it, nev, []
+        hz = reduced_hessian(asm.matrix(mini.model, x, state.box, coeffs), g, coords, z)
+        p, curv = _direction(hz, gz, fmax, mini.max_step)
+        it += 1
+        accepted = False
+        for attempt in range(2):
+            slope = float(np.dot(p, gz))
+            if not slope <= 0:
+                p, curv, slope = -gz, 0.0, -float(np.dot(gz, gz))
+            pmax = float(np.max(np.abs(p)))
+            step = min(1.0, mini.max_step / pmax) if pmax > 0 else 1.0
+            for _ in range(opts["backtracks"]):
+                zn = z + step * p
+                fn, gn, xn, dn, ln = fg(zn)
+                if gn is not None and not mini.reverses(d, dn, mask):
+                    model_drop = step * slope + 0.5 * step * step * curv
+                    if fn <= f + opts["armijo"] * model_drop:
+                        accepted = True
+                        break
+                    if fn <= f + 1e-13 * (abs(f) + 1.0):
+                        gzn = coords.pull(gn, zn)
+                        if np.max(np.abs(gzn)) < fmax:
+                            accepted = True
+                            break
+                step *= 0.5
+            if accepted:
+                break
+            if attempt == 0:
+                p, curv = -gz, 0.0  # fall back to steepest descent once
+        if not accepted:
+            state.x = x
+            return "stalled", f, fmax, it, nev, []
+        gzn = coords.pull(gn, zn)
+        closing = mini.closing_edges(state, dn, ln, gn, mask)
+        z, f, g, gz, x, d = zn, fn, gn, gzn, xn, dn
+        fmax = float(np.max(np.abs(gz)))
+        if closing:
+            state.x = x
+            return "event", f, fmax, it, nev, closing
