@@ -4,7 +4,8 @@ On a fixed set of barriers (3 relaxed 64-cell tissues, ``kappa = 1``, ``p0 = 3.7
 1001-1003, 10 edges each drawn with a fixed seed among the edges a T1 is allowed on), every
 setting of a grid is run and compared with a converged reference:
 
-* ``K`` (path steps), the minimiser (``lbfgs``, ``fire``) and its force tolerance ``ftol``;
+* ``K`` (path steps), the minimiser (``lbfgs``, ``fire``, ``newton``) and its force
+  tolerance ``ftol``;
 * the options of :class:`intercalate.transition.T1Path`, in four families:
 
   ``plain``
@@ -31,7 +32,7 @@ inflated by the other jobs) and the mean number of energy+gradient evaluations.
 
 Usage::
 
-    python benchmarks/bench_accuracy.py [--quick] [-j 2] [--out out/bench]
+    python benchmarks/bench_accuracy.py [--quick] [-j 2] [--out out/bench] [--methods newton]
 
 Prints a Markdown table and writes ``OUT/accuracy.md``, ``OUT/accuracy.json`` and
 ``OUT/pareto.png`` (error against time per barrier, log-log, Pareto front and presets marked).
@@ -148,6 +149,11 @@ def grid(quick: bool) -> list[Setting]:
         for ftol in (1e-6, 1e-8) if quick else (1e-6, 1e-8, 1e-10):
             out.append(family_setting("plain", "fire", K, ftol))
             out.append(family_setting("fast", "fire", K, ftol))
+    # exact-Hessian Newton (quadratic convergence: few, costlier iterations)
+    for K in (2, 5, 10) if quick else (2, 5, 10, 20):
+        for ftol in (1e-6, 1e-10) if quick else (1e-6, 1e-8, 1e-10):
+            for fam in ("match", "fast", "fast+refine"):
+                out.append(family_setting(fam, "newton", K, ftol))
     for name in PRESETS:
         out.append(preset_setting(name))
     return out
@@ -314,6 +320,9 @@ def main(argv=None) -> int:
     ap.add_argument("-j", "--jobs", type=int, default=2, help="worker processes (default 2)")
     ap.add_argument("--out", default="out/bench", help="output directory")
     ap.add_argument(
+        "--methods", default="", help="only these minimisers' grid points (e.g. newton)"
+    )
+    ap.add_argument(
         "--replot", action="store_true", help="redraw OUT/pareto.png from OUT/accuracy.json"
     )
     args = ap.parse_args(argv)
@@ -367,6 +376,9 @@ def main(argv=None) -> int:
         ),
     ]
     settings = grid(args.quick)
+    if args.methods:
+        keep = set(args.methods.split(","))
+        settings = [st for st in settings if st.method in keep or st.family == "preset"]
     results = run_all([ref, *checks, *settings], args.jobs)
     b_ref = np.asarray(results[0]["barrier"])
 

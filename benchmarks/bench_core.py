@@ -1,9 +1,16 @@
 """Core benchmark: energy+gradient throughput, relaxation and T1 barrier times.
 
-Run: ``.venv/bin/python benchmarks/bench_core.py [--quick]``. Prints a table; asserts nothing.
-For N = 64 and N = 1024: energy+gradient evaluations per second (numpy and numba kernels),
-the time to relax a fresh Voronoi tissue, and the time per T1 barrier at the default K and
-tolerance (median over a few edges).
+Run: ``.venv/bin/python benchmarks/bench_core.py [--quick] [--scaling 64,256,1024,4096]``.
+Prints tables; asserts nothing.
+
+1. For N = 64 and N = 1024: energy+gradient evaluations per second (numpy and numba
+   kernels), exact sparse Hessians per second (assembly with a reused pattern, and the
+   sparse factorisation Newton does per iteration), the time to relax a fresh Voronoi
+   tissue, and the time per T1 barrier at the default K and tolerance (median over a few
+   edges).
+2. ``--scaling``: for each N and each method (L-BFGS and Newton, the ``default`` preset),
+   the median CPU time and evaluations per barrier of a few edges of one relaxed tissue,
+   and the ratio to N = 64 (all in one run).
 """
 
 from __future__ import annotations
@@ -11,12 +18,17 @@ from __future__ import annotations
 import argparse
 import platform
 import time
+from dataclasses import replace
 
 import numpy as np
+import scipy.sparse as sp
 
 from intercalate.energy import VertexModel, energy_and_gradient
 from intercalate.generate import voronoi_tissue
+from intercalate.hessian import HessianAssembler
 from intercalate.minimize import Minimizer, _select_kernel
+from intercalate.newton import factor_with_inertia
+from intercalate.presets import PRESETS
 from intercalate.transition import T1Path
 
 
@@ -31,12 +43,19 @@ def evals_per_second(kernel, args, seconds=0.5):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--quick", action="store_true", help="fewer edges")
+    ap.add_argument("--scaling", default="", help="e.g. 64,256,1024,4096: barrier cost per N")
+    ap.add_argument("--edges", type=int, default=3, help="edges per N in --scaling")
+    ap.add_argument("--skip-core", action="store_true", help="only the --scaling table")
     args = ap.parse_args(argv)
+    if args.skip_core:
+        scaling(args)
+        return
     model = VertexModel()
     print(
         f"machine: {platform.processor() or platform.machine()}, python {platform.python_version()}"
     )
     rows = []
+    hess_rows = []
     for n in (64, 1024):
         t = voronoi_tissue(n, seed=1)
         ev_np = evals_per_second(energy_and_gradient, (model, t.vertices, t._corners, t.box))
@@ -44,6 +63,12 @@ def main(argv=None):
         qf = tuple(np.asarray(q, float) * np.ones(n) for q in model.quadratic_form(n))
         kern(qf, t.vertices, t._corners, t.box)  # compile
         ev_nb = evals_per_second(kern, (qf, t.vertices, t._corners, t.box))
+        asm = HessianAssembler(t._corners, t.n_vertices)
+        hs = evals_per_second(asm.matrix, (model, t.vertices, t.box, qf))
+        h = asm.matrix(model, t.vertices, t.box, qf)
+        shifted = h + 10.0 * sp.identity(h.shape[0])
+        fs = evals_per_second(factor_with_inertia, (shifted,))
+        hess_rows.append((n, ev_nb, hs, fs, h.shape[0], h.nnz))
         t0 = time.perf_counter()
         res = Minimizer(model).relax(t)
         t_relax = time.perf_counter() - t0
@@ -65,6 +90,53 @@ def main(argv=None):
     print("|---:|---:|---:|---:|---:|---:|---:|")
     for n, a, b, tr, re, tb, eb in rows:
         print(f"| {n} | {a:,.0f} | {b:,.0f} | {tr:.2f} | {re} | {tb:.2f} | {eb:,.0f} |")
+    print()
+    print(
+        "| N | unknowns | Hessian nnz | energy+gradient /s (numba) | Hessians /s (numpy) "
+        "| factorisations /s (SuperLU) |"
+    )
+    print("|---:|---:|---:|---:|---:|---:|")
+    for n, ev, hs, fs, nu, nnz in hess_rows:
+        print(f"| {n} | {nu} | {nnz:,} | {ev:,.0f} | {hs:,.1f} | {fs:,.1f} |")
+    if args.scaling:
+        scaling(args)
+
+
+def scaling(args):
+    """Cost per barrier against N for each method (default preset), one run."""
+    sizes = [int(v) for v in args.scaling.split(",")]
+    model = VertexModel()
+    out = {}
+    print()
+    print(f"default preset, {args.edges} edges per tissue (median), relaxed RSA tissue seed 1")
+    print("| N | method | relax CPU s | CPU s per barrier | evals per barrier | ratio to N=64 |")
+    print("|---:|---|---:|---:|---:|---:|")
+    for n in sizes:
+        t = voronoi_tissue(n, seed=1)
+        for method in ("lbfgs", "newton"):
+            c0 = time.process_time()
+            res = Minimizer(model, method, topology="fixed").relax(t)
+            t_relax = time.process_time() - c0
+            relaxed = res.tissue
+            acc = replace(PRESETS["default"], method=method)
+            path = acc.t1_path(model)
+            edges = np.linspace(0, relaxed.n_edges - 1, args.edges + 2).astype(int)[1:-1]
+            cpu, evals, ok = [], [], True
+            for e in edges:
+                c0 = time.process_time()
+                r = path.run(relaxed, int(e))
+                cpu.append(time.process_time() - c0)
+                evals.append(r.evaluations)
+                ok &= r.converged
+            med = float(np.median(cpu))
+            out[(n, method)] = med
+            base = out.get((sizes[0], method), med)
+            flag = "" if ok else " (a path failed)"
+            print(
+                f"| {n} | {method} | {t_relax:.2f} | {med:.3f}{flag} | {np.median(evals):,.0f} "
+                f"| {med / base:.1f} |",
+                flush=True,
+            )
 
 
 if __name__ == "__main__":

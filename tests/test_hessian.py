@@ -138,8 +138,11 @@ def test_lowest_eigenvalues_dense_and_sparse_agree():
     modes = translation_modes(coords, len(z))
     wd, _ = lowest_eigenvalues(hz, modes, k=2, dense_below=10**6)
     ws, _ = lowest_eigenvalues(hz, modes, k=2, dense_below=0)
+    wi, vi = lowest_eigenvalues(hz, modes, k=2, dense_below=0, sigma=-0.01)
     full = np.linalg.eigvalsh(hz.toarray())
     assert np.allclose(wd, ws, atol=1e-8)
+    assert np.allclose(wd, wi, atol=1e-8)
+    assert np.abs(modes.T @ vi).max() < 1e-8  # orthogonal to the translations
     # two of the full spectrum's lowest are the translations (~0); the projected minimum is
     # the next one
     assert abs(full[0]) < 1e-9 and abs(full[1]) < 1e-9

@@ -290,3 +290,34 @@ def test_other_edge_closes_into_a_stable_four_fold_vertex_and_reopens():
         assert np.isfinite(r.energies[k])
     assert topo.cells_share_edge(r.final_state.cells, 14, 26)
     r.final.check()
+
+
+@pytest.fixture(scope="module")
+def relaxed16():
+    m = VertexModel()
+    return Minimizer(m, topology="fixed").relax(voronoi_tissue(16, seed=1)).tissue
+
+
+@pytest.mark.parametrize("edge", [0, 7])
+def test_loose_tolerance_barrier_is_within_ten_percent_of_the_tight_one(relaxed16, edge):
+    # at ftol 1e-3 the released states miss C by more than the comparison tolerances; the
+    # saddle test relaxes them (and C) on by a tight certified Newton before comparing, so
+    # the saddle side is found and the barrier is not the maximum of the whole forced path
+    m = VertexModel()
+    out = {}
+    for tol in (1e-3, 1e-10):
+        r = T1Path(m, minimizer=Minimizer(m, ftol=tol, topology="fixed")).run(relaxed16, edge)
+        assert r.converged
+        out[tol] = r
+    tight, loose = out[1e-10], out[1e-3]
+    assert abs(loose.barrier - tight.barrier) <= 0.1 * tight.barrier
+    assert loose.saddle_step == tight.saddle_step
+    # the forced path goes higher than the barrier: the loose test would have reported that
+    assert loose.protocol_barrier > 1.5 * tight.barrier
+
+
+def test_barrier_state_index_or_kink_note(relaxed16):
+    m = VertexModel()
+    r = T1Path(m, minimizer=Minimizer(m, "newton", topology="fixed")).run(relaxed16, 0)
+    assert r.barrier_length == 0.0 and r.barrier_index is None
+    assert "kink" in r.barrier_note

@@ -231,16 +231,22 @@ def translation_modes(coords, nz: int) -> np.ndarray:
 
 
 def lowest_eigenvalues(
-    hz: sp.spmatrix, modes: np.ndarray | None = None, k: int = 1, dense_below: int = 600
+    hz: sp.spmatrix,
+    modes: np.ndarray | None = None,
+    k: int = 1,
+    dense_below: int = 64,
+    sigma: float | None = None,
+    tol: float = 1e-8,
 ):
     """The ``k`` lowest eigenvalues (and vectors) of ``hz`` with ``modes`` projected out.
 
     The projected operator is ``P hz P + s * modes modes^T`` with ``P = I - modes modes^T``
-    and ``s`` above the largest eigenvalue, so the removed modes (orthonormal columns) lie at
-    the top of the spectrum. Dense ``eigh`` below ``dense_below`` unknowns, else ``eigsh``
-    with shift-invert below the spectrum (a factorisation of ``hz - sigma I`` with the
-    projection applied by Woodbury's formula would be exact; here the projected operator is
-    handed to LOBPCG with an incomplete start, which is enough for the lowest eigenvalue).
+    and ``s`` (twice a bound on the spectrum) above every eigenvalue, so the removed modes
+    (orthonormal columns) lie at the top. Dense ``eigh`` below ``dense_below`` unknowns.
+    Above, with ``sigma`` (a number below the lowest eigenvalue, e.g. ``-tol`` when the
+    inertia says no eigenvalue is below it): shift-invert ``eigsh`` around ``sigma``, with
+    ``hz - sigma I`` factorised once and the projection applied by a Woodbury correction;
+    without ``sigma``: Lanczos (``eigsh``, smallest algebraic) on the projected operator.
 
     Returns
     -------
@@ -251,40 +257,17 @@ def lowest_eigenvalues(
     if modes is None:
         modes = np.zeros((n, 0))
     scale = float(abs(hz).sum(axis=1).max()) if n else 1.0  # bound on |eigenvalues|
+    top = 2.0 * scale + 1.0
     if n <= dense_below:
         a = hz.toarray()
         if modes.shape[1]:
             pm = np.eye(n) - modes @ modes.T
-            a = pm @ a @ pm + 2.0 * scale * (modes @ modes.T)
+            a = pm @ a @ pm + top * (modes @ modes.T)
         w, v = np.linalg.eigh(a)
         return w[:k], v[:, :k]
     from scipy.sparse.linalg import LinearOperator, eigsh, splu
 
-    # shift below the spectrum: (hz - sigma I) is positive definite, and so is the projected
-    # operator; its inverse by the factorisation plus a rank-2 Woodbury correction
-    sigma = -1.01 * scale - 1e-12
-    lu = splu((hz - sigma * sp.identity(n, format="csc")).tocsc())
     mm = modes
-    if mm.shape[1]:
-        # B = P (H - sigma) P + (2 scale - sigma) M M^T ; on range(P) it is P (H - sigma) P,
-        # on range(M) it is (2 scale - sigma). Solve via the Schur complement on range(P).
-        lu_m = lu.solve(mm)
-        small = mm.T @ lu_m
-
-        def inv_b(y):
-            y = np.asarray(y).reshape(-1)
-            ym = mm.T @ y
-            yp = y - mm @ ym
-            # x_p in range(P) with P (H - sigma) x_p = yp: x_p = A^-1 (yp + M c), M^T x_p = 0
-            w0 = lu.solve(yp)
-            c = np.linalg.solve(small, -(mm.T @ w0))
-            xp = w0 + lu_m @ c
-            xp = xp - mm @ (mm.T @ xp)
-            return xp + mm @ ym / (2.0 * scale - sigma)
-    else:
-
-        def inv_b(y):
-            return lu.solve(np.asarray(y).reshape(-1))
 
     def mv(y):
         y = np.asarray(y).reshape(-1)
@@ -292,11 +275,41 @@ def lowest_eigenvalues(
             yp = y - mm @ (mm.T @ y)
             out = hz @ yp
             out = out - mm @ (mm.T @ out)
-            return out + 2.0 * scale * (mm @ (mm.T @ y))
+            return out + top * (mm @ (mm.T @ y))
         return hz @ y
 
     op = LinearOperator((n, n), matvec=mv, dtype=float)
+    if sigma is None:
+        w, v = eigsh(op, k=k, which="SA", tol=tol, maxiter=20 * n)
+        order = np.argsort(w)
+        return w[order], v[:, order]
+    lu = splu(
+        (hz - sigma * sp.identity(n, format="csc")).tocsc(),
+        permc_spec="MMD_AT_PLUS_A",
+        diag_pivot_thresh=0.0,
+        options={"SymmetricMode": True},
+    )
+    if mm.shape[1]:
+        # B = P (H - sigma) P + (top - sigma) M M^T. On range(M): x_m = M M^T y / (top -
+        # sigma). On range(P): A x_p = y_p + M c with M^T x_p = 0 (A = H - sigma I).
+        lu_m = lu.solve(mm)
+        small = mm.T @ lu_m
+
+        def inv_b(y):
+            y = np.asarray(y).reshape(-1)
+            ym = mm.T @ y
+            yp = y - mm @ ym
+            w0 = lu.solve(yp)
+            c = np.linalg.solve(small, -(mm.T @ w0))
+            xp = w0 + lu_m @ c
+            xp = xp - mm @ (mm.T @ xp)
+            return xp + mm @ ym / (top - sigma)
+    else:
+
+        def inv_b(y):
+            return lu.solve(np.asarray(y).reshape(-1))
+
     opinv = LinearOperator((n, n), matvec=inv_b, dtype=float)
-    w, v = eigsh(op, k=k, sigma=sigma, which="LM", OPinv=opinv, tol=1e-10)
+    w, v = eigsh(op, k=k, sigma=sigma, which="LM", OPinv=opinv, tol=tol)
     order = np.argsort(w)
     return w[order], v[:, order]

@@ -52,7 +52,15 @@ from .energy import VertexModel, cell_geometry, energy_gradient_geometry
 from .geometry import minimum_image, segments_intersect
 from .tissue import Tissue
 
-__all__ = ["EdgeLength", "Minimizer", "MinimizeResult", "ConvergenceError", "State", "METHODS"]
+__all__ = [
+    "EdgeLength",
+    "Minimizer",
+    "MinimizeResult",
+    "ConvergenceError",
+    "State",
+    "Coordinates",
+    "METHODS",
+]
 
 #: The minimisation methods (``"newton"``: :mod:`intercalate.newton`).
 METHODS = ("lbfgs", "fire", "newton")
@@ -164,6 +172,11 @@ class MinimizeResult:
         Why the minimisation stopped.
     events : list of Event
         Merges (edges that closed) and splits (multi-fold vertices that opened).
+    certificate : intercalate.stability.Certificate or None
+        Second-order verdict on the final state (None: not tested). With it, ``converged``
+        means a certified minimum: saddles are left down their negative direction.
+    escapes : int
+        Saddles left that way.
     """
 
     state: State
@@ -174,6 +187,23 @@ class MinimizeResult:
     converged: bool
     reason: str
     events: list = field(default_factory=list)
+    certificate: object = None
+    escapes: int = 0
+
+    @property
+    def certified(self) -> bool | None:
+        """Whether the final state is a certified minimum (None: not tested)."""
+        return None if self.certificate is None else self.certificate.certified
+
+    @property
+    def min_eigenvalue(self) -> float:
+        """Lowest Hessian eigenvalue without the translations (NaN: not computed)."""
+        return np.nan if self.certificate is None else self.certificate.min_eigenvalue
+
+    @property
+    def index(self) -> int | None:
+        """Number of negative Hessian eigenvalues of the final state (None: not tested)."""
+        return None if self.certificate is None else self.certificate.index
 
     @property
     def passive_t1(self) -> int:
@@ -201,8 +231,13 @@ class MinimizeResult:
         return self
 
 
-class _Coords:
-    """Map between full vertex coordinates and the minimiser's coordinates ``z``."""
+class Coordinates:
+    """Map between full vertex coordinates and the minimiser's coordinates ``z``.
+
+    ``z`` holds the free vertices' positions (live vertices in increasing order, without the
+    constrained and frozen ones), then, for an :class:`EdgeLength` constraint of positive
+    length, the edge's midpoint ``m`` and ``h * phi`` (its angle, scaled by ``h``).
+    """
 
     def __init__(self, state: State, constraint: EdgeLength | None, frozen=()):
         live = state.live()
@@ -289,6 +324,11 @@ class Minimizer:
         Give up (not converged) after this many merges and splits.
     kernel : {"auto", "numpy", "numba"}
         Energy/gradient kernel; ``"auto"`` uses numba when it is installed.
+    certify : bool, default True
+        :meth:`relax` certifies the final state by the Hessian (:mod:`intercalate.stability`)
+        and steps down from saddles; :meth:`minimize` does when asked.
+    max_escapes : int, default 20
+        Saddles a minimisation may leave before it gives up (not converged).
 
     Examples
     --------
@@ -313,6 +353,8 @@ class Minimizer:
         max_events: int = 200,
         memory: int = 12,
         kernel: str = "auto",
+        certify: bool = True,
+        max_escapes: int = 20,
     ):
         if not isinstance(model, VertexModel):
             raise ValueError(f"model must be a VertexModel, got {type(model).__name__}")
@@ -335,6 +377,8 @@ class Minimizer:
         self.memory = int(memory)
         self.kernel_name, self.kernel = _select_kernel(kernel)
         self._coeffs = None
+        self.certify = bool(certify)
+        self.max_escapes = int(max_escapes)
 
     def settings(self) -> dict:
         """The settings that change results (for cache keys and reports)."""
@@ -362,7 +406,9 @@ class Minimizer:
         self.model.check_cells(tissue.n_cells)
         state = State.from_tissue(tissue)
         allowed = topo.adjacency_pairs(state.cells) if self.topology == "fixed" else None
-        return self.minimize(state, constraint=constraint, allowed_pairs=allowed)
+        return self.minimize(
+            state, constraint=constraint, allowed_pairs=allowed, certify=self.certify
+        )
 
     def minimize(
         self,
@@ -373,6 +419,7 @@ class Minimizer:
         pinned=(),
         protect=(),
         reference_pairs: set | None = None,
+        certify: bool = False,
     ) -> MinimizeResult:
         """Minimise a working :class:`State` in place.
 
@@ -389,6 +436,9 @@ class Minimizer:
             Vertex pairs whose edge must not be merged.
         reference_pairs : set, optional
             Adjacency against which a split counts as a passive T1 (default: the state's).
+        certify : bool, default False
+            Certify the final state by the Hessian and step down from saddles
+            (:mod:`intercalate.stability`); ``converged`` then means a certified minimum.
         """
         events: list[Event] = []
         pinned = set(int(v) for v in pinned)
@@ -408,6 +458,7 @@ class Minimizer:
         converged = False
         energy = np.nan
         fmax = np.inf
+        cert, escapes = None, 0
         while True:
             coords = _Coords(state, constraint)
             run = {"lbfgs": self._lbfgs, "fire": self._fire, "newton": self._newton}[self.method]
@@ -433,6 +484,22 @@ class Minimizer:
                     total_it,
                     split_history,
                 )
+                if ev is None and certify:
+                    from .stability import certify as certify_state
+                    from .stability import escape_saddle
+
+                    cert = certify_state(self, state, coords, energy, pinned)
+                    if cert.kind == "saddle":
+                        if escapes < self.max_escapes and escape_saddle(
+                            self, state, coords, protect, cert.vector
+                        ):
+                            escapes += 1
+                            continue
+                        reason = (
+                            f"saddle point (index {cert.index}, lowest eigenvalue "
+                            f"{cert.min_eigenvalue:.3g}) that could not be left"
+                        )
+                        break
                 if ev is None:
                     converged = True
                     reason = "converged"
@@ -465,7 +532,16 @@ class Minimizer:
             final = _Coords(state, constraint)
             fmax = float(np.max(np.abs(final.pull(g, final.pack(state))), initial=0.0))
         return MinimizeResult(
-            state, float(energy), float(fmax), total_it, total_ev, converged, reason, events
+            state,
+            float(energy),
+            float(fmax),
+            total_it,
+            total_ev,
+            converged,
+            reason,
+            events,
+            cert,
+            escapes,
         )
 
     # ----------------------------------------------------------------- energy
@@ -911,6 +987,9 @@ class Minimizer:
                 best = key
                 break
         return best
+
+
+_Coords = Coordinates  # the historical private name
 
 
 def _cells_at(state: State, v: int) -> list[int]:

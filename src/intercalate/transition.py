@@ -95,6 +95,12 @@ class T1Result:
     events : list of PathEvent
     iterations, evaluations : int
     seconds : float
+    barrier_index : int or None
+        Morse index (negative Hessian eigenvalues, :func:`intercalate.stability.hessian_index`)
+        of the free energy at the barrier state where the energy is smooth there (1 at a
+        simple saddle); None at the four-fold state, a kink (``barrier_note`` says what is
+        certified there), or when the saddle was not searched.
+    barrier_note : str
     """
 
     lengths: np.ndarray
@@ -121,6 +127,8 @@ class T1Result:
     flip_index: int = 0
     final_state: State | None = None
     edge_start_length: float = 0.0
+    barrier_index: int | None = None
+    barrier_note: str = ""
 
     @property
     def flagged(self) -> bool:
@@ -221,6 +229,11 @@ class T1Path:
         ids (vertices matched by the cells around them). Without it a state that is C but
         whose vertices were renumbered by merges and splits on the way (another edge closing
         and reopening) is taken for another minimum, and the saddle side runs on.
+    certify : bool, default True
+        Certify A and C by the Hessian (:mod:`intercalate.stability`): a saddle is left down
+        its negative direction, so ``u_a`` and ``u_c`` are those of minima. The saddle test
+        of a loose minimiser (``ftol > 1e-7``) relaxes its released states and C on by a
+        tight certified Newton before it compares them, whatever this option.
 
     Examples
     --------
@@ -244,6 +257,7 @@ class T1Path:
         path_ftol: float | None = None,
         refine_saddle: int = 0,
         match_by_cells: bool = True,
+        certify: bool = True,
     ):
         if not isinstance(model, VertexModel):
             raise ValueError(f"model must be a VertexModel, got {type(model).__name__}")
@@ -271,6 +285,7 @@ class T1Path:
         self.path_ftol = None if path_ftol is None else float(path_ftol)
         self.refine_saddle = int(refine_saddle)
         self.match_by_cells = bool(match_by_cells)
+        self.certify = bool(certify)
 
     def settings(self) -> dict:
         out = {
@@ -290,6 +305,8 @@ class T1Path:
             out["refine_saddle"] = self.refine_saddle
         if self.match_by_cells:
             out["match_by_cells"] = True
+        if self.certify:
+            out["certify"] = True
         return out
 
     # ---------------------------------------------------------------------------------
@@ -391,7 +408,9 @@ class T1Path:
         # --- A -----------------------------------------------------------------------
         closed_at_start = False
         if self.relax_start:
-            res = mini.minimize(state, allowed_pairs=allowed, reference_pairs=ref)
+            res = mini.minimize(
+                state, allowed_pairs=allowed, reference_pairs=ref, certify=self.certify
+            )
             if any(ev.kind == "merge" and tuple(sorted(ev.cells)) == pair_e for ev in res.events):
                 closed_at_start = True
             elif not _shares(state.cells, a, b):
@@ -472,7 +491,9 @@ class T1Path:
             polish(len(states) - 1)
             state = states[-1]
         cstate = state.copy()
-        res_c = mini.minimize(cstate, allowed_pairs=release_allowed, reference_pairs=ref_after)
+        res_c = mini.minimize(
+            cstate, allowed_pairs=release_allowed, reference_pairs=ref_after, certify=self.certify
+        )
         iters += res_c.iterations
         evals += res_c.evaluations
         if not res_c.converged and ok:
@@ -481,21 +502,51 @@ class T1Path:
         u_c = res_c.energy
         c_stable = _has_pair(cstate.cells, s1, s2)
 
+        judge = _judge_minimizer(mini)
+        c_tight = None  # C relaxed by the judge (tight Newton, certified), when needed
+
+        def same_as(trial, e_trial, target, u_target):
+            return (
+                _has_pair(trial.cells, s1, s2)
+                and abs(e_trial - u_target) <= 1e-7 * max(1.0, abs(u_target))
+                and (
+                    _same_positions(trial, target, target.x)
+                    or (self.match_by_cells and _same_by_cells(trial, target))
+                )
+            )
+
         def falls_into_c(trial):
-            """Relax ``trial`` freely (in place); whether it lands in C."""
-            nonlocal iters, evals
+            """Relax ``trial`` freely (in place); whether it lands in C.
+
+            A loosely converged release (the minimiser's ``ftol`` above 1e-7) can miss C by
+            more than the comparison's tolerances; such a release, and C, are then relaxed on
+            by a tight, certified Newton minimisation before they are compared, so a state is
+            never taken for another minimum only because both are loosely converged.
+            """
+            nonlocal iters, evals, c_tight
             r = mini.minimize(trial, allowed_pairs=release_allowed, reference_pairs=ref_after)
             iters += r.iterations
             evals += r.evaluations
-            return (
-                r.converged
-                and _has_pair(trial.cells, s1, s2)
-                and abs(r.energy - u_c) <= 1e-7 * max(1.0, abs(u_c))
-                and (
-                    _same_positions(trial, cstate, cstate.x)
-                    or (self.match_by_cells and _same_by_cells(trial, cstate))
+            if not r.converged:
+                return False
+            if same_as(trial, r.energy, cstate, u_c):
+                return True
+            if judge is None:
+                return False
+            if c_tight is None:
+                c_tight = cstate.copy()
+                rc = judge.minimize(
+                    c_tight, allowed_pairs=release_allowed, reference_pairs=ref_after, certify=True
                 )
+                iters += rc.iterations
+                evals += rc.evaluations
+                c_tight = (c_tight, rc.energy if rc.converged else np.nan)
+            r = judge.minimize(
+                trial, allowed_pairs=release_allowed, reference_pairs=ref_after, certify=True
             )
+            iters += r.iterations
+            evals += r.evaluations
+            return r.converged and same_as(trial, r.energy, c_tight[0], c_tight[1])
 
         # --- the saddle side --------------------------------------------------------------
         saddle_step = None
@@ -566,6 +617,17 @@ class T1Path:
 
         i_b = argmax_polished(upto + 1)
         i_p = argmax_polished(len(energies))
+        b_index, b_note = None, ""
+        if i_b == flip_index:
+            b_note = (
+                "barrier at the four-fold vertex (a kink): a minimum on the manifold where it "
+                "stays merged; the energy is not smooth there, so it has no Morse index"
+            )
+        elif i_b > flip_index and self.find_saddle:
+            from .stability import hessian_index
+
+            b_index = hessian_index(mini, states[i_b])
+            b_note = f"smooth barrier state, Morse index {b_index} (1: a simple saddle)"
         energies_a = np.asarray(energies)
         lengths_a = np.asarray(lengths)
         return T1Result(
@@ -593,10 +655,22 @@ class T1Path:
             flip_index=flip_index,
             final_state=cstate,
             edge_start_length=L_in,
+            barrier_index=b_index,
+            barrier_note=b_note,
         )
 
 
 # --------------------------------------------------------------------------- helpers
+def _judge_minimizer(mini: Minimizer) -> Minimizer | None:
+    """Tight certified Newton for the saddle test of a loose minimiser (None if not loose)."""
+    if mini.ftol <= 1e-7:
+        return None
+    out = copy.copy(mini)
+    out.method = "newton"
+    out.ftol = 1e-10
+    return out
+
+
 def _evaluate(mini: Minimizer, state: State):
     from .minimize import MinimizeResult
 

@@ -1,0 +1,213 @@
+"""Certified stationary points: is a converged state a minimum, a saddle, or degenerate?
+
+After a minimisation converges (force below ``ftol``, every multi-fold vertex tested for
+splitting), :func:`certify` looks at the second derivative in the minimiser's coordinates
+(free vertices, and the midpoint and angle of a constrained edge; :mod:`intercalate.hessian`):
+
+``index``
+    the number of eigenvalues below ``-tol`` (the inertia of a factorisation of
+    ``H + tol I``, Sylvester's law), ``tol = 1e-8 * scale + ftol`` with ``scale`` the largest
+    diagonal entry: a state converged to ``ftol`` sits up to about ``ftol / stiffness`` from
+    the stationary point, and the Hessian's eigenvalues move by about that much;
+``min_eigenvalue``
+    the lowest eigenvalue with the two rigid translations projected out (exact zero modes of
+    the periodic energy), by dense ``eigh`` for small systems and shift-invert ``eigsh``
+    below the spectrum for large ones.
+
+What is certified (``kind``):
+
+``"minimum"``
+    ``index == 0`` and ``min_eigenvalue > tol``: a strict local minimum (isolated up to
+    translation).
+``"degenerate minimum"``
+    ``index == 0`` but eigenvalues within ``tol`` of zero besides the translations (floppy
+    modes): no direction of negative curvature; second order cannot tell a flat minimum from
+    a higher-order saddle. Counted as certified (the second-order necessary condition holds).
+``"global minimum"``
+    the model is a sum of squares (no line tension: the energy is non-negative) and
+    ``energy <= ftol**2``: a global minimum to within ``ftol**2`` whatever the zero modes
+    (the floppy tissues above the rigidity transition). No eigenvalue is computed.
+``"saddle"``
+    ``index > 0``: not a minimum. By default the minimiser steps down the lowest eigenvector
+    and goes on (:func:`escape_saddle`); it reports ``converged`` only at a certified state.
+
+Multi-fold vertices are kinks of the energy. The minimiser works on the manifold where they
+stay merged, where the energy is smooth; the certificate is then that of a minimum **on the
+merged manifold**, and together with the split test (every way of opening each unpinned
+multi-fold vertex raises the energy to first order) of a minimum of the full energy. A
+vertex pinned four-fold (the T1 point) is never opened: the state is certified only on the
+merged manifold, and ``note`` says so.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+
+from . import topology as topo
+from .hessian import HessianAssembler, lowest_eigenvalues, reduced_hessian, translation_modes
+from .newton import factor_with_inertia, is_sum_of_squares
+
+__all__ = ["Certificate", "certify", "escape_saddle", "reduced_hessian_of", "hessian_index"]
+
+
+@dataclass(frozen=True)
+class Certificate:
+    """Second-order verdict on a converged state (see the module docstring).
+
+    Attributes
+    ----------
+    kind : str
+        ``"minimum"``, ``"degenerate minimum"``, ``"global minimum"`` or ``"saddle"``.
+    index : int
+        Eigenvalues below ``-tol`` (-1: not computed, for a global minimum).
+    min_eigenvalue : float
+        Lowest eigenvalue without the translations (NaN if not computed).
+    tol : float
+        The eigenvalue tolerance used.
+    note : str
+        What is certified (merged manifold, pinned vertices).
+    """
+
+    kind: str
+    index: int
+    min_eigenvalue: float
+    tol: float
+    note: str = ""
+    vector: np.ndarray | None = field(default=None, repr=False, compare=False)
+
+    @property
+    def certified(self) -> bool:
+        """Whether the state is certified as a (local or global) minimum."""
+        return self.kind != "saddle"
+
+
+def reduced_hessian_of(mini, state, coords):
+    """``(H_z, z)``: the exact Hessian at ``state`` in the coordinates ``coords``."""
+    nf = len(state.cells)
+    coeffs = tuple(np.asarray(q, dtype=float) * np.ones(nf) for q in mini.model.quadratic_form(nf))
+    z = coords.pack(state)
+    x = coords.unpack(z, state.x)
+    _, g, *_ = mini.full_evaluation(x, state)
+    h = HessianAssembler(state.corners, len(state.x)).matrix(mini.model, x, state.box, coeffs)
+    return reduced_hessian(h, g, coords, z), z, coeffs
+
+
+def certify(mini, state, coords, energy: float, pinned=()) -> Certificate:
+    """The :class:`Certificate` of a converged state.
+
+    Parameters
+    ----------
+    mini : Minimizer
+    state : State
+    coords
+        The minimiser's coordinates of the state (constraint included).
+    energy : float
+        The state's energy.
+    pinned : iterable of int
+        Vertices kept merged (certified on the merged manifold only).
+    """
+    deg = topo.vertex_degrees(state.cells, len(state.x))
+    pinned = [v for v in pinned if 0 <= v < len(deg) and deg[v] > 3]
+    free_multi = int(np.count_nonzero(deg > 3)) - len(pinned)
+    notes = []
+    if pinned:
+        notes.append(
+            f"{len(pinned)} pinned multi-fold vertex(es): a minimum on the merged manifold only"
+        )
+    if free_multi:
+        notes.append(
+            f"{free_multi} multi-fold vertex(es) (kinks): a minimum on the merged manifold, "
+            "and every split raises the energy to first order"
+        )
+    if coords.constraint is not None:
+        notes.append("with the edge-length constraint")
+    note = "; ".join(notes)
+    hz, z, coeffs = reduced_hessian_of(mini, state, coords)
+    n = hz.shape[0]
+    diag = np.abs(hz.diagonal())
+    scale = float(diag.max()) if n else 1.0
+    tol = 1e-8 * max(scale, 1e-300) + mini.ftol
+    if is_sum_of_squares(coeffs) and energy <= mini.ftol**2:
+        return Certificate("global minimum", -1, float("nan"), tol, note)
+    if n == 0:
+        return Certificate("minimum", 0, float("nan"), tol, note)
+    _, neg = factor_with_inertia(hz + tol * sp.identity(n, format="csc"))
+    modes = translation_modes(coords, n)
+    # no eigenvalue below -tol: shift-invert just below; else Lanczos for the lowest
+    sigma = -(tol + 1e-3 * scale) if neg == 0 else None
+    w, v = lowest_eigenvalues(hz, modes, k=1, sigma=sigma, tol=1e-6)
+    mu = float(w[0])
+    if neg < 0:  # pivoting was not symmetric: fall back on the eigenvalue alone
+        neg = int(mu < -tol)
+    if neg > 0 or mu < -tol:
+        return Certificate("saddle", max(neg, 1), mu, tol, note, v[:, 0])
+    kind = "minimum" if mu > tol else "degenerate minimum"
+    return Certificate(kind, 0, mu, tol, note)
+
+
+def escape_saddle(mini, state, coords, protect=(), vector=None) -> bool:
+    """Step ``state`` down the lowest eigenvector of the reduced Hessian (in place).
+
+    ``vector``: that eigenvector if known (a saddle's :class:`Certificate` carries it).
+    Both signs are tried, from a largest vertex move of ``max_step`` halving down to
+    ``1e-9 * max_step``; a step is taken only if it lowers the energy and keeps every cell
+    positive and every unprotected edge from turning through zero.
+
+    Returns
+    -------
+    bool
+        Whether a step was taken.
+    """
+    z = coords.pack(state)
+    if vector is None:
+        hz, z, _ = reduced_hessian_of(mini, state, coords)
+        w, vv = lowest_eigenvalues(hz, translation_modes(coords, hz.shape[0]), k=1)
+        if not w[0] < 0:
+            return False
+        vector = vv[:, 0]
+    v = vector / max(np.max(np.abs(vector)), 1e-300)
+    x0 = state.x
+    e0, _, d0, *_ = mini.full_evaluation(x0, state)
+    mask = mini.protect_mask(state, protect)
+    step = mini.max_step
+    while step > 1e-9 * mini.max_step:
+        best = None
+        for sign in (1.0, -1.0):
+            xn = coords.unpack(z + sign * step * v, x0)
+            en, _, dn, ln, area, _ = mini.full_evaluation(xn, state)
+            if (
+                np.isfinite(en)
+                and area.min() > 0
+                and ln.min() > 0
+                and not mini.reverses(d0, dn, mask)
+                and en < e0
+                and (best is None or en < best[0])
+            ):
+                best = (en, xn)
+        if best is not None:
+            state.x = best[1]
+            return True
+        step *= 0.5
+    return False
+
+
+def hessian_index(mini, state, constraint=None) -> int:
+    """Number of Hessian eigenvalues below ``-tol`` at ``state`` (the certificate's rule).
+
+    Without a constraint this is the Morse index of the free energy: 1 at a simple saddle
+    (the T1 barrier state, where the energy is smooth there), 0 at a minimum. -1 if the
+    inertia could not be read off the factorisation.
+    """
+    from .minimize import Coordinates
+
+    coords = Coordinates(state, constraint)
+    hz, _, _ = reduced_hessian_of(mini, state, coords)
+    n = hz.shape[0]
+    if n == 0:
+        return 0
+    tol = 1e-8 * max(float(np.abs(hz.diagonal()).max()), 1e-300) + mini.ftol
+    _, neg = factor_with_inertia(hz + tol * sp.identity(n, format="csc"))
+    return neg

@@ -1,0 +1,83 @@
+import numpy as np
+import pytest
+
+from intercalate import topology as topo
+from intercalate.energy import VertexModel
+from intercalate.generate import honeycomb, voronoi_tissue
+from intercalate.minimize import Minimizer, State, _Coords
+from intercalate.stability import certify, escape_saddle, reduced_hessian_of
+
+
+@pytest.mark.parametrize("method", ["lbfgs", "newton"])
+def test_symmetric_honeycomb_saddle_is_never_reported_as_a_minimum(method):
+    model = VertexModel(p0=3.8)
+    t = honeycomb(8, 8)
+    # the regular honeycomb is stationary (zero force) at U = 0.3852 ...
+    assert np.abs(model.gradient(t)).max() < 1e-12
+    assert abs(model.energy(t) - 0.3852) < 1e-4
+    # ... but a saddle: without certification the minimiser stops there
+    plain = Minimizer(model, method, certify=False).relax(t)
+    assert plain.converged and plain.energy > 0.38 and plain.certificate is None
+    mini = Minimizer(model, method)
+    st = State.from_tissue(t)
+    cert = certify(mini, st, _Coords(st, None), model.energy(t))
+    assert cert.kind == "saddle" and not cert.certified
+    assert cert.index > 0 and cert.min_eigenvalue < -1.0
+    # relaxed with certification it leaves the saddle and reaches the floppy ground state
+    res = mini.relax(t)
+    assert res.converged and res.certified
+    assert res.escapes >= 1
+    assert res.energy < 1e-12
+
+
+def test_lowest_eigenvalue_matches_a_dense_independent_computation():
+    model = VertexModel(p0=3.7)
+    res = Minimizer(model).relax(voronoi_tissue(16, seed=3))
+    assert res.certificate.kind == "minimum"
+    st = res.state
+    hz, z, _ = reduced_hessian_of(Minimizer(model), st, _Coords(st, None))
+    w = np.linalg.eigvalsh(hz.toarray())
+    # two translations at zero, then the certified lowest eigenvalue
+    assert np.abs(w[:2]).max() < 1e-9
+    assert np.isclose(res.min_eigenvalue, w[2], rtol=1e-8)
+    assert res.index == 0
+
+
+def test_floppy_tissue_is_certified_as_a_global_minimum_by_its_energy():
+    model = VertexModel(p0=3.95)
+    res = Minimizer(model, "newton", ftol=1e-8).relax(voronoi_tissue(16, seed=1))
+    assert res.converged and res.energy <= 1e-16
+    assert res.certificate.kind == "global minimum"
+    assert np.isnan(res.min_eigenvalue)
+
+
+def test_four_fold_pinned_state_is_certified_on_the_merged_manifold():
+    model = VertexModel()
+    t = Minimizer(model, topology="fixed").relax(voronoi_tissue(16, seed=1)).tissue
+    st = State.from_tissue(t)
+    a, b = (int(v) for v in t.edges[0])
+    st.x[a] = st.x[a] + 0.5 * st.edge_vector(a, b)
+    st.set_cells(topo.merge_edge(st.cells, a, b))
+    mini = Minimizer(model, topology="fixed")
+    res = mini.minimize(st, pinned={a}, certify=True)
+    assert res.converged
+    assert res.certificate.certified
+    assert "merged manifold" in res.certificate.note
+    assert "pinned" in res.certificate.note
+
+
+def test_escape_saddle_lowers_the_energy_and_refuses_at_a_minimum():
+    model = VertexModel(p0=3.8)
+    t = honeycomb(4, 4)
+    mini = Minimizer(model)
+    st = State.from_tissue(t)
+    e0 = model.energy(t)
+    assert escape_saddle(mini, st, _Coords(st, None))
+    assert model.energy(st.to_tissue()[0]) < e0
+    mini = Minimizer(VertexModel(p0=3.7))
+    res = mini.relax(voronoi_tissue(16, seed=2))
+    assert res.certificate.kind == "minimum"
+    st = res.state
+    x = st.x.copy()
+    assert not escape_saddle(mini, st, _Coords(st, None))
+    assert np.array_equal(st.x, x)
