@@ -93,42 +93,32 @@ def _coefficients(mini, n_cells: int):
     )
 
 
-def _direction(hz, gz, fmax, max_step):
-    """Search direction and its curvature term ``min(p^T H p, 0)``; see the module doc."""
+def _shifted_factor(hz, lam, bound):
+    """Factor ``hz + lam I`` with ``lam`` raised (x10 from ``1e-4 * bound``) until it is
+    positive definite. Returns ``(lu, lam, indefinite)``; ``lu`` None if no shift works."""
     n = hz.shape[0]
-    opts = NEWTON_OPTIONS
-    diag = np.abs(hz.diagonal())
-    scale = float(diag.max()) if n else 1.0
-    scale = scale if scale > 0 else 1.0
     eye = sp.identity(n, format="csc")
-    lam = opts["rel_reg"] * scale + min(fmax, 1e-2 * scale)
     lu, neg = factor_with_inertia(hz + lam * eye)
     if lu is not None and neg == 0:
-        return -lu.solve(gz), 0.0
-    bound = float(abs(hz).sum(axis=1).max())  # no eigenvalue below -bound
-    shift = opts["first_shift"] * scale
-    while True:
-        lam2 = lam + shift
-        lu, neg = factor_with_inertia(hz + lam2 * eye)
+        return lu, lam, False
+    shift = NEWTON_OPTIONS["first_shift"] * bound
+    while lam + shift <= 4.0 * bound:
+        lu, neg = factor_with_inertia(hz + (lam + shift) * eye)
         if lu is not None and neg == 0:
-            break
-        if lam2 > 2.0 * bound:
-            return -gz, 0.0  # cannot certify a positive definite shift: gradient step
+            return lu, lam + shift, True
         shift *= 10.0
-    p = -lu.solve(gz)
+    return None, lam, True
+
+
+def _negative_direction(hz, lu, lam):
+    """Lowest eigenpair of ``hz`` by shift-invert with the factor of ``hz + lam I``."""
+    n = hz.shape[0]
     try:
         opinv = LinearOperator((n, n), matvec=lambda y: lu.solve(np.asarray(y).ravel()))
-        mu, v = eigsh(hz, k=1, sigma=-lam2, which="LM", OPinv=opinv, tol=1e-8)
-        mu, v = float(mu[0]), v[:, 0]
+        mu, v = eigsh(hz, k=1, sigma=-lam, which="LM", OPinv=opinv, tol=1e-8)
     except Exception:  # noqa: BLE001 -- ARPACK non-convergence: no curvature step
-        return p, 0.0
-    if mu < 0:
-        if np.dot(v, gz) > 0:
-            v = -v
-        v = v * (max_step / max(np.max(np.abs(v)), 1e-300))
-        p = p + v
-        return p, mu * float(np.dot(v, v))
-    return p, 0.0
+        return None
+    return float(mu[0]), v[:, 0]
 
 
 def newton_stretch(mini, state, coords, protect):
@@ -176,6 +166,7 @@ def newton_stretch(mini, state, coords, protect):
     gz = coords.pull(g, z)
     fmax = float(np.max(np.abs(gz), initial=0.0))
     it = 0
+    lam = None
     while True:
         if fmax < mini.ftol or (sos and f <= mini.ftol**2):
             state.x = x
@@ -183,34 +174,62 @@ def newton_stretch(mini, state, coords, protect):
         if it >= mini.maxiter:
             state.x = x
             return "maxiter", f, fmax, it, nev, []
-        hz = reduced_hessian(asm.matrix(mini.model, x, state.box, coeffs), g, coords, z)
-        p, curv = _direction(hz, gz, fmax, mini.max_step)
         it += 1
+        hz = reduced_hessian(asm.matrix(mini.model, x, state.box, coeffs), g, coords, z)
+        diag = np.abs(hz.diagonal())
+        scale = float(diag.max()) if len(diag) else 1.0
+        scale = scale if scale > 0 else 1.0
+        bound = float(abs(hz).sum(axis=1).max())
+        lam_min = opts["rel_reg"] * scale
+        lam = min(fmax, 1e-2 * scale) if lam is None else max(lam, lam_min)
         accepted = False
-        for attempt in range(2):
-            slope = float(np.dot(p, gz))
-            if not slope <= 0:
-                p, curv, slope = -gz, 0.0, -float(np.dot(gz, gz))
+        for _ in range(opts["backtracks"]):
+            lu, lam_pd, indefinite = _shifted_factor(hz, lam, bound)
+            if lu is None:
+                break
+            p = -lu.solve(gz)
+            if indefinite:
+                neg = _negative_direction(hz, lu, lam_pd)
+                if neg is not None and neg[0] < 0:
+                    v = neg[1] if np.dot(neg[1], gz) <= 0 else -neg[1]
+                    # a move down the negative direction, as long as the Newton step (at
+                    # least 1e-3 max_step): a saddle is left even where the force vanishes
+                    size = max(float(np.max(np.abs(p))), 1e-3 * mini.max_step)
+                    p = p + v * (min(size, mini.max_step) / max(np.max(np.abs(v)), 1e-300))
             pmax = float(np.max(np.abs(p)))
-            step = min(1.0, mini.max_step / pmax) if pmax > 0 else 1.0
-            for _ in range(opts["backtracks"]):
-                zn = z + step * p
-                fn, gn, xn, dn, ln = fg(zn)
-                if gn is not None and not mini.reverses(d, dn, mask):
-                    model_drop = step * slope + 0.5 * step * step * curv
-                    if fn <= f + opts["armijo"] * model_drop:
+            if pmax > mini.max_step:
+                p = p * (mini.max_step / pmax)
+            pred = float(np.dot(gz, p) + 0.5 * np.dot(p, hz @ p))
+            zn = z + p
+            fn, gn, xn, dn, ln = fg(zn)
+            if gn is not None and not mini.reverses(d, dn, mask):
+                if pred < 0 and fn - f <= 0.25 * pred:
+                    accepted = True
+                    if fn - f <= 0.75 * pred and pmax <= mini.max_step:
+                        lam = max(lam / 4.0, lam_min)
+                    break
+                if fn <= f + 1e-13 * (abs(f) + 1.0):
+                    gzn = coords.pull(gn, zn)
+                    if np.max(np.abs(gzn)) < fmax:
                         accepted = True
                         break
-                    if fn <= f + 1e-13 * (abs(f) + 1.0):
-                        gzn = coords.pull(gn, zn)
-                        if np.max(np.abs(gzn)) < fmax:
-                            accepted = True
-                            break
+            lam = max(4.0 * lam_pd, 1e-12 * scale)
+        if not accepted:
+            # steepest descent, backtracking, as the other methods' first step
+            slope = -float(np.dot(gz, gz))
+            gmax = float(np.max(np.abs(gz)))
+            step = mini.max_step / gmax if gmax > 0 else 0.0
+            for _ in range(opts["backtracks"]):
+                zn = z - step * gz
+                fn, gn, xn, dn, ln = fg(zn)
+                if (
+                    gn is not None
+                    and not mini.reverses(d, dn, mask)
+                    and fn <= f + opts["armijo"] * step * slope
+                ):
+                    accepted = True
+                    break
                 step *= 0.5
-            if accepted:
-                break
-            if attempt == 0:
-                p, curv = -gz, 0.0  # fall back to steepest descent once
         if not accepted:
             state.x = x
             return "stalled", f, fmax, it, nev, []
