@@ -15,11 +15,22 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "src"))
+sys.path.insert(0, str(ROOT / "docs" / "sphinxext"))
 
 import intercalate  # noqa: E402
 
 os.environ.setdefault("PYVISTA_OFF_SCREEN", "true")
 os.environ.setdefault("MPLBACKEND", "Agg")
+# sphinx-gallery runs each script from its own folder; point the scripts at the repository's
+# out/ (where `make run` leaves its files) with absolute paths.
+for var, rel in (
+    ("INTERCALATE_OUT", "out/gallery"),
+    ("INTERCALATE_GALLERY_OUT", "out/gallery"),
+    ("INTERCALATE_SURVEYS", "out/surveys"),
+    ("INTERCALATE_P0_STORE", "out/sweeps/p0.sqlite"),
+    ("INTERCALATE_ROBUSTNESS_STORE", "out/sweeps/robustness.sqlite"),
+):
+    os.environ.setdefault(var, str(ROOT / rel))
 
 project = "intercalate"
 author = "the intercalate authors"
@@ -60,15 +71,23 @@ myst_enable_extensions = ["dollarmath", "amsmath", "deflist", "colon_fence"]
 myst_heading_anchors = 3
 
 # --- gallery -------------------------------------------------------------------------------
+# The two sweep figures only read their stores (hours of computing, `intercalate sweep`);
+# without a store their page shows the code and not a figure.
+_NEEDS_STORE = {
+    "plot_p0_sweep": os.environ["INTERCALATE_P0_STORE"],
+    "plot_robustness": os.environ["INTERCALATE_ROBUSTNESS_STORE"],
+}
+_SKIP = [name for name, store in _NEEDS_STORE.items() if not os.path.exists(store)]
+RUN_PATTERN = r"/plot_" if not _SKIP else r"/(?!(%s)\.py)plot_" % "|".join(_SKIP)
 sphinx_gallery_conf = {
     "examples_dirs": str(ROOT / "gallery"),
     "gallery_dirs": "gallery",
-    "filename_pattern": r"/plot_",
+    "filename_pattern": RUN_PATTERN,
     "ignore_pattern": r"__init__\.py",
     "within_subsection_order": "FileNameSortKey",
     "download_all_examples": False,
     "remove_config_comments": True,
-    "image_scrapers": ("matplotlib",),
+    "image_scrapers": ("gallery_files",),  # the images each block saved (docs/sphinxext)
     "matplotlib_animations": False,
     "reset_modules": ("matplotlib",),
     "capture_repr": (),

@@ -17,11 +17,12 @@ import matplotlib
 
 from intercalate.analysis import barrier_vs_length, edge_length_statistics, figures, survey_arrays
 from intercalate.analysis.paper import GalleryConfig
+from intercalate.scene.lookup import gallery_survey_table
 
 matplotlib.use("Agg")  # headless: nothing opens a window
 
 cfg = GalleryConfig.from_env()
-table = cfg.table()
+table = gallery_survey_table(cfg)  # the scene cache of `make run`, else its store
 a = survey_arrays(table)
 
 # %%

@@ -120,13 +120,14 @@ try:
     import intercalate.survey.tasks  # noqa: F401
     from intercalate.analysis import survey_arrays
     from intercalate.analysis.paper import GalleryConfig
+    from intercalate.scene.lookup import gallery_survey_table
     from intercalate.survey import survey  # noqa: F401
 except ImportError:
     GalleryConfig = None
 
 if GalleryConfig is not None:
     cfg = GalleryConfig.from_env()
-    rows = cfg.table()
+    rows = gallery_survey_table(cfg)  # the scene cache of `make run`, else its store
     arr = survey_arrays(rows)
     ok = arr["valid"]
     q_s = arr["q_s"][ok].astype(int)

@@ -22,11 +22,12 @@ import matplotlib
 
 from intercalate.analysis import analyze_barriers, figures, survey_arrays, threshold_scan
 from intercalate.analysis.paper import PAPER, GalleryConfig
+from intercalate.scene.lookup import gallery_survey_table
 
 matplotlib.use("Agg")  # headless: nothing opens a window
 
 cfg = GalleryConfig.from_env()
-table = cfg.table()
+table = gallery_survey_table(cfg)  # the scene cache of `make run`, else its store
 a = survey_arrays(table)
 print(f"{cfg.n_tissues} tissues, {a['valid'].sum()} valid paths of {a['du'].size}")
 

@@ -22,12 +22,13 @@ import numpy as np
 from intercalate.analysis import figures, qs_statistics, survey_arrays
 from intercalate.analysis.paper import PAPER, GalleryConfig
 from intercalate.meanfield import compare_barriers, du_mf, du_mf_cells
+from intercalate.scene.lookup import gallery_survey_table
 
 matplotlib.use("Agg")  # headless: nothing opens a window
 
 KAPPA, P0 = PAPER["kappa"], PAPER["p0"]
 cfg = GalleryConfig.from_env()
-table = cfg.table()
+table = gallery_survey_table(cfg)  # the scene cache of `make run`, else its store
 a = survey_arrays(table)
 valid = a["valid"]
 

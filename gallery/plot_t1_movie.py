@@ -16,6 +16,7 @@ Run with ``--readme`` to also refresh the frame shown in ``docs/guide/render.md`
 """
 
 # %%
+import os
 import shutil
 import sys
 import time
@@ -28,7 +29,7 @@ from intercalate.minimize import Minimizer
 from intercalate.render import plot_energy_trace, render_frame, render_path
 from intercalate.transition import T1Path
 
-OUT = Path("out/gallery")
+OUT = Path(os.environ.get("INTERCALATE_OUT") or "out/gallery")
 OUT.mkdir(parents=True, exist_ok=True)
 model = VertexModel(kappa=1.0, p0=3.722)
 

@@ -2,7 +2,8 @@
 
 Bi, Lopez, Schwarz & Manning (Soft Matter 2014) measured every T1 barrier of six relaxed
 64-cell tissues (``kappa = 1``, ``p0 = 3.722``). This module ties the survey
-(:mod:`intercalate.survey`) to the statistics (:mod:`.barriers`, :mod:`intercalate.analysis.topology`):
+(:mod:`intercalate.survey`) to the statistics (:mod:`.barriers`,
+:mod:`intercalate.analysis.topology`):
 
 * :func:`paper_specs`, :func:`survey_table`: the paper's tissues, and their survey table read
   from a store, computed (or completed) first when the store lacks rows. The gallery scripts
@@ -180,7 +181,9 @@ class GalleryConfig:
     ``INTERCALATE_OUT`` (default ``out/gallery``): the figures' directory
     (``INTERCALATE_GALLERY_OUT``, which the Fig. 4 scripts read, is used when it is unset).
     ``INTERCALATE_TISSUES`` (default 6): number of paper tissues (seeds 1, 2, ...).
-    ``INTERCALATE_STORE`` (default :func:`paper_store` of that number): the survey store; it is
+    ``INTERCALATE_SURVEYS`` (default ``out/surveys``): the folder of the paper stores.
+    ``INTERCALATE_STORE`` (default :func:`paper_store` of that number, in that folder): the
+    survey store; it is
     computed there when it is missing, which takes about a minute for 6 tissues on 2 cores.
     ``INTERCALATE_JOBS`` (default: all cores): worker processes of that survey.
     """
@@ -196,7 +199,12 @@ class GalleryConfig:
         n = int(env.get("INTERCALATE_TISSUES", "6"))
         if n < 1:
             raise ValueError(f"INTERCALATE_TISSUES must be >= 1, got {n}")
-        store = Path(env["INTERCALATE_STORE"]) if env.get("INTERCALATE_STORE") else paper_store(n)
+        root = env.get("INTERCALATE_SURVEYS") or "out/surveys"
+        store = (
+            Path(env["INTERCALATE_STORE"])
+            if env.get("INTERCALATE_STORE")
+            else paper_store(n, root=root)
+        )
         jobs = int(env["INTERCALATE_JOBS"]) if env.get("INTERCALATE_JOBS") else None
         out = env.get("INTERCALATE_OUT") or env.get("INTERCALATE_GALLERY_OUT") or "out/gallery"
         return cls(Path(out), n, store, jobs)

@@ -1,0 +1,108 @@
+"""A scene's results read back from the cache, without running anything.
+
+After ``make run`` (the paper scene) the cache holds the survey of the paper's six tissues and
+every other stage's result. The gallery scripts, and so the documentation build, read them
+from there in a fraction of a second instead of computing them again; when the cache does not
+hold them, the caller decides what to compute (:func:`gallery_survey_table` runs the survey
+into its own store).
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping
+from typing import Any
+
+from .plan import plan
+from .stages import Result
+
+__all__ = ["cached_results", "gallery_survey_table", "paper_survey_table"]
+
+
+def cached_results(
+    kind: str,
+    scene=None,
+    cache=None,
+    *,
+    overrides: Mapping[str, Any] | None = None,
+) -> list[Result]:
+    """The cached results of every stage of one kind in a scene's plan.
+
+    Parameters
+    ----------
+    kind : str
+        A stage kind (a key of :data:`intercalate.scene.stages.STAGES`), e.g. ``"survey"``.
+    scene : Scene, path, built-in name or None
+        As :func:`intercalate.scene.plan.plan`; ``None`` is the paper scene.
+    cache : Cache, path or None
+        ``None``: the default cache folder.
+    overrides : mapping, optional
+        As :func:`intercalate.scene.schema.load_scene`.
+
+    Returns
+    -------
+    list of Result
+        In the plan's order; stages the cache does not hold (or holds damaged) are left out,
+        so the list is empty when nothing was computed yet. Nothing is ever computed here.
+
+    Examples
+    --------
+    >>> from intercalate.scene import NullCache
+    >>> cached_results("survey", "paper", NullCache())
+    []
+    """
+    p = plan(scene, cache, overrides=overrides)
+    found = []
+    for st in p.stages.values():
+        if st.kind != kind:
+            continue
+        entry = p.cache.load(st.key)
+        if entry is not None:
+            found.append(entry.value)
+    return found
+
+
+def paper_survey_table(n_tissues: int = 6, cache=None) -> dict | None:
+    """The barrier table of the paper scene's survey of ``n_tissues`` tissues, if cached.
+
+    Parameters
+    ----------
+    n_tissues : int
+        Seeds ``1 .. n_tissues`` (the paper scene has 6, which ``make run`` computes).
+    cache : Cache, path or None
+        ``None``: the default cache folder.
+
+    Returns
+    -------
+    dict of str to numpy.ndarray, or None
+        One column per survey field (``du``, ``status``, ``q_s`` ...), one row per edge, as
+        :func:`intercalate.survey.survey` returns them; ``None`` when the cache does not
+        hold the survey.
+    """
+    seeds = list(range(1, int(n_tissues) + 1))
+    overrides = None if seeds == [1, 2, 3, 4, 5, 6] else {"tissue.seeds": seeds}
+    results = cached_results("survey", "paper", cache, overrides=overrides)
+    return dict(results[0].value["table"]) if results else None
+
+
+def gallery_survey_table(cfg, environ: Mapping[str, str] | None = None) -> dict:
+    """The survey table of a gallery script: from the scene cache, else from its own store.
+
+    The paper scene's cached survey is used unless ``INTERCALATE_STORE`` names a store
+    explicitly; otherwise ``cfg.table()`` reads (or computes) the store of
+    :class:`intercalate.analysis.paper.GalleryConfig`. The source is printed.
+
+    Parameters
+    ----------
+    cfg : intercalate.analysis.paper.GalleryConfig
+    environ : mapping, optional
+        The environment (default ``os.environ``).
+    """
+    env = os.environ if environ is None else environ
+    if not env.get("INTERCALATE_STORE"):
+        table = paper_survey_table(cfg.n_tissues)
+        if table is not None:
+            print(f"survey of {cfg.n_tissues} tissues read from the scene cache (make run)")
+            return table
+    print(f"survey of {cfg.n_tissues} tissues from {cfg.store} (computed there when missing)")
+    return cfg.table()
