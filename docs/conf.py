@@ -13,9 +13,11 @@ import os
 import sys
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parent.parent
+# The repository (gallery/ and src/ beside docs/); a copy of docs/ elsewhere (the test build)
+# names it by INTERCALATE_DOCS_ROOT.
+ROOT = Path(os.environ.get("INTERCALATE_DOCS_ROOT") or Path(__file__).resolve().parent.parent)
 sys.path.insert(0, str(ROOT / "src"))
-sys.path.insert(0, str(ROOT / "docs" / "sphinxext"))
+sys.path.insert(0, str(Path(__file__).resolve().parent / "sphinxext"))
 
 import intercalate  # noqa: E402
 
@@ -42,11 +44,14 @@ extensions = [
     "sphinx.ext.autosummary",
     "sphinx.ext.mathjax",
     "sphinx.ext.intersphinx",
-    "sphinx.ext.viewcode",
     "numpydoc",
     "myst_parser",
     "sphinx_gallery.gen_gallery",
 ]
+
+# "[source]" links beside every object (tests/test_docs.py leaves them out: it checks references).
+if os.environ.get("INTERCALATE_DOCS_VIEWCODE", "1") != "0":
+    extensions.append("sphinx.ext.viewcode")
 
 source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
 exclude_patterns = ["_build", "**.ipynb_checkpoints", "gallery/*.ipynb", "gallery/*.py"]
@@ -78,7 +83,7 @@ _NEEDS_STORE = {
     "plot_robustness": os.environ["INTERCALATE_ROBUSTNESS_STORE"],
 }
 _SKIP = [name for name, store in _NEEDS_STORE.items() if not os.path.exists(store)]
-RUN_PATTERN = r"/plot_" if not _SKIP else r"/(?!(%s)\.py)plot_" % "|".join(_SKIP)
+RUN_PATTERN = r"/plot_" if not _SKIP else r"/(?!({})\.py)plot_".format("|".join(_SKIP))
 sphinx_gallery_conf = {
     "examples_dirs": str(ROOT / "gallery"),
     "gallery_dirs": "gallery",
@@ -93,6 +98,7 @@ sphinx_gallery_conf = {
     "capture_repr": (),
     "show_memory": False,
     "min_reported_time": 1,
+    "write_computation_times": False,  # no "Computation times" pages in the navigation bar
     "abort_on_example_error": True,
     # Scripts run from the repository root, so ``out/`` and the scene cache are the ones
     # ``make run`` filled.
@@ -169,8 +175,14 @@ def resolve_short_names(app, env, node, contnode):
     return found
 
 
+def drop_object_base(app, name, obj, options, bases):
+    """``Bases: object`` says nothing: show a class's bases only when it has real ones."""
+    bases[:] = [b for b in bases if b is not object]
+
+
 def setup(app):
     app.connect("missing-reference", resolve_short_names)
+    app.connect("autodoc-process-bases", drop_object_base)
 
 
 # --- HTML ----------------------------------------------------------------------------------

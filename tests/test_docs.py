@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import os
 import pkgutil
+import shutil
 import subprocess
 import sys
 from html.parser import HTMLParser
@@ -90,12 +91,21 @@ def test_link_checker_finds_broken_links(tmp_path):
 
 @pytest.fixture(scope="module")
 def site(tmp_path_factory) -> Path:
-    """The site, built once without running the gallery, warnings as errors."""
+    """The site, built once without running the gallery, warnings as errors.
+
+    From a copy of ``docs/``, so that the pages autosummary and sphinx-gallery generate into
+    the source folder never meet those of a ``make docs`` running at the same time.
+    """
     out = tmp_path_factory.mktemp("site")
+    src = out / "docs"
+    generated = shutil.ignore_patterns("_build", "api", "gallery", "sg_execution_times.rst")
+    shutil.copytree(DOCS, src, ignore=generated)
     env = {**os.environ, "PYTHONPATH": str(ROOT / "src"), "MPLBACKEND": "Agg"}
+    env["INTERCALATE_DOCS_ROOT"] = str(ROOT)
+    env["INTERCALATE_DOCS_VIEWCODE"] = "0"  # source pages: not needed to check references
     cmd = [sys.executable, "-m", "sphinx", "-b", "html", "-n", "-W", "--keep-going", "-q"]
     cmd += ["-j", "2", "-D", "plot_gallery=0", "-d", str(out / "doctrees")]
-    cmd += [str(DOCS), str(out / "html")]
+    cmd += [str(src), str(out / "html")]
     proc = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, env=env)
     assert proc.returncode == 0, f"sphinx failed:\n{proc.stdout[-4000:]}\n{proc.stderr[-8000:]}"
     return out / "html"
@@ -129,7 +139,7 @@ def test_t1path_page_shows_parameters_and_methods(site):
 
 def test_every_gallery_script_has_a_page(site):
     scripts = sorted(p.stem for p in (ROOT / "gallery").glob("plot_*.py"))
-    assert len(scripts) >= 12
+    assert len(scripts) >= 15
     missing = [s for s in scripts if not (site / "gallery" / f"{s}.html").exists()]
     assert not missing, missing
     index = (site / "gallery" / "index.html").read_text(encoding="utf-8")

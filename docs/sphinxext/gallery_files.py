@@ -53,5 +53,13 @@ class FileScraper:
         return f"FileScraper({str(self.folder)!r})"
 
 
+#: One scraper per folder for the whole build: sphinx-gallery asks for the scraper again before
+#: every block, and the scraper must remember what the folder held after the previous one.
+SCRAPERS: dict[Path, FileScraper] = {}
+
+
 def _get_sg_image_scraper():
-    return FileScraper(Path(os.environ.get("INTERCALATE_OUT", "out/gallery")).resolve())
+    folder = Path(os.environ.get("INTERCALATE_OUT", "out/gallery")).resolve()
+    if folder not in SCRAPERS:
+        SCRAPERS[folder] = FileScraper(folder)
+    return SCRAPERS[folder]
