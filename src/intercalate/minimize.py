@@ -95,12 +95,16 @@ class State:
     x : ndarray, shape (V, 2)
     cells : list of int arrays
     box : ndarray, shape (2,)
+    frozen : frozenset of int
+        Vertices every minimisation of this state holds where they are (default none; e.g.
+        the tissue outside a neighbourhood, :mod:`intercalate.locality`).
     """
 
     def __init__(self, x, cells, box):
         self.x = np.array(x, dtype=float)
         self.cells = [np.asarray(c, dtype=np.int64) for c in cells]
         self.box = np.asarray(box, dtype=float)
+        self.frozen: frozenset = frozenset()
         self._corners = None
         self._live = None
 
@@ -112,6 +116,7 @@ class State:
         out = State(self.x.copy(), [c.copy() for c in self.cells], self.box.copy())
         # the same cells: share the (never modified) corner arrays and live vertices
         out._corners, out._live = self._corners, self._live
+        out.frozen = self.frozen
         return out
 
     @property
@@ -204,7 +209,7 @@ class _Coords:
     def __init__(self, state: State, constraint: EdgeLength | None, frozen=()):
         live = state.live()
         self.constraint = constraint
-        self.frozen = set(int(v) for v in frozen)
+        self.frozen = set(int(v) for v in frozen) | set(getattr(state, "frozen", ()))
         drop = set(self.frozen)
         if constraint is not None and constraint.length > 0:
             a, b = constraint.a, constraint.b
