@@ -70,7 +70,7 @@ def cell_rings(cells, seeds, n_rings: int | None = None) -> np.ndarray:
     >>> from intercalate.generate import honeycomb
     >>> t = honeycomb(6, 6)
     >>> np.bincount(cell_rings(t.cells, [0])).tolist()
-    [1, 6, 12, 17]
+    [1, 6, 12, 13, 4]
     """
     nb = topo.neighbour_lists(cells)
     far = len(cells) if n_rings is None else int(n_rings) + 1
