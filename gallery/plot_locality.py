@@ -17,6 +17,7 @@ Prints the table of docs/readme/locality.md and writes ``locality.png``.
 """
 
 # %%
+import json
 import os
 import time
 
@@ -50,29 +51,48 @@ for seed in range(1, 7):
         rows.append(row)
     print(f"tissue {seed}: {len(rows)} edges so far, {time.perf_counter() - t0:.0f} s")
 
+with open(os.path.join(OUT, "locality_rows.json"), "w") as fh:
+    keep = [
+        {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in r.items()} for r in rows
+    ]
+    json.dump(keep, fh)
+
+
+def table(s):
+    print(f"shares over the {s['n_shares']} edges with barrier > 1e-3 (mean, median)")
+    print("| cells | signed share | share of abs changes |")
+    print("|---|---:|---:|")
+    for k in range(4):
+        a, b = s["share"][k], s["abs_share"][k]
+        print(f"| {names[k]} | {a[0]:.3f} ({a[1]:.3f}) | {b[0]:.3f} ({b[1]:.3f}) |")
+    print("\n| free | mean barrier | barrier / free barrier (mean, median) |")
+    print("|---|---:|---:|")
+    for n, (mean, med) in s["barrier"].items():
+        print(
+            f"| {label.get(n, n.replace('ring', '+ ring '))} | {s['mean_barrier'][n]:.4f} |"
+            f" {mean:.2f} ({med:.2f}) |"
+        )
+
+
+names = ["the four cells", "+ ring 1", "+ ring 2", "+ ring 3"]
+label = {"edge": "edge's 2 vertices", "ring0": "four cells", "all": "all (full relaxation)"}
 s = summarize_locality(rows)
 print(f"\n{len(rows)} edges (every {STRIDE}th of 192 per tissue, 6 tissues), {refused} T1s refused")
-print(f"used: {s['n']}, failed (a path or a restricted relaxation): {s['n_failed']}")
-print(f"shares over the {s['n_shares']} edges with barrier > 1e-3 (mean, median)")
-print("| cells | signed share | share of abs changes |")
-print("|---|---:|---:|")
-names = ["the four cells", "+ ring 1", "+ ring 2", "+ ring 3"]
-for k in range(4):
-    a, b = s["share"][k], s["abs_share"][k]
-    print(f"| {names[k]} | {a[0]:.3f} ({a[1]:.3f}) | {b[0]:.3f} ({b[1]:.3f}) |")
-print("\n| free | mean barrier | barrier / free barrier (mean, median) |")
-print("|---|---:|---:|")
-label = {"edge": "edge's 2 vertices", "ring0": "four cells", "all": "all (full relaxation)"}
-for n, (mean, med) in s["barrier"].items():
-    print(
-        f"| {label.get(n, n.replace('ring', '+ ring '))} | {s['mean_barrier'][n]:.4f} |"
-        f" {mean:.2f} ({med:.2f}) |"
-    )
+print(
+    f"converged: {s['n']}, failed (a path or a restricted relaxation): {s['n_failed']}, "
+    f"flagged (another edge closed on the full or a restricted path): {s['n_flagged']}"
+)
+table(s)
+print("\nwithout the flagged edges:")
+table(summarize_locality(rows, include_flagged=False))
+print()
+print("mean barriers by Q_S: | Q_S | edges | edge | four | +r1 | +r2 | +r3 | all | saddle |")
 for q in (-2, -1, 0, 1, 2):
     sel = [r for r in rows if r["Q_S"] == q and r["converged"]]
     if sel:
-        vals = " ".join(f"{np.mean([r[f'barrier_{n}'] for r in sel]):.4f}" for n in s["barrier"])
-        print(f"Q_S = {q:+d} ({len(sel)} edges): mean restricted barriers {vals}")
+        vals = " | ".join(f"{np.mean([r[f'barrier_{n}'] for r in sel]):.4f}" for n in s["barrier"])
+        sad = np.mean([r["barrier"] for r in sel])
+        print(f"| {q:+d} | {len(sel)} | {vals} | {sad:.4f} |")
 
 # %%
 fig, axes = plt.subplots(1, 2, figsize=(10, 4))

@@ -179,8 +179,10 @@ class RestrictedPath:
     barrier : float
         ``max(energies) - energies[0]``: up to and including the four-fold state.
     converged : bool
-        Every constrained relaxation converged and no other edge closed.
+        Every constrained relaxation converged.
     reason : str
+    events : list of Event
+        Other edges that closed (merged, and stayed merged: fixed topology) on the way.
     """
 
     level: object
@@ -191,6 +193,11 @@ class RestrictedPath:
     converged: bool
     reason: str = "ok"
     events: list = field(default_factory=list)
+
+    @property
+    def flagged(self) -> bool:
+        """Whether another edge closed on the way (as :attr:`T1Result.flagged`)."""
+        return bool(self.events)
 
 
 def _set_length(state: State, a: int, b: int, length: float) -> None:
@@ -270,8 +277,6 @@ def restricted_barrier(
         ok, reason = False, f"four-fold state: {res.reason}"
     lengths.append(0.0)
     energies.append(res.energy)
-    if events and ok:
-        ok, reason = False, f"{len(events)} other edge(s) closed or opened on the way"
     en = np.asarray(energies)
     return RestrictedPath(
         level=level,
@@ -324,7 +329,8 @@ def edge_locality(
         cumulative share of rings ``0..k`` in the energy change at the saddle-barrier state
         (signed sums, and sums of ``|du_c|``); ``share_path``: the cumulative signed shares
         along the shrink half, shape ``(K, n_rings + 2)`` (states 1..four-fold);
-        ``barrier_<level>`` and ``ok_<level>`` for each restricted relaxation.
+        ``barrier_<level>`` and ``ok_<level>`` for each restricted relaxation; ``flagged``:
+        another edge closed on the full path or on a restricted one.
     """
     e = tissue.resolve_edge(edge)
     r = path.run(tissue, e)
@@ -343,7 +349,8 @@ def edge_locality(
         "shrink_barrier": float(r.energies[: r.flip_index + 1].max() - r.u_a),
         "barrier_index": ib,
         "flip_index": r.flip_index,
-        "converged": r.converged and not r.flagged,
+        "converged": r.converged,
+        "flagged": r.flagged,
         "ring_sizes": np.bincount(rings, minlength=n_rings + 2).tolist(),
     }
     csum = np.cumsum(signed, axis=1)
@@ -361,26 +368,39 @@ def edge_locality(
         rp = restricted_barrier(tissue, model, e, lev, K=path.K, minimizer=mini)
         row[f"barrier_{_level_name(lev)}"] = rp.barrier
         row[f"ok_{_level_name(lev)}"] = rp.converged
+        row["flagged"] = row["flagged"] or rp.flagged
         row[f"n_free_{_level_name(lev)}"] = rp.n_free
     return row
 
 
-def summarize_locality(rows, *, levels=LEVELS, n_rings: int = 3) -> dict:
+def summarize_locality(
+    rows, *, levels=LEVELS, n_rings: int = 3, include_flagged: bool = True
+) -> dict:
     """Means and medians over edges of the shares and of the restricted barriers.
 
     Only rows whose full path and every restricted relaxation converged count (the others
-    are counted in ``n_failed``); shares only where the barrier exceeds ``1e-3``.
+    are counted in ``n_failed``); shares and ratios only where the barrier exceeds ``1e-3``.
+
+    Parameters
+    ----------
+    include_flagged : bool, default True
+        Count rows on which another edge closed (``flagged``; ``n_flagged`` says how many).
 
     Returns
     -------
     dict
-        ``n``, ``n_failed``, ``share`` / ``abs_share``: ``{k: (mean, median)}``;
+        ``n``, ``n_failed``, ``n_flagged``, ``share`` / ``abs_share``: ``{k: (mean, median)}``;
         ``barrier``: ``{level name: (mean, median of barrier / free barrier)}``;
         ``mean_barrier``: ``{level name: mean barrier}``.
     """
     names = [_level_name(v) for v in levels]
-    good = [r for r in rows if r["converged"] and all(r[f"ok_{n}"] for n in names)]
-    out = {"n": len(good), "n_failed": len(rows) - len(good)}
+    conv = [r for r in rows if r["converged"] and all(r[f"ok_{n}"] for n in names)]
+    good = [r for r in conv if include_flagged or not r["flagged"]]
+    out = {
+        "n": len(good),
+        "n_failed": len(rows) - len(conv),
+        "n_flagged": sum(1 for r in conv if r["flagged"]),
+    }
     big = [r for r in good if r["shrink_barrier"] > 1e-3 and r["barrier"] > 1e-3]
     out["n_shares"] = len(big)
     for key in ("share", "abs_share"):
