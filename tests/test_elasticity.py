@@ -184,3 +184,12 @@ def test_unknown_strain_is_refused(tissue16):
         el.modulus(t, m, "twist")
     with pytest.raises(ValueError, match="unknown strain"):
         el.strain_path("twist", 0.1)
+
+
+def test_scan_goes_from_rigid_to_floppy():
+    rows = el.shear_modulus_scan(voronoi_tissue(16, seed=2), [3.70, 3.95])
+    assert [r["certified"] for r in rows] == [True, True]
+    assert rows[0]["rigid"] and rows[0]["n_zero_modes"] == 2 and rows[0]["G"] > 1e-3
+    assert not rows[1]["rigid"] and rows[1]["n_zero_modes"] > 2
+    assert rows[1]["energy_per_cell"] < 1e-15
+    assert rows[0]["G_simple"] > 0 and rows[0]["K"] > rows[0]["G"]

@@ -55,6 +55,7 @@ __all__ = [
     "simple_shear_modulus",
     "bulk_modulus",
     "relax_under_strain",
+    "shear_modulus_scan",
 ]
 
 #: Strain paths ``name -> (S, T, factor)``: ``F = I + S eps + T eps**2 / 2 + ...`` and the
@@ -518,3 +519,64 @@ def relax_under_strain(
     x[live] = z.reshape(-1, 2)
     e, g = strained_energy_gradient(model, tissue, F, x)
     return float(e), x, float(np.abs(g[live]).max())
+
+
+def shear_modulus_scan(
+    tissue: Tissue,
+    p0_values,
+    kappa: float = 1.0,
+    *,
+    minimizer: dict | None = None,
+    floppy_tol: float = 1e-8,
+) -> list[dict]:
+    """Relax one tissue at each ``p0`` (from the same start) and measure its moduli.
+
+    Parameters
+    ----------
+    tissue : Tissue
+        The unrelaxed start (every ``p0`` starts from it; passive T1s allowed, as the
+        survey relaxes its tissues).
+    p0_values : sequence of float
+    kappa : float, default 1
+    minimizer : dict, optional
+        Keyword arguments of :class:`~intercalate.minimize.Minimizer` (default
+        ``ftol=1e-10``).
+    floppy_tol : float, default 1e-8
+        ``G`` at or below this (energy per area) counts as zero: the tissue is floppy.
+
+    Returns
+    -------
+    list of dict
+        One row per ``p0``: ``p0``, ``G`` (pure shear), ``G_simple``, ``K`` (bulk),
+        ``tension``, ``energy_per_cell``, ``n_zero_modes``, ``rigid`` (``G > floppy_tol``),
+        ``certified`` (a converged relaxation and a certified minimum), ``message``.
+    """
+    from .minimize import Minimizer
+
+    kw = {"ftol": 1e-10}
+    kw.update(minimizer or {})
+    rows = []
+    for p0 in p0_values:
+        model = VertexModel(kappa, float(p0))
+        res = Minimizer(model, **kw).relax(tissue)
+        t = res.tissue
+        h = model.hessian(t)
+        g = modulus(t, model, "pure_shear", hessian=h)
+        gs = modulus(t, model, "simple_shear", hessian=h)
+        kb = modulus(t, model, "bulk", hessian=h)
+        msg = g.message if res.converged else f"relaxation: {res.reason}"
+        rows.append(
+            {
+                "p0": float(p0),
+                "G": g.modulus,
+                "G_simple": gs.modulus,
+                "K": kb.modulus,
+                "tension": residual_stress(t, model).tension,
+                "energy_per_cell": float(res.energy) / t.n_cells,
+                "n_zero_modes": g.n_zero_modes,
+                "rigid": bool(g.modulus > floppy_tol),
+                "certified": bool(res.converged and g.certified),
+                "message": msg,
+            }
+        )
+    return rows
