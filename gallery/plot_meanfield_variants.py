@@ -59,13 +59,39 @@ for n in levels:
 print(f"  saddle barrier of the full path: {hexenv['barrier']:.4f}")
 
 # %%
-fig, ax = plt.subplots(figsize=(6.5, 4.5))
+fig, ax = plt.subplots(figsize=(7.5, 5.5))
 q = np.array(QS)
-ax.plot(q, [tab["pinned"][x] for x in QS], "k-o", label="mean field, pinned (paper)")
-ax.plot(q, [tab["pinned_unit_area"][x] for x in QS], "k--s", ms=4, label="pinned, unit-area start")
-ax.plot(q, [tab["perimeter_only"][x] for x in QS], "k:^", ms=4, label="pinned, perimeter only")
+
+
+def pos(v):
+    """Zero barriers (the pinned cluster for Q_S >= 1) cannot be drawn on a log axis."""
+    v = np.asarray(v, float)
+    return np.where(v > 0, v, np.nan)
+
+
 ax.plot(
-    q, [tab["outer_free"][x] for x in QS], "-v", color="grey", ms=4, label="outer vertices free"
+    q,
+    pos([tab["pinned"][x] for x in QS]),
+    "k-o",
+    label="mean field, pinned (paper; 0 for Q_S >= 1)",
+)
+ax.plot(
+    q, pos([tab["pinned_unit_area"][x] for x in QS]), "k--s", ms=4, label="pinned, unit-area start"
+)
+ax.plot(
+    q,
+    pos([tab["perimeter_only"][x] for x in QS]),
+    "k:^",
+    ms=4,
+    label="pinned, perimeter only (0 for Q_S >= 1)",
+)
+ax.plot(
+    q,
+    pos([tab["outer_free"][x] for x in QS]),
+    "-v",
+    color="grey",
+    ms=4,
+    label="outer vertices free",
 )
 ax.plot(q, [sim[x]["edge"] for x in QS], "C3-o", ms=4, label="tissue, only the edge free")
 ax.plot(q, [sim[x]["ring0"] for x in QS], "C1-o", ms=4, label="tissue, four cells free")
@@ -76,7 +102,7 @@ ax.set_yscale("log")
 ax.set_xlabel("Q_S")
 ax.set_ylabel("barrier (kappa = 1, p0 = 3.722)")
 ax.set_title("four-cell mean field variants against the paper's six tissues")
-ax.legend(fontsize=7, ncol=2)
+ax.legend(fontsize=7, ncol=2, loc="upper center", bbox_to_anchor=(0.5, -0.13))
 fig.tight_layout()
 fig.savefig(os.path.join(OUT, "meanfield_variants.png"), dpi=120)
 print(f"wrote {os.path.join(OUT, 'meanfield_variants.png')}")
