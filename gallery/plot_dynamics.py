@@ -7,7 +7,7 @@ Brownian dynamics (``intercalate.dynamics.Dynamics``) of one relaxed 64-cell tis
 mean squared displacement, non-Gaussian parameter and F_s(q = 2 pi, t) of the cell centres
 (unwrapped across the box), then the fluid run exported as a ParaView series and rendered
 off-screen as a movie. The checks against the barriers (Kramers, trap model, rigidity) are
-``benchmarks/check_dynamics.py``; their numbers are in ``docs/readme/dynamics.md``.
+``benchmarks/check_dynamics.py``; their numbers are in ``docs/guide/dynamics.md``.
 """
 
 # %%

@@ -82,8 +82,8 @@ class Accuracy:
             raise ValueError(f"K must be a positive integer, got {self.K!r}")
         if not (math.isfinite(float(self.tolerance)) and self.tolerance > 0):
             raise ValueError(f"tolerance must be a positive number, got {self.tolerance!r}")
-        if self.method not in ("lbfgs", "fire"):
-            raise ValueError(f"method must be 'lbfgs' or 'fire', got {self.method!r}")
+        if self.method not in ("lbfgs", "fire", "newton"):
+            raise ValueError(f"method must be 'lbfgs', 'fire' or 'newton', got {self.method!r}")
         if self.warm_start not in ("previous", "linear"):
             raise ValueError(f"warm_start must be 'previous' or 'linear', got {self.warm_start!r}")
         if self.path_ftol is not None and not (
@@ -126,16 +126,7 @@ class Accuracy:
         """
         from .transition import T1Path
 
-        return T1Path(
-            model,
-            K=self.K,
-            minimizer=self.minimizer(model),
-            warm_start=self.warm_start,
-            path_ftol=self.path_ftol,
-            refine_saddle=self.refine_saddle,
-            match_by_cells=self.match_by_cells,
-            **kwargs,
-        )
+        return T1Path.from_accuracy(model, self, **kwargs)
 
 
 #: The presets (measured error and cost: see the module docstring).
@@ -174,12 +165,9 @@ def resolve_accuracy(spec: str | Mapping | Accuracy | None = None) -> Accuracy:
         raise ValueError(f"accuracy must be a preset name or a table, got {spec!r}")
     options = ("method", "warm_start", "path_ftol", "refine_saddle", "match_by_cells")
     known = {"preset", "K", "tolerance", *options}
-    unknown = set(spec) - known
-    if unknown:
-        raise ValueError(
-            f"unknown accuracy keys {sorted(unknown)} (known: preset, K, tolerance, "
-            f"{', '.join(options)})"
-        )
+    from .keys import check_keys
+
+    check_keys(spec, ["preset", "K", "tolerance", *options], "accuracy")
     preset = spec.get("preset")
     if preset is not None:
         base = resolve_accuracy(str(preset))

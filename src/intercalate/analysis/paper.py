@@ -2,7 +2,8 @@
 
 Bi, Lopez, Schwarz & Manning (Soft Matter 2014) measured every T1 barrier of six relaxed
 64-cell tissues (``kappa = 1``, ``p0 = 3.722``). This module ties the survey
-(:mod:`intercalate.survey`) to the statistics (:mod:`.barriers`, :mod:`.topology`):
+(:mod:`intercalate.survey`) to the statistics (:mod:`.barriers`,
+:mod:`intercalate.analysis.topology`):
 
 * :func:`paper_specs`, :func:`survey_table`: the paper's tissues, and their survey table read
   from a store, computed (or completed) first when the store lacks rows. The gallery scripts
@@ -14,7 +15,7 @@ Bi, Lopez, Schwarz & Manning (Soft Matter 2014) measured every T1 barrier of six
   statistics of several sets of paths side by side (all paths, clean single-T1 paths, paths
   with passive T1s allowed) and whether they agree.
 * :func:`paper_numbers`: every number of the "Paper vs intercalate" table of
-  ``docs/readme/statistics.md``. ``python -m intercalate.analysis.paper`` prints it.
+  ``docs/guide/statistics.md``. ``python -m intercalate.analysis.paper`` prints it.
 """
 
 from __future__ import annotations
@@ -120,7 +121,7 @@ def survey_table(
 
     settings = SurveySettings() if settings is None else settings
     if isinstance(settings, Mapping):
-        settings = SurveySettings(**settings)
+        settings = SurveySettings.from_dict(settings)
     specs = list(specs)
     store = Path(store)
     _, task = resolve_task(None)
@@ -180,7 +181,9 @@ class GalleryConfig:
     ``INTERCALATE_OUT`` (default ``out/gallery``): the figures' directory
     (``INTERCALATE_GALLERY_OUT``, which the Fig. 4 scripts read, is used when it is unset).
     ``INTERCALATE_TISSUES`` (default 6): number of paper tissues (seeds 1, 2, ...).
-    ``INTERCALATE_STORE`` (default :func:`paper_store` of that number): the survey store; it is
+    ``INTERCALATE_SURVEYS`` (default ``out/surveys``): the folder of the paper stores.
+    ``INTERCALATE_STORE`` (default :func:`paper_store` of that number, in that folder): the
+    survey store; it is
     computed there when it is missing, which takes about a minute for 6 tissues on 2 cores.
     ``INTERCALATE_JOBS`` (default: all cores): worker processes of that survey.
     """
@@ -196,7 +199,12 @@ class GalleryConfig:
         n = int(env.get("INTERCALATE_TISSUES", "6"))
         if n < 1:
             raise ValueError(f"INTERCALATE_TISSUES must be >= 1, got {n}")
-        store = Path(env["INTERCALATE_STORE"]) if env.get("INTERCALATE_STORE") else paper_store(n)
+        root = env.get("INTERCALATE_SURVEYS") or "out/surveys"
+        store = (
+            Path(env["INTERCALATE_STORE"])
+            if env.get("INTERCALATE_STORE")
+            else paper_store(n, root=root)
+        )
         jobs = int(env["INTERCALATE_JOBS"]) if env.get("INTERCALATE_JOBS") else None
         out = env.get("INTERCALATE_OUT") or env.get("INTERCALATE_GALLERY_OUT") or "out/gallery"
         return cls(Path(out), n, store, jobs)
@@ -206,7 +214,7 @@ class GalleryConfig:
         return paper_specs(self.n_tissues)
 
     def table(self, settings=None):
-        """The survey table (computed into :attr:`store` if it is missing)."""
+        """The survey table (computed into ``store`` if it is missing)."""
         return survey_table(self.specs, self.store, settings, executor=self.jobs)
 
     def path(self, name: str) -> Path:
@@ -221,10 +229,10 @@ class GalleryConfig:
 
 
 def relaxed_tissues(specs) -> list:
-    """The relaxed tissue of each spec, as the survey's barrier task builds it (cached)."""
-    from intercalate.survey.tasks import relaxed_tissue
+    """The relaxed tissue of each spec, as the barrier task builds it (recipe, cached)."""
+    from intercalate.recipe import relax
 
-    return [relaxed_tissue(s) for s in specs]
+    return [relax(s).tissue for s in specs]
 
 
 def tissue_topology(tissues) -> tuple[list[np.ndarray], list[np.ndarray]]:
