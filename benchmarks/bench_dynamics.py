@@ -17,9 +17,25 @@ import time
 import numpy as np
 
 from intercalate.dynamics import Dynamics
-from intercalate.energy import VertexModel
+from intercalate.energy import VertexModel, energy_gradient_geometry
 from intercalate.generate import voronoi_tissue
 from intercalate.minimize import Minimizer
+
+
+def numpy_steps_per_second(model, tissue, steps: int, T: float = 1e-3, dt: float = 0.01) -> float:
+    """The same Euler-Maruyama step with the numpy reference kernel, in a Python loop
+    (no topology handling): what the compiled kernel is measured against."""
+    from intercalate.minimize import State
+
+    st = State.from_tissue(tissue)
+    x = st.x.copy()
+    rng = np.random.default_rng(0)
+    amp = np.sqrt(2 * T * dt)
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        _, g, _, _, _, _ = energy_gradient_geometry(model, x, st.corners, st.box)
+        x = x - dt * g + amp * rng.standard_normal(x.shape)
+    return steps / (time.perf_counter() - t0)
 
 
 def main(argv=None) -> int:
@@ -64,7 +80,15 @@ def main(argv=None) -> int:
         print(
             f"{n:6d} {name:>9} {T:7.0e} {v0:5.2f} {sps:10.0f} {1e6 / sps / n:13.3f} {mg:7d} {t1:5d}"
         )
-    for name, T in {(r[1], r[2]) for r in rows}:
+    for n in args.sizes:
+        tissue = Minimizer(model).relax(voronoi_tissue(n, seed=1)).tissue
+        ref = numpy_steps_per_second(model, tissue, max(200, args.steps // 20))
+        sel = [r for r in rows if r[0] == n and r[1] == "brownian" and r[2] == 1e-3]
+        print(
+            f"N = {n}: numpy reference step {ref:.0f} steps/s; compiled kernel "
+            f"{sel[0][4]:.0f} steps/s ({sel[0][4] / ref:.1f}x)"
+        )
+    for name, T in sorted({(r[1], r[2]) for r in rows}):
         sel = [r for r in rows if r[1] == name and r[2] == T]
         if len(sel) >= 2:
             ns = np.array([r[0] for r in sel], float)
