@@ -588,7 +588,7 @@ class Minimizer:
         """Whether an unprotected edge turned through zero length during a step.
 
         Such a step is refused (the line search backs off), so an edge approaches its kink
-        continuously and closes only by :meth:`_closing_edges`.
+        continuously and closes only by ``_closing_edges``.
         """
         dot = np.einsum("ij,ij->i", d_old, d_new)
         return bool(np.any((dot <= 0) & ~mask))
