@@ -817,7 +817,7 @@ class Minimizer:
         """Merge the edge ``a-b`` of ``state`` into one vertex at its midpoint, in place.
 
         The public form of the step the minimiser takes when an edge closes (used by the
-        dynamics). Returns the merge :class:`Event`, or ``None`` if ``a-b`` is no longer an
+        dynamics). Returns the merge ``Event``, or ``None`` if ``a-b`` is no longer an
         edge; raises :class:`~intercalate.topology.TopologyError` if it cannot be merged.
         """
         ev = self._merge(state, a, b, None, set(), iteration)
@@ -830,7 +830,7 @@ class Minimizer:
 
         The same test and opening the minimiser applies after convergence
         (:meth:`split_rates`, then an energy check at ``100`` and ``10`` merge lengths).
-        Returns the split :class:`Event` (``passive_t1`` against ``reference_pairs``) or
+        Returns the split ``Event`` (``passive_t1`` against ``reference_pairs``) or
         ``None`` if no multi-fold vertex wants to open.
         """
         return self._try_splits(state, set(), None, reference_pairs, None, iteration)

@@ -8,7 +8,7 @@ Euler-Maruyama steps of::
 
 where ``nbar_v`` is the mean of ``(cos theta_c, sin theta_c)`` over the cells ``c`` that meet
 at vertex ``v``. The energy and gradient are computed with the same formulas and the same
-order of operations per corner as :mod:`intercalate._kernels` (the minimiser's kernel).
+order of operations per corner as ``intercalate._kernels`` (the minimiser's kernel).
 
 The kernel returns early, with a status code, when a step
 
