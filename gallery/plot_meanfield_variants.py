@@ -1,6 +1,6 @@
 """
 The four-cell mean field against the simulated barriers: which reading gives the magnitude?
-==========================================================================================
+===========================================================================================
 
 The paper says its four-cell mean field "correctly predicts the magnitude of the energy
 barrier"; ours (outer vertices pinned) is about 6 times the simulated mean at ``Q_S = 0``.
