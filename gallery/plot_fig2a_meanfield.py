@@ -32,12 +32,14 @@ from intercalate.meanfield import (
     compare_barriers,
     du_mf,
     du_mf_cells,
+    qs_splits,
+    rescale_traces,
+)
+from intercalate.render.figures.meanfield import (
     plot_barrier_vs_qs,
     plot_cluster,
     plot_collapse,
     plot_profiles,
-    qs_splits,
-    rescale_traces,
 )
 
 matplotlib.use("Agg")  # headless: nothing opens a window

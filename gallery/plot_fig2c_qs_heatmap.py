@@ -19,9 +19,10 @@ import matplotlib
 import matplotlib.ticker
 import numpy as np
 
-from intercalate.analysis import figures, qs_statistics, survey_arrays
+from intercalate.analysis import qs_statistics, survey_arrays
 from intercalate.analysis.paper import PAPER, GalleryConfig
 from intercalate.meanfield import compare_barriers, du_mf, du_mf_cells
+from intercalate.render.figures import barriers as figures
 
 matplotlib.use("Agg")  # headless: nothing opens a window
 

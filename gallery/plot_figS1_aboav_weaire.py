@@ -18,8 +18,8 @@ is the honest error (neighbouring cells are not independent).
 import matplotlib
 import numpy as np
 
-from intercalate.analysis import figures
 from intercalate.analysis.paper import GalleryConfig, aboav_weaire_of, relaxed_tissues
+from intercalate.render.figures import barriers as figures
 
 matplotlib.use("Agg")  # headless: nothing opens a window
 

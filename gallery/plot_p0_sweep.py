@@ -4,8 +4,8 @@ The rigidity transition in p0: mean barrier, vanishing barriers, energy and shap
 
 Bi, Lopez, Schwarz & Manning (Nat. Phys. 11, 1074, 2015) found that the mean T1 barrier of
 the vertex model vanishes as the target shape index ``p0`` approaches ``p0* ~ 3.81``. This
-figure reads the sweeps of :func:`intercalate.sweep.p0_study` from their store (nothing is
-computed here; run ``python -m intercalate.sweep --study p0 --store out/sweeps/p0.sqlite``
+figure reads the sweeps of :func:`intercalate.survey.studies.p0_study` from their store (nothing is
+computed here; run ``intercalate sweep --study p0 --store out/sweeps/p0.sqlite``
 first) and shows
 
 (a) ``<du>/kappa`` against ``p0`` for 64 and 256 cells (error bars: s.e. over tissues), with
@@ -22,7 +22,8 @@ import os
 import matplotlib.pyplot as plt
 import numpy as np
 
-from intercalate.sweep import P0_FIT_WINDOW, p0_report, p0_study
+from intercalate.analysis.rigidity import P0_FIT_WINDOW, p0_report
+from intercalate.survey.studies import p0_study
 
 OUT = os.environ.get("INTERCALATE_GALLERY_OUT", "out/gallery")
 STORE = os.environ.get("INTERCALATE_P0_STORE", "out/sweeps/p0.sqlite")

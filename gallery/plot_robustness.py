@@ -5,8 +5,8 @@ Robustness of the exponential barrier tail: c against kappa, p0, A0 spread, meth
 Bi et al. (Soft Matter 2014) report ``rho(du) ~ exp(-c du/<du>)`` with ``c = 1.18`` and say
 it is robust to ``kappa``, ``p0``, cell-to-cell variation of ``A0``, the way cells are
 initialised, and passive T1s. This figure reads the sweeps of
-:func:`intercalate.sweep.robustness_study` from their store (run
-``python -m intercalate.sweep --study robustness --store out/sweeps/robustness.sqlite``
+:func:`intercalate.survey.studies.robustness_study` from their store (run
+``intercalate sweep --study robustness --store out/sweeps/robustness.sqlite``
 first) and, at every point, fits the exponential tail by maximum likelihood with the
 threshold chosen by the KS rule (:func:`intercalate.analysis.barriers.bootstrap_tail`); the
 error bars are 95% bootstrap intervals of ``c``, and the number above each point is the
@@ -20,7 +20,8 @@ import os
 import matplotlib.pyplot as plt
 import numpy as np
 
-from intercalate.sweep import p0_study, robustness_study, tail_by_point
+from intercalate.analysis.rigidity import tail_by_point
+from intercalate.survey.studies import p0_study, robustness_study
 
 OUT = os.environ.get("INTERCALATE_GALLERY_OUT", "out/gallery")
 STORE = os.environ.get("INTERCALATE_ROBUSTNESS_STORE", "out/sweeps/robustness.sqlite")
@@ -37,7 +38,7 @@ if os.path.exists(P0_STORE):
     r = p0_study()["N64"].collect(P0_STORE)
     keep = [i for i, p in enumerate(r) if p.p0 <= 3.76 and p.n_valid > 0]
     if keep:
-        from intercalate.sweep import SweepResult
+        from intercalate.survey.sweep import SweepResult
 
         extra_p0 = tail_by_point(SweepResult(r.sweep, [r[i] for i in keep]), n_boot=500, n_sim=200)
 

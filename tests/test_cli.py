@@ -1,59 +1,9 @@
-import csv
-import json
-
-import numpy as np
-
-from intercalate.cli import main
-
-
-def test_barrier_command_writes_trace_and_summary(tmp_path, capsys):
-    rc = main(
-        [
-            "barrier",
-            "--cells",
-            "16",
-            "--seed",
-            "3",
-            "--accuracy",
-            "fast",
-            "-K",
-            "4",
-            "--edge",
-            "longest",
-            "-o",
-            str(tmp_path),
-        ]
-    )
-    assert rc == 0
-    rows = list(csv.DictReader(open(tmp_path / "trace.csv")))
-    assert len(rows) == 2 * 4 + 1
-    lengths = np.array([float(r["signed_length"]) for r in rows])
-    assert lengths[0] < 0 < lengths[-1] and lengths[4] == 0
-    summary = json.loads((tmp_path / "barrier.json").read_text())
-    du = np.array([float(r["delta_energy"]) for r in rows])
-    # the saddle barrier is the maximum of the trace up to the saddle step
-    assert summary["barrier"] <= du.max() + 1e-12
-    assert summary["barrier"] >= du[4] - 1e-12
-    assert "barrier (saddle)" in capsys.readouterr().out
-
-
-def test_bad_edge_is_a_clear_error(tmp_path, capsys):
-    rc = main(["barrier", "--cells", "16", "--edge", "9999", "-o", str(tmp_path)])
-    assert rc == 1
-    assert "not in the tissue" in capsys.readouterr().err
-
-
-def test_info(capsys):
-    assert main(["info"]) == 0
-    out = capsys.readouterr().out
-    assert "energy kernel" in out and "cores" in out
-
-
 # ------------------------------------------------------------------------------------------
 # run / plan and scenes
 # ------------------------------------------------------------------------------------------
-
 import pytest  # noqa: E402
+
+from intercalate.cli import main
 
 TRAP_SMALL = [
     "--set",
@@ -153,9 +103,47 @@ def test_list_scenes(capsys):
     assert "paper" in out and "trap_only" in out
 
 
-@pytest.mark.parametrize("sub", ["run", "plan", "barrier", "survey", "info", "render", "export"])
+@pytest.mark.parametrize(
+    "sub",
+    ["run", "plan", "barrier", "survey", "sweep", "info", "render", "export", "paper", "rosette"],
+)
 def test_every_subcommand_has_help(sub, capsys):
     with pytest.raises(SystemExit) as e:
         main([sub, "--help"])
     assert e.value.code == 0
     assert "usage: intercalate" in capsys.readouterr().out
+
+
+def test_nothing_below_the_command_line_imports_it():
+    """Only the ``__main__`` entry points may import ``intercalate.cli``; every other module of
+    the package is below it (no cycle cli -> scene -> cli)."""
+    import ast
+    from pathlib import Path
+
+    import intercalate
+
+    root = Path(intercalate.__file__).parent
+    offenders = []
+    for p in sorted(root.rglob("*.py")):
+        rel = p.relative_to(root).as_posix()
+        if rel.startswith("cli/") or rel.endswith("__main__.py"):
+            continue
+        for node in ast.walk(ast.parse(p.read_text())):
+            if isinstance(node, ast.ImportFrom):
+                depth = rel.count("/") + 1
+                mod = node.module or ""
+                target = (
+                    mod
+                    if node.level == 0
+                    else ".".join(
+                        ["intercalate", *rel.split("/")[: depth - node.level], mod]
+                    ).rstrip(".")
+                )
+                names = [target] + [f"{target}.{a.name}" for a in node.names]
+            elif isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            else:
+                continue
+            if any(n == "intercalate.cli" or n.startswith("intercalate.cli.") for n in names):
+                offenders.append(rel)
+    assert offenders == []

@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import ast
 import re
-import subprocess
-import sys
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -334,49 +332,6 @@ def test_pvd_xml_is_a_collection(path_files):
 
 
 # ----------------------------------------------------------------------------- command line
-def test_export_command_line(tmp_path):
-    assert io.main([str(tmp_path / "t.vtu"), "--cells", "16", "-q"]) == 0
-    assert io.read(tmp_path / "t.vtu").n_cells == 16
-    assert io.main([str(tmp_path / "p" / "x.pvd"), "--cells", "16", "-K", "2", "-q"]) == 0
-    assert len(io.read_path(tmp_path / "p" / "x.pvd")) == 5
-    # a tissue from another code, with its box
-    t = voronoi_tissue(16, seed=2)
-    io.write(tmp_path / "other.obj", t)
-    assert (
-        io.main(
-            [
-                str(tmp_path / "again.vtu"),
-                "--input",
-                str(tmp_path / "other.obj"),
-                "--box",
-                *map(str, t.box),
-                "--no-relax",
-                "-q",
-            ]
-        )
-        == 0
-    )
-    assert io.read(tmp_path / "again.vtu").n_cells == 16
-    assert io.main([str(tmp_path / "e.vtu"), "--input", str(tmp_path / "other.obj"), "-q"]) == 1
-
-
-def test_python_m_entry_point(tmp_path):
-    cp = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "intercalate.io",
-            str(tmp_path / "t.vtu"),
-            "--cells",
-            "9",
-            "--no-relax",
-        ],
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
-    assert cp.returncode == 0, cp.stderr
-    assert "wrote" in cp.stdout
 
 
 # ----------------------------------------------------------------------------- layering

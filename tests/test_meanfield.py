@@ -29,9 +29,6 @@ from intercalate.meanfield import (  # noqa: E402
     du_mf,
     du_mf_cells,
     even_split,
-    plot_barrier_vs_qs,
-    plot_cluster,
-    plot_collapse,
     qs_splits,
     rescale_traces,
     topological_charge,
@@ -392,25 +389,6 @@ def test_compare_barriers_on_synthetic_data():
         compare_barriers([10.5], [0.1])
     with pytest.raises(ValueError):
         compare_barriers(q, du, du_mf_edges=per_edge[:3])
-
-
-def test_plots_draw_what_they_are_given():
-    ax = plot_collapse(synthetic_traces(), q_s=(-4, -2, 0, 2))
-    grey = [ln for ln in ax.lines if ln.get_color() == "0.6"]
-    assert len(grey) == 2
-    labels = [ln.get_label() for ln in ax.lines if ln.get_label().startswith("MF")]
-    assert labels == ["MF $Q_S$=-4", "MF $Q_S$=-2", "MF $Q_S$=0"]  # Q_S = 2 has no barrier
-    ax = plot_collapse(synthetic_traces(), barriers=[0.4, 5.0], q_s=(0,))
-    grey = [ln for ln in ax.lines if ln.get_color() == "0.6"]
-    np.testing.assert_allclose([g.get_ydata().max() for g in grey], [0.5, 0.5])
-    t = compare_barriers([-2, -2, 0], [0.5, 0.7, 0.2])
-    ax = plot_barrier_vs_qs(t)
-    x, y = ax.lines[0].get_data()
-    np.testing.assert_array_equal(x, [-2, 0])
-    np.testing.assert_allclose(y, du_mf([-2, 0]))
-    assert len(ax.containers) == 1  # the simulated error bars
-    ax = plot_cluster(FourCellCluster((5, 5)), 0.3 * L)
-    assert len(ax.lines) == 4
 
 
 # --- documentation and gallery -----------------------------------------------------------

@@ -119,11 +119,11 @@ def test_paper_specs_are_the_command_line_specs():
     """``intercalate survey --cells 64 --seeds 1-6`` stores rows under these keys."""
     import argparse
 
+    from intercalate.cli.survey import add_arguments, specs_from_args
     from intercalate.survey import TissueSpec
-    from intercalate.survey.runner import _specs_from_args, add_arguments
 
     parser = add_arguments(argparse.ArgumentParser())
-    cli, _, _ = _specs_from_args(parser.parse_args(["--cells", "64", "--seeds", "1-6"]))
+    cli, _, _ = specs_from_args(parser.parse_args(["--cells", "64", "--seeds", "1-6"]))
     assert [s.key for s in paper_specs(6)] == [s.key for s in cli]
     assert paper_specs(2, p0=3.8)[1] == TissueSpec(64, seed=2, params={"p0": 3.8})
 

@@ -163,7 +163,7 @@ def test_processes_and_dask_equal_serial(serial_table, tmp_path):
 
 
 def _cli(store):
-    code = "import sys; from intercalate.survey.runner import main; sys.exit(main(sys.argv[1:]))"
+    code = "import sys; from intercalate.cli.survey import main; sys.exit(main(sys.argv[1:]))"
     return [
         sys.executable, "-c", code,
         "--cells", "16", "--seeds", "1-3", "--edges", "0-9",

@@ -120,17 +120,6 @@ def test_unknown_backend_name():
         backend.ensure_offscreen("vulkan")
 
 
-def test_backend_check_command():
-    cp = subprocess.run(
-        [sys.executable, "-m", "intercalate.render.backend"],
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
-    assert cp.returncode == 0, cp.stderr
-    assert "OK" in cp.stdout
-
-
 # ----------------------------------------------------------------------------- geometry
 def test_clipping():
     sq = np.array([[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]])
@@ -288,49 +277,6 @@ def test_energy_trace_figure(exported, tmp_path):
 
 
 # ----------------------------------------------------------------------------- command line
-def test_render_command_line(exported, tmp_path):
-    res, files = exported
-    assert (
-        R.main(
-            [
-                files.snapshots[0],
-                "-o",
-                str(tmp_path / "t.png"),
-                "--size",
-                "120",
-                "100",
-                "--color-by",
-                "neighbour_count",
-                "--cmap",
-                "coolwarm",
-            ]
-        )
-        == 0
-    )
-    assert read_png(tmp_path / "t.png").shape == (100, 120, 3)
-    assert R.main([files.pvd, "-o", str(tmp_path / "f.png"), "--size", "240", "120"]) == 0
-    assert read_png(tmp_path / "f.png").shape == (120, 240, 3)
-    assert (
-        R.main(
-            [
-                files.pvd,
-                "-o",
-                str(tmp_path / "m.gif"),
-                "--size",
-                "160",
-                "80",
-                "--fps",
-                "12",
-                "--layout",
-                "below",
-                "--no-labels",
-            ]
-        )
-        == 0
-    )
-    assert R.main([files.csv, "-o", str(tmp_path / "e.svg")]) == 0
-    assert R.main([files.snapshots[0], "-o", str(tmp_path / "bad.png"), "--color-by", "nope"]) == 1
-    assert R.main([]) == 1
 
 
 def test_rerender_without_the_simulation(exported, tmp_path):

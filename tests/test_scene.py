@@ -3,7 +3,6 @@ corruption, locks, killed runs), the example scenes at small size, and the passi
 
 from __future__ import annotations
 
-import filecmp
 import os
 import signal
 import subprocess
@@ -36,7 +35,6 @@ def build_model(params, n_cells, seed):
 
 
 ROOT = Path(__file__).resolve().parents[1]
-TOP = ROOT / "data" / "scenes"
 PKG = ROOT / "src" / "intercalate" / "data" / "scenes"
 
 #: Small versions of the example scenes (16-cell tissues, K = 4, coarse figures).
@@ -134,25 +132,22 @@ def run(scene, tmp_path, cache, **kw):
 # ------------------------------------------------------------------------------------------
 
 
-def test_top_level_scenes_are_identical_copies_of_the_package_data():
-    top = sorted(p.name for p in TOP.glob("*.toml"))
+def test_the_scenes_are_kept_once_as_package_data():
     pkg = sorted(p.name for p in PKG.glob("*.toml"))
-    assert top == pkg and {
+    assert {
         "paper.toml",
         "t1_talk.toml",
         "paraview.toml",
         "p0_sweep.toml",
         "trap_only.toml",
-    } <= set(top)
-    for name in top:
-        assert filecmp.cmp(TOP / name, PKG / name, shallow=False), name
-        assert not (TOP / name).is_symlink()
-    assert sorted(builtin_scenes()) == [n[:-5] for n in top]
+    } <= set(pkg)
+    assert not (ROOT / "data" / "scenes").exists()
+    assert sorted(builtin_scenes()) == [n[:-5] for n in pkg]
 
 
 @pytest.mark.parametrize("name", sorted(SMALL))
 def test_each_example_scene_validates(name):
-    s = load_scene(TOP / f"{name}.toml")
+    s = load_scene(PKG / f"{name}.toml")
     assert s.name == name and s.outputs
     p = plan(s, cache=False)
     assert p.targets and all(st == "run" for st in p.status.values())
@@ -249,7 +244,7 @@ def test_trap_only_scene_builds_no_tissue(tmp_path, monkeypatch):
         raise AssertionError("a tissue was built")
 
     monkeypatch.setattr("intercalate.generate.voronoi_tissue", boom)
-    monkeypatch.setattr("intercalate.scene.stages.relax", boom)
+    monkeypatch.setattr("intercalate.scene.stages.paths.relax", boom)
     p = plan("trap_only", cache=False, overrides=small("trap_only"))
     assert {"tissue", "survey", "path"} <= set(p.skipped)
     r = run("trap_only", tmp_path, Cache(tmp_path / "c"), overrides=small("trap_only"))
@@ -525,7 +520,7 @@ def test_a_failing_stage_does_not_stop_the_others(tmp_path, monkeypatch):
     def broken(*a, **k):
         raise RuntimeError("no renderer here")
 
-    monkeypatch.setattr("intercalate.scene.stages._render_modules", broken)
+    monkeypatch.setattr("intercalate.scene.stages.paths.render_modules", broken)
     text = TRACE.replace("trace = true", "trace = true\nrender = true\nreport = true")
     r = run(parse_scene(text), tmp_path, Cache(tmp_path / "c"))
     assert r.exit_code == 1 and "no renderer here" in r.failures["render"]

@@ -356,7 +356,7 @@ def kill_task_dir(tmp_path_factory):
 
 
 def _cli(store, *extra):
-    code = "import sys; from intercalate.survey.runner import main; sys.exit(main(sys.argv[1:]))"
+    code = "import sys; from intercalate.cli.survey import main; sys.exit(main(sys.argv[1:]))"
     return [
         sys.executable,
         "-c",
@@ -487,48 +487,6 @@ def test_sigterm_cancels_cleanly(tmp_path, kill_task_dir):
 
 
 # -- command line ------------------------------------------------------------------------------
-
-
-def test_command_line(tmp_path, capsys):
-    store, out = tmp_path / "s.sqlite", tmp_path / "rows.csv"
-    args = [
-        "--cells", "3",
-        "--seeds", "1-2",
-        "--param", "p0=3.7,3.9",
-        "--setting", "K=50",
-        "--setting", "extra.steps=20",
-        "--edges", "0-2,5",
-        "--task", TASK,
-        "--store", str(store),
-        "--executor", "serial",
-        "--csv", str(out),
-    ]  # fmt: skip
-    assert runner_mod.main(args) == 0
-    err = capsys.readouterr().err
-    assert "survey done: 16 transitions of 4 tissues" in err
-    lines = out.read_text().splitlines()
-    assert len(lines) == 17 and "param_p0" in lines[0]
-    with SurveyStore(store) as st:
-        (cfg,) = st.settings()
-        assert cfg.K == 50 and cfg.extra == {"steps": 20}
-        assert {s.params["p0"] for s in st.specs()} == {3.7, 3.9}
-    assert runner_mod.main(args + ["--quiet"]) == 0  # resumed: nothing to do
-    assert capsys.readouterr().err == ""
-    spec_file = tmp_path / "specs.json"
-    spec_file.write_text(
-        '{"specs": [{"n_cells": 3, "seed": 9}], "settings": {"K": 50, "extra": {"steps": 20}}, "edges": [1]}'
-    )
-    args = [str(spec_file), "--task", TASK, "--store", str(store), "-j", "1", "-q"]
-    assert runner_mod.main(args) == 0
-    with pytest.raises(SystemExit):
-        runner_mod.main(["--store", str(store)])  # no tissues
-    assert (
-        runner_mod.main(["--cells", "3", "--store", str(store), "-q", "--task", "nope:nope"]) == 1
-    )
-
-
-def test_int_lists():
-    assert runner_mod._int_list("1-3,7, 9-10") == [1, 2, 3, 7, 9, 10]
 
 
 # -- progress ----------------------------------------------------------------------------------

@@ -2,7 +2,7 @@
 
 The trap, SGR and random-walk models need no tissue; barrier statistics work on plain
 arrays (for example the columns of a survey table). Plotting helpers live in
-:mod:`intercalate.analysis.figures` (imports matplotlib).
+:mod:`intercalate.render.figures` (imports matplotlib).
 """
 
 from .barriers import (

@@ -35,7 +35,7 @@ smallest barrier: with the threshold at the minimum, ``c`` is pinned near 1 by c
 its bootstrap interval collapses to a width ``~1/n`` (the bootstrap of a sample minimum is
 degenerate). The bootstrap re-selects the threshold in each replicate, so the interval carries
 the uncertainty of the choice; :func:`threshold_scan` shows how ``c`` depends on ``u_min``
-(the stability plot, :func:`intercalate.analysis.figures.plot_threshold_scan`).
+(the stability plot, :func:`intercalate.render.figures.barriers.plot_threshold_scan`).
 
 Zero and negative barriers
 --------------------------

@@ -233,16 +233,10 @@ class RegionsKMC:
         return tau, 0.5 * float(hi - lo)
 
     def plot(self, t=None, ax=None, **kwargs):
-        """Plot the estimated ``C(t)`` with one-sigma band (matplotlib)."""
-        import matplotlib.pyplot as plt
+        """Plot the estimated ``C(t)`` with one-sigma band: the figure code is
+        :func:`intercalate.render.figures.migration.plot_kmc_correlation` (imported here on
+        first use, so that this module never needs matplotlib)."""
+        from ..render.figures.migration import plot_kmc_correlation
 
         self._need()
-        if ax is None:
-            ax = plt.gca()
-        if t is None:
-            r = self._residuals
-            t = np.geomspace(max(r[r > 0].min(), 1e-6), r.max(), 200)
-        c, err = self.correlation(t)
-        (line,) = ax.semilogx(t, c, **kwargs)
-        ax.fill_between(t, c - err, c + err, color=line.get_color(), alpha=0.3, lw=0)
-        return ax
+        return plot_kmc_correlation(self, t, ax, **kwargs)

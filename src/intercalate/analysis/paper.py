@@ -155,7 +155,7 @@ def _survey_in_subprocess(specs, store: Path, settings, *, executor=None, progre
     import tempfile
 
     spec = {"specs": [s.to_dict() for s in specs], "settings": settings.to_dict()}
-    code = "import sys; from intercalate.survey.runner import main; sys.exit(main(sys.argv[1:]))"
+    code = "import sys; from intercalate.cli.survey import main; sys.exit(main(sys.argv[1:]))"
     with tempfile.TemporaryDirectory() as d:
         path = Path(d) / "survey.json"
         path.write_text(json.dumps(spec))
@@ -755,56 +755,3 @@ def _aw_spread(d, attr) -> str:
     if vals.size >= 3:
         return f"{vals.std(ddof=1) / math.sqrt(vals.size):.3f} (s.e. over {vals.size} tissues)"
     return f"{getattr(d['aw'], attr + '_se'):.3f} (fit)"
-
-
-def main(argv=None) -> int:
-    """Command line: ``numbers STORE...`` prints the side-by-side table; ``passive FIXED
-    PASSIVE`` prints the passive-T1 comparison."""
-    import argparse
-
-    from intercalate.survey import SurveyStore
-
-    p = argparse.ArgumentParser(
-        prog="python -m intercalate.analysis.paper", description=__doc__.splitlines()[0]
-    )
-    sub = p.add_subparsers(dest="command", required=True)
-    pn = sub.add_parser("numbers", help="the Paper vs intercalate table")
-    pn.add_argument("stores", nargs="+", help="survey stores (sqlite)")
-    pn.add_argument("--n-boot", type=int, default=2000)
-    pn.add_argument("--n-sim", type=int, default=500)
-    pn.add_argument("--no-tissues", action="store_true", help="skip Aboav-Weaire")
-    pp = sub.add_parser("passive", help="fixed topology vs passive T1s allowed")
-    pp.add_argument("fixed", help="store of the fixed-topology survey")
-    pp.add_argument("passive", help="store of the survey with passive T1s allowed")
-    pp.add_argument("--n-boot", type=int, default=2000)
-    args = p.parse_args(argv)
-    if args.command == "numbers":
-        numbers = {}
-        for path in args.stores:
-            with SurveyStore(path) as st:
-                tab = st.table()
-                specs = st.specs()
-            tissues = None if args.no_tissues else relaxed_tissues(specs)
-            numbers[Path(path).stem] = paper_numbers(
-                tab, tissues, n_boot=args.n_boot, n_sim=args.n_sim
-            )
-        print(numbers_markdown(numbers))
-        for name, d in numbers.items():
-            print(f"\n{name}:\n{d['report']}\n{d['qs'].table()}")
-        return 0
-    with SurveyStore(args.fixed) as st:
-        fixed = st.table()
-    with SurveyStore(args.passive) as st:
-        passive = st.table()
-    keys = set(edge_keys(passive))
-    keep = np.array([k in keys for k in edge_keys(fixed)])  # the same tissues in both
-    fixed = {k: np.asarray(v)[keep] for k, v in fixed.items()}
-    cmp = passive_comparison(fixed, passive, n_boot=args.n_boot)
-    print(cmp.to_markdown())
-    for s in cmp.sets[1:]:
-        print(f"{s.name} vs {cmp.sets[0].name}: {cmp.agreement(s.name)}")
-    return 0
-
-
-if __name__ == "__main__":  # pragma: no cover
-    raise SystemExit(main())

@@ -108,16 +108,11 @@ class DisplacementMoments:
         )
 
     def plot(self, ax=None, which="msd", **kwargs):
-        """Log-log plot of ``msd`` or semilog-x plot of ``alpha2``."""
-        import matplotlib.pyplot as plt
+        """Log-log plot of ``msd`` or semilog-x plot of ``alpha2``: the figure code is
+        :func:`intercalate.render.figures.migration.plot_moments` (imported on first use)."""
+        from ..render.figures.migration import plot_moments
 
-        if ax is None:
-            ax = plt.gca()
-        if which == "msd":
-            ax.loglog(self.time, self.msd, **kwargs)
-        else:
-            ax.semilogx(self.time, self.alpha2, **kwargs)
-        return ax
+        return plot_moments(self, ax, which, **kwargs)
 
 
 def default_lags(n_frames: int, n: int = 120) -> np.ndarray:

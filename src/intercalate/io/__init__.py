@@ -61,9 +61,6 @@ __all__ = [
     "vtu",
     "pvd",
     "csv",
-    "main",
-    "add_arguments",
-    "run_from_args",
 ]
 
 
@@ -199,23 +196,3 @@ def read_trace(path) -> EnergyTrace:
 def write_trace(path, trace) -> str:
     """Write an energy trace (or a T1Result's) to CSV."""
     return csv.write(path, trace)
-
-
-def add_arguments(parser):
-    """Add ``intercalate export``'s options to ``parser``."""
-    from .cli import add_arguments as _add
-
-    return _add(parser)
-
-
-def run_from_args(args) -> int:
-    from .cli import run_from_args as _run
-
-    return _run(args)
-
-
-def main(argv=None) -> int:
-    """``intercalate export ...``: see :mod:`intercalate.io.cli`."""
-    from .cli import main as _main
-
-    return _main(argv)

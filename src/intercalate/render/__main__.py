@@ -1,7 +1,8 @@
-"""``python -m intercalate.render ...`` (the ``intercalate render`` command)."""
+"""``python -m intercalate.render ...``: the ``intercalate render`` command (the Makefile runs
+``python -m intercalate.render --check``). An entry point, like ``intercalate.cli:main``."""
 
 import sys
 
-from . import main
+from ..cli.render import main
 
 sys.exit(main())

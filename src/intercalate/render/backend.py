@@ -21,13 +21,12 @@ Environment
 ``INTERCALATE_RENDER_PROBE=0``
     Skip the child-process probe (trust the set-up; saves about a second per process).
 
-Command line: ``python -m intercalate.render.backend`` prints what is there and what is
+Command line: ``intercalate render --check`` prints what is there and what is
 missing (``--install`` runs ``apt-get install`` for the missing packages when root).
 """
 
 from __future__ import annotations
 
-import argparse
 import glob
 import os
 import re
@@ -46,7 +45,6 @@ __all__ = [
     "system_libraries",
     "missing_packages",
     "report",
-    "main",
 ]
 
 #: Short names of VTK's OpenGL window classes.
@@ -369,7 +367,7 @@ def report(backends=AUTO_ORDER, *, run_probe: bool = True) -> tuple[str, bool]:
     return "\n".join(lines), works
 
 
-def _apt_install(pkgs) -> int:
+def apt_install(pkgs) -> int:
     if not pkgs:
         return 0
     if os.geteuid() != 0 or shutil.which("apt-get") is None:
@@ -380,40 +378,3 @@ def _apt_install(pkgs) -> int:
     if rc == 0:
         rc = subprocess.call(["apt-get", "install", "-y", "-qq", *pkgs], env=env)
     return rc
-
-
-def main(argv=None) -> int:
-    """``python -m intercalate.render.backend [--backend NAME] [--install]``; exit 0 if usable."""
-    p = argparse.ArgumentParser(
-        prog="python -m intercalate.render.backend",
-        description="Check (or install) what off-screen rendering needs.",
-    )
-    p.add_argument(
-        "--backend",
-        default=None,
-        choices=("auto", *BACKENDS),
-        help="check only this backend (default: egl and osmesa)",
-    )
-    p.add_argument(
-        "--install", action="store_true", help="apt-get install the missing packages (as root)"
-    )
-    args = p.parse_args(argv)
-    backends = AUTO_ORDER if args.backend in (None, "auto") else (args.backend,)
-    if args.install:
-        libs = system_libraries()
-        missing = []
-        for b in backends:
-            missing += [x for x in missing_packages(b, libs) if x not in missing]
-        rc = _apt_install(missing)
-        if rc:
-            return rc
-    text, works = report(backends)
-    print(text)
-    if not works:
-        print("error: no off-screen backend works (see above)", file=sys.stderr)
-        return 1
-    return 0
-
-
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())

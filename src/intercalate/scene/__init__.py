@@ -5,7 +5,7 @@ the outputs wanted (see :mod:`.schema` and ``docs/readme/scenes.md``)::
 
     from intercalate.scene import load_scene, plan, run_scene
 
-    scene = load_scene("data/scenes/t1_talk.toml")    # or a built-in name, or None: the paper
+    scene = load_scene("t1_talk")    # a built-in name, a TOML file, or None: the paper
     print(plan(scene))                                  # what runs, what is cached, skipped
     run = run_scene(scene, out="out/talk")              # writes figures, data, report
     run.stats.ran("survey"), run.stats.hits()           # counted by stage kind

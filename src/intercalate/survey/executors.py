@@ -53,6 +53,7 @@ class Outcome:
 
     @property
     def ok(self) -> bool:
+        """Whether the item ran (its ``value`` is what the function returned)."""
         return self.error is None
 
 
@@ -78,12 +79,27 @@ class Executor:
     n_workers: int = 1
 
     def run(self, fn: Callable[[Any], Any], queue: deque) -> Iterator[Outcome]:
+        """Run ``fn`` on every item of ``queue`` (which may grow while it runs).
+
+        Parameters
+        ----------
+        fn : callable
+            A module-level function (it is pickled by name for the workers).
+        queue : collections.deque
+            Items; the caller may append more as outcomes arrive.
+
+        Yields
+        ------
+        Outcome
+            One per item, in completion order; closing the generator cancels what is left.
+        """
         raise NotImplementedError
 
     def check(self, obj: Any) -> None:
         """Raise a clear error now if ``obj`` cannot be shipped to the workers."""
 
     def describe(self) -> str:
+        """A short human-readable description (for the survey's summary)."""
         return f"{type(self).__name__}({self.n_workers} workers)"
 
     def close(self) -> None:
@@ -102,7 +118,8 @@ class SerialExecutor(Executor):
 
     n_workers = 1
 
-    def run(self, fn, queue):
+    def run(self, fn: Callable[[Any], Any], queue: deque) -> Iterator[Outcome]:
+        """See :meth:`Executor.run`."""
         while queue:
             item = queue.popleft()
             try:
@@ -113,6 +130,7 @@ class SerialExecutor(Executor):
                 yield Outcome(item, value=value)
 
     def describe(self) -> str:
+        """See :meth:`Executor.describe`."""
         return "serial"
 
 
@@ -211,7 +229,8 @@ class ProcessExecutor(Executor):
     def describe(self) -> str:
         return f"{self.n_workers} local processes ({self.start_method})"
 
-    def check(self, obj):
+    def check(self, obj: Any) -> None:
+        """See :meth:`Executor.check`."""
         import pickle
 
         try:
@@ -255,7 +274,8 @@ class ProcessExecutor(Executor):
         except Exception:
             pass
 
-    def run(self, fn, queue):
+    def run(self, fn: Callable[[Any], Any], queue: deque) -> Iterator[Outcome]:
+        """See :meth:`Executor.run`."""
         inflight: dict = {}  # future -> item
         quarantine: deque = deque()  # items of a broken pool, to rerun one at a time
         isolated = False  # the single item in flight comes from the quarantine
@@ -337,7 +357,8 @@ class ProcessExecutor(Executor):
                     f.cancel()
                 self._discard_pool(terminate=True)
 
-    def close(self):
+    def close(self) -> None:
+        """See :meth:`Executor.close`."""
         self._discard_pool(terminate=False)
 
 
@@ -416,7 +437,8 @@ class DaskExecutor(Executor):
         address = getattr(getattr(self.client, "scheduler", None), "address", "?")
         return f"Dask ({self.n_workers} threads at {address})"
 
-    def check(self, obj):
+    def check(self, obj: Any) -> None:
+        """See :meth:`Executor.check`."""
         from distributed.protocol import pickle as dpickle
 
         try:
@@ -424,7 +446,8 @@ class DaskExecutor(Executor):
         except Exception as exc:
             raise TypeError(f"{obj!r} cannot be sent to Dask workers: {exc}") from exc
 
-    def run(self, fn, queue):
+    def run(self, fn: Callable[[Any], Any], queue: deque) -> Iterator[Outcome]:
+        """See :meth:`Executor.run`."""
         from distributed import as_completed
 
         client = self.client
@@ -465,7 +488,8 @@ class DaskExecutor(Executor):
                 except Exception:
                     pass
 
-    def close(self):
+    def close(self) -> None:
+        """See :meth:`Executor.close`."""
         owned, self._owned = self._owned, []
         for obj in owned:
             try:

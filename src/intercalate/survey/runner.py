@@ -44,22 +44,17 @@ re-running the same survey computes only the rows that are missing.
 
 from __future__ import annotations
 
-import argparse
 import contextlib
 import dataclasses
 import importlib
-import itertools
-import json
 import os
 import signal
 import socket
-import sys
 import threading
 import time
 from collections import deque
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
 
 from ..recipe import SurveySettings, TissueSpec, failed_row
 from .executors import Executor, WorkerCrashed, make_executor
@@ -69,11 +64,8 @@ from .store import STATUSES, SurveyStore, Table
 __all__ = [
     "DEFAULT_TASK",
     "SurveySummary",
-    "add_arguments",
     "failed_row",
-    "main",
     "resolve_task",
-    "run_from_args",
     "survey",
 ]
 
@@ -533,179 +525,3 @@ def _collect(st: SurveyStore, task, specs, settings, edges) -> Table:
             mine = [r for r in mine if r["edge_id"] in w]
         out.extend(sorted(mine, key=lambda r: r["edge_id"]))
     return Table.from_rows(out)
-
-
-# --------------------------------------------------------------------------------------------
-# command line
-# --------------------------------------------------------------------------------------------
-
-
-def _int_list(text: str) -> list[int]:
-    """``"1-6"``, ``"0,3,5-9"`` -> list of ints."""
-    out: list[int] = []
-    for part in text.split(","):
-        part = part.strip()
-        if not part:
-            continue
-        if "-" in part:
-            a, b = part.split("-", 1)
-            out.extend(range(int(a), int(b) + 1))
-        else:
-            out.append(int(part))
-    return out
-
-
-def _value(text: str) -> Any:
-    try:
-        return json.loads(text)
-    except json.JSONDecodeError:
-        return text
-
-
-def _key_values(pairs: Sequence[str] | None) -> dict[str, list[Any]]:
-    out: dict[str, list[Any]] = {}
-    for pair in pairs or ():
-        if "=" not in pair:
-            raise SystemExit(f"expected NAME=VALUE, got {pair!r}")
-        k, v = pair.split("=", 1)
-        out[k.strip()] = [_value(x) for x in v.split(",")]
-    return out
-
-
-def add_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
-    """Add the survey's options to ``parser`` (for a ``survey`` subcommand)."""
-    p = parser
-    p.add_argument(
-        "spec_file",
-        nargs="?",
-        help="JSON file: a list of tissue specs, or {specs: [...], settings: {...}, edges: [...]}",
-    )
-    p.add_argument("--cells", default=None, help="numbers of cells, e.g. 64 or 64,100")
-    p.add_argument("--seeds", default="1", help="seeds, e.g. 1-6 or 1,2,5 (default 1)")
-    p.add_argument("--method", default="rsa", help="rsa, poisson or honeycomb (default rsa)")
-    p.add_argument("--packing-fraction", type=float, default=None)
-    p.add_argument(
-        "--param",
-        action="append",
-        metavar="NAME=V[,V...]",
-        help="model parameter; several values make a grid (repeatable)",
-    )
-    p.add_argument("--edges", default=None, help="edge ids, e.g. 0,3,10-20 (default all)")
-    p.add_argument(
-        "--setting",
-        action="append",
-        metavar="NAME=VALUE",
-        help="survey setting, e.g. accuracy=fast, K=20, refine_saddle=4, passive_t1=true; "
-        "extra.NAME=VALUE for a custom task (repeatable; an unknown name is an error)",
-    )
-    p.add_argument("--store", default="survey.sqlite", help="SQLite store (default survey.sqlite)")
-    p.add_argument(
-        "-j", "--jobs", type=int, default=None, help="local processes (default all cores)"
-    )
-    p.add_argument(
-        "--executor",
-        default=None,
-        help="processes (default), serial, dask, or a Dask scheduler address tcp://host:port",
-    )
-    p.add_argument("--chunk-size", type=int, default=8, help="edges per task (default 8)")
-    p.add_argument("--task", default=None, help=f"task as module:function (default {DEFAULT_TASK})")
-    p.add_argument("--retry-failed", action="store_true", help="compute failed rows again")
-    p.add_argument("--csv", default=None, help="also export the rows to this CSV file")
-    p.add_argument("--parquet", default=None, help="also export to Parquet (needs pyarrow)")
-    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar or summary")
-    return p
-
-
-def _specs_from_args(args) -> tuple[list[TissueSpec], dict, list[int] | None]:
-    settings: dict = {}
-    edges = None
-    specs: list[TissueSpec] = []
-    if args.spec_file:
-        with open(args.spec_file) as fh:
-            data = json.load(fh)
-        if isinstance(data, Mapping):
-            settings = dict(data.get("settings", {}))
-            edges = data.get("edges")
-            data = data.get("specs", [])
-        specs = [TissueSpec.from_dict(d) for d in data]
-    if args.cells:
-        grid = _key_values(args.param)
-        names = sorted(grid)
-        for n, seed, values in itertools.product(
-            _int_list(args.cells),
-            _int_list(args.seeds),
-            itertools.product(*(grid[k] for k in names)),
-        ):
-            specs.append(
-                TissueSpec(
-                    n,
-                    seed=seed,
-                    method=args.method,
-                    packing_fraction=args.packing_fraction,
-                    params=dict(zip(names, values, strict=True)),
-                )
-            )
-    if not specs:
-        raise SystemExit("no tissues: give a spec file or --cells (see --help)")
-    for k, v in _key_values(args.setting).items():
-        value = v[0] if len(v) == 1 else v
-        if k.startswith("extra."):  # a custom task's own setting
-            settings.setdefault("extra", {})[k[len("extra.") :]] = value
-        else:
-            settings[k] = value
-    if args.edges is not None:
-        edges = _int_list(args.edges)
-    return specs, settings, edges
-
-
-def run_from_args(args: argparse.Namespace) -> int:
-    """Run the survey described by parsed :func:`add_arguments` options; the exit code."""
-    specs, settings, edges = _specs_from_args(args)
-    executor = args.executor
-    if executor is None and args.jobs is not None:
-        executor = args.jobs
-    try:
-        table = survey(
-            specs,
-            edges,
-            settings,
-            store=args.store,
-            executor=executor,
-            task_fn=args.task,
-            chunk_size=args.chunk_size,
-            retry_failed=args.retry_failed,
-            progress=not args.quiet,
-        )
-    except KeyboardInterrupt:
-        print(
-            "interrupted: finished rows are stored; run the same command to resume",
-            file=sys.stderr,
-        )
-        return 130
-    except (RuntimeError, ValueError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 1
-    if args.csv:
-        table.to_csv(args.csv)
-    if args.parquet:
-        try:
-            table.to_parquet(args.parquet)
-        except ImportError as exc:
-            print(f"error: {exc}", file=sys.stderr)
-            return 1
-    return 0
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """Run (or resume) a survey from the command line; returns the exit code.
-
-    0 when the survey finished (failed rows included), 130 when interrupted (re-run to resume),
-    1 on an error before any work (e.g. the task cannot be imported).
-    """
-    parser = argparse.ArgumentParser(
-        prog="intercalate survey",
-        description="Compute the T1 barriers of every edge of some tissues into a resumable "
-        "SQLite store (re-run the same command to resume).",
-    )
-    add_arguments(parser)
-    return run_from_args(parser.parse_args(argv))

@@ -18,13 +18,11 @@ with :func:`save_figure`.
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 from matplotlib.colors import LogNorm, Normalize
 from matplotlib.figure import Figure
 
-from .barriers import (
+from ...analysis.barriers import (
     ExponentialTailFit,
     TailBootstrap,
     ThresholdScan,
@@ -32,7 +30,7 @@ from .barriers import (
     fit_exponential_tail,
     threshold_scan,
 )
-from .topology import (
+from ...analysis.topology import (
     AboavWeaire,
     LengthDistribution,
     QSStatistics,
@@ -42,6 +40,7 @@ from .topology import (
     qs_barrier_histogram,
     qs_statistics,
 )
+from .common import new_figure, save_figure
 
 __all__ = [
     "DU_LABEL",
@@ -62,22 +61,8 @@ __all__ = [
 DU_LABEL = r"$\Delta\varepsilon/\langle\Delta\varepsilon\rangle$"
 
 
-def new_figure(figsize=(5.0, 4.0), **kwargs) -> Figure:
-    """A figure with no window and no pyplot state (constrained layout by default)."""
-    kwargs.setdefault("layout", "constrained")
-    return Figure(figsize=figsize, **kwargs)
-
-
 def _axes(ax, figsize=(5.0, 4.0)):
     return new_figure(figsize).add_subplot() if ax is None else ax
-
-
-def save_figure(fig: Figure, path, *, dpi: int = 150) -> Path:
-    """Write ``fig`` to ``path`` (format from the suffix, e.g. ``.png``); returns the path."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=dpi)
-    return path
 
 
 # --------------------------------------------------------------------------------------------

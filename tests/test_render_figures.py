@@ -1,4 +1,5 @@
-"""The figures render off-screen to PNGs that have content (no image regression)."""
+"""The figures (``intercalate.render.figures``) render off-screen to PNGs that have content
+(no image regression)."""
 
 from __future__ import annotations
 
@@ -8,7 +9,9 @@ from matplotlib.image import imread
 from scipy.spatial import Delaunay
 
 from intercalate.analysis.barriers import bootstrap_tail, threshold_scan
-from intercalate.analysis.figures import (
+from intercalate.analysis.topology import aboav_weaire, qs_statistics
+from intercalate.meanfield import HEXAGON_UNIT_EDGE, FourCellCluster, compare_barriers, du_mf
+from intercalate.render.figures.barriers import (
     figure_2b,
     figure_2c,
     figure_edge_lengths,
@@ -19,7 +22,7 @@ from intercalate.analysis.figures import (
     plot_threshold_scan,
     save_figure,
 )
-from intercalate.analysis.topology import aboav_weaire, qs_statistics
+from intercalate.render.figures.meanfield import plot_barrier_vs_qs, plot_cluster, plot_collapse
 
 
 def delaunay_edges(n_points: int, seed: int) -> np.ndarray:
@@ -99,3 +102,28 @@ def test_plot_on_given_axes(survey, tmp_path):
     path = save_figure(fig, tmp_path / "sub" / "two.png", dpi=60)
     assert path.exists()
     assert_png_has_content(path, min_size=(150, 400))
+
+
+def synthetic_traces():
+    """Traces e = e0 + B (1 - x^2) on x = l / L in [1, -1]: peak B at the flip."""
+    x = np.linspace(1, -1, 41)
+    return [(x * L0, e0 + B * (1 - x**2), L0) for L0, e0, B in [(0.5, 3.0, 0.2), (1.1, -7.0, 2.5)]]
+
+
+def test_plots_draw_what_they_are_given():
+    ax = plot_collapse(synthetic_traces(), q_s=(-4, -2, 0, 2))
+    grey = [ln for ln in ax.lines if ln.get_color() == "0.6"]
+    assert len(grey) == 2
+    labels = [ln.get_label() for ln in ax.lines if ln.get_label().startswith("MF")]
+    assert labels == ["MF $Q_S$=-4", "MF $Q_S$=-2", "MF $Q_S$=0"]  # Q_S = 2 has no barrier
+    ax = plot_collapse(synthetic_traces(), barriers=[0.4, 5.0], q_s=(0,))
+    grey = [ln for ln in ax.lines if ln.get_color() == "0.6"]
+    np.testing.assert_allclose([g.get_ydata().max() for g in grey], [0.5, 0.5])
+    t = compare_barriers([-2, -2, 0], [0.5, 0.7, 0.2])
+    ax = plot_barrier_vs_qs(t)
+    x, y = ax.lines[0].get_data()
+    np.testing.assert_array_equal(x, [-2, 0])
+    np.testing.assert_allclose(y, du_mf([-2, 0]))
+    assert len(ax.containers) == 1  # the simulated error bars
+    ax = plot_cluster(FourCellCluster((5, 5)), 0.3 * HEXAGON_UNIT_EDGE)
+    assert len(ax.lines) == 4

@@ -11,7 +11,7 @@ Examples::
     # a tissue from another code (any polygon mesh meshio reads) plus its box
     intercalate export out/tissue.vtu --input cells.obj --box 8 8 --no-relax
 
-Until ``cli.py`` mounts it, run ``python -m intercalate.io.cli ...``.
+The relaxation and the T1 path are the recipe's (:mod:`intercalate.recipe`, default preset).
 """
 
 from __future__ import annotations
@@ -21,7 +21,22 @@ import sys
 import time
 from collections.abc import Sequence
 
-__all__ = ["add_arguments", "run_from_args", "main", "default_tissue", "default_model"]
+__all__ = [
+    "add_arguments",
+    "default_model",
+    "default_tissue",
+    "main",
+    "register",
+    "run_from_args",
+]
+
+
+def register(sub) -> None:
+    """Add the ``export`` subcommand to an ``argparse`` subparsers object."""
+    p = sub.add_parser("export", help="a tissue or a T1 path to files ParaView opens")
+    add_arguments(p)
+    p.set_defaults(func=run_from_args)
+
 
 DEFAULT_CELLS = 64
 DEFAULT_SEED = 1

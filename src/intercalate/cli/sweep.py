@@ -1,0 +1,206 @@
+"""``intercalate sweep``: parameter sweeps and the predefined studies (p0, robustness).
+
+Resumable: re-run the same command. See :class:`intercalate.survey.sweep.Sweep`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+
+from ..analysis.rigidity import estimate_p0_star, p0_report, tail_by_point
+from ..survey.studies import p0_study, robustness_study
+from ..survey.sweep import Sweep, SweepResult, parse_values
+
+__all__ = ["add_arguments", "main", "register", "run_from_args"]
+
+
+def register(sub) -> None:
+    """Add the ``sweep`` subcommand to an ``argparse`` subparsers object."""
+    p = sub.add_parser("sweep", help="parameter sweeps over many tissues (p0 rigidity, robustness)")
+    add_arguments(p)
+    p.set_defaults(func=run_from_args)
+
+
+def _print_p0_report(results: Mapping[str, SweepResult], n_boot: int, file=sys.stdout):
+    for r in results.values():
+        print(r.sweep.describe(), file=file)
+        print(r.text(), file=file)
+    est = p0_report(results, n_boot=n_boot)
+    for name, e in est.items():
+        print(f"{name}: {e if e is not None else 'no estimate (no crossing or no fit)'}", file=file)
+    return est
+
+
+def _print_tail_report(name: str, result: SweepResult, n_boot: int, file=sys.stdout) -> list:
+    rows = tail_by_point(result, n_boot=n_boot)
+    print(f"{name}: the exponential tail at each point", file=file)
+    for r in rows:
+        if "error" in r:
+            print(f"  {r['label']:<22} n={r['n']:>4}  {r['error']}", file=file)
+            continue
+        print(
+            f"  {r['label']:<22} n={r['n']:>4} zeros={r['n_zero']:>3} <du>={r['mean_du']:.4f} "
+            f"c={r['c']:.3f} [{r['c_ci'][0]:.3f}, {r['c_ci'][1]:.3f}] n_tail={r['n_tail']} "
+            f"KS p={r['ks_p']:.2f}",
+            file=file,
+        )
+    return rows
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
+    """Add the ``sweep`` subcommand's options to ``parser``."""
+    p = parser
+    p.add_argument(
+        "--study",
+        choices=["p0", "robustness"],
+        default=None,
+        help="run a predefined study: the p0 sweep at 64 and 256 cells with the p0* estimate, "
+        "or the robustness of c (kappa, p0, A0 spread, generation method, passive T1s)",
+    )
+    p.add_argument("--full", action="store_true", help="the issue-size p0 study (all edges)")
+    p.add_argument(
+        "--only",
+        default=None,
+        help="with --study: run only these of its sweeps (comma-separated names)",
+    )
+    p.add_argument(
+        "--param",
+        action="append",
+        metavar="NAME=VALUES",
+        help="swept parameter, e.g. p0=3.60:3.90:0.02,3.79 (repeatable: a grid)",
+    )
+    p.add_argument("--set", action="append", metavar="NAME=VALUE", help="fixed model parameter")
+    p.add_argument("--cells", type=int, default=64, help="cells per tissue (default 64)")
+    p.add_argument("--seeds", type=int, default=20, help="tissues per point (default 20)")
+    p.add_argument("--method", default="rsa", help="rsa (default), poisson or honeycomb")
+    p.add_argument(
+        "--edges-per-tissue", type=int, default=None, help="edges per tissue (default all)"
+    )
+    p.add_argument("--setting", action="append", metavar="NAME=VALUE", help="survey setting")
+    p.add_argument("--store", default="sweep.sqlite", help="SQLite store (default sweep.sqlite)")
+    p.add_argument("-j", "--jobs", type=int, default=None, help="local processes")
+    p.add_argument("--executor", default=None, help="processes, serial, dask or tcp://host:port")
+    p.add_argument("--chunk-size", type=int, default=8)
+    p.add_argument("--no-compute", action="store_true", help="only summarise the store")
+    p.add_argument("--n-boot", type=int, default=500, help="bootstrap replicates (default 500)")
+    p.add_argument("--json", default=None, help="write the point summaries to this JSON file")
+    p.add_argument("-q", "--quiet", action="store_true")
+    return p
+
+
+def _kv(items: Sequence[str] | None) -> dict[str, list]:
+    out: dict[str, list] = {}
+    for it in items or []:
+        k, eq, v = it.partition("=")
+        if not eq:
+            raise SystemExit(f"expected NAME=VALUE, got {it!r}")
+        out[k.strip()] = parse_values(v)
+    return out
+
+
+def run_from_args(args: argparse.Namespace) -> int:
+    """Run the sweep (or study) described by :func:`add_arguments` options; the exit code."""
+    executor = args.executor if args.executor is not None else args.jobs
+    kw = dict(
+        executor=executor,
+        chunk_size=args.chunk_size,
+        progress=not args.quiet,
+        compute=not args.no_compute,
+    )
+    try:
+        if args.study == "p0":
+            study = p0_study(
+                full=args.full,
+                **(
+                    {}
+                    if args.edges_per_tissue is None
+                    else {"edges_per_tissue": args.edges_per_tissue}
+                ),
+            )
+            if args.only:
+                study = {k: v for k, v in study.items() if k in args.only.split(",")}
+            done = {k: s.run(args.store, **kw) for k, s in study.items()}
+            results = list(done.values())
+            _print_p0_report(done, args.n_boot)
+        elif args.study == "robustness":
+            results = []
+            study = robustness_study(
+                **(
+                    {}
+                    if args.edges_per_tissue is None
+                    else {"edges_per_tissue": args.edges_per_tissue}
+                )
+            )
+            if args.only:
+                study = {k: v for k, v in study.items() if k in args.only.split(",")}
+            for name, s in study.items():
+                r = s.run(args.store, **kw)
+                results.append(r)
+                _print_tail_report(name, r, args.n_boot)
+        else:
+            axes = _kv(args.param)
+            if not axes:
+                raise SystemExit("give --param NAME=VALUES or --study (see --help)")
+            params = {k: v[0] for k, v in _kv(args.set).items()}
+            settings = {k: v[0] for k, v in _kv(args.setting).items()}
+            s = Sweep(
+                axes,
+                n_cells=args.cells,
+                seeds=args.seeds,
+                method=args.method,
+                params=params,
+                settings=settings or None,
+                edges_per_tissue=args.edges_per_tissue,
+            )
+            results = [s.run(args.store, **kw)]
+            print(s.describe())
+            print(results[0].text())
+            if "p0" in axes and len(axes) == 1 and len(axes["p0"]) >= 4:
+                try:
+                    for e in estimate_p0_star(results[0], n_boot=args.n_boot).values():
+                        if e is not None:
+                            print(e)
+                except ValueError as exc:
+                    print(f"no p0* estimate: {exc}")
+    except KeyboardInterrupt:
+        print(
+            "interrupted: finished rows are stored; run the same command to resume", file=sys.stderr
+        )
+        return 130
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump(
+                [json.loads(json.dumps(r.records(), default=_jsonable)) for r in results],
+                fh,
+                indent=1,
+            )
+    return 0
+
+
+def _jsonable(v):
+    if isinstance(v, np.integer):
+        return int(v)
+    if isinstance(v, np.floating):
+        return float(v)
+    if isinstance(v, np.ndarray):
+        return v.tolist()
+    return str(v)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``intercalate sweep ...``: run a sweep or a study; returns the exit code."""
+    parser = argparse.ArgumentParser(
+        prog="intercalate sweep",
+        description="Parameter sweeps of T1 barriers (resumable: re-run the same command).",
+    )
+    add_arguments(parser)
+    return run_from_args(parser.parse_args(argv))
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

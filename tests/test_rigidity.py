@@ -1,0 +1,82 @@
+"""The rigidity analysis (`intercalate.analysis.rigidity`): the estimators on synthetic sweep
+results with known answers."""
+
+import numpy as np
+import pytest
+
+from intercalate.analysis.rigidity import estimate_p0_star, fit_vanishing_power
+from intercalate.survey.sweep import PointSummary, Sweep, SweepResult, TissueResult
+
+# -- the estimators, on synthetic results with known answers --------------------------------
+
+
+def _synthetic(p0s, n_cells, seeds, fn, noise=0.0, rng=None):
+    sw = Sweep({"p0": list(p0s)}, n_cells=n_cells, seeds=seeds)
+    rng = rng or np.random.default_rng(0)
+    points = []
+    for pt in sw.points:
+        p0 = pt.values["p0"]
+        tissues = []
+        for spec in pt.specs:
+            du = np.maximum(fn(p0, n_cells) * (1 + noise * rng.standard_normal(20)), 0.0)
+            tissues.append(
+                TissueResult(spec, 0.0, p0, False, np.arange(20), du, np.full(20, "ok"), du)
+            )
+        stats = dict.fromkeys(
+            (
+                "n_valid",
+                "mean_du",
+                "se_du",
+                "frac_zero",
+                "se_frac_zero",
+                "energy_per_cell",
+                "se_energy_per_cell",
+                "shape_index",
+                "se_shape_index",
+                "n_floppy",
+                "n_floppy_zero",
+            ),
+            0,
+        )
+        points.append(
+            PointSummary(
+                values={"p0": p0},
+                label=pt.label,
+                n_cells=n_cells,
+                kappa=1.0,
+                p0=p0,
+                n_tissues=len(tissues),
+                counts={},
+                zero_tol=1e-8,
+                floppy_tol=1e-10,
+                tissues=tissues,
+                **stats,
+            )
+        )
+    return SweepResult(sw, points)
+
+
+def test_fit_recovers_a_known_transition():
+    x = np.linspace(3.6, 3.9, 16)
+    f = fit_vanishing_power(x, 0.8 * np.clip(3.812 - x, 0, None) ** 1.3)
+    assert f["p_star"] == pytest.approx(3.812, abs=1e-4)
+    assert f["beta"] == pytest.approx(1.3, abs=1e-3)
+    fixed = fit_vanishing_power(x, 0.8 * np.clip(3.812 - x, 0, None) ** 1.3, beta=1.3)
+    assert fixed["beta"] == 1.3 and fixed["A"] == pytest.approx(0.8, rel=1e-3)
+
+
+def test_p0_star_estimate_brackets_the_truth_and_sizes_cross():
+    def small(p0, n):  # finite-size roundings of one transition at 3.81: the curves cross
+        w, a = (0.02, 0.45) if n == 64 else (0.01, 0.5)
+        return a * (w * np.log1p(np.exp((3.81 - p0) / w))) ** 1.2
+
+    p0s = np.round(np.arange(3.60, 3.901, 0.02), 3)
+    r64 = _synthetic(p0s, 64, 12, small, noise=0.05)
+    r256 = _synthetic(p0s, 256, 6, small, noise=0.05)
+    est = estimate_p0_star(r64, r256, n_boot=60, crossing_observables=("mean_du",))
+    fit = est["fit"]
+    assert fit.ci[0] <= fit.value <= fit.ci[1]
+    assert 3.76 < fit.value < 3.86
+    cross = est["crossing_mean_du"]
+    assert cross is not None and 3.7 < cross.value < 3.9
+    assert cross.details["fraction"] > 0.5
