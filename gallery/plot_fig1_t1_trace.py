@@ -22,11 +22,10 @@ from pathlib import Path
 import numpy as np
 
 from intercalate import io
-from intercalate.analysis import figures
 from intercalate.energy import VertexModel
 from intercalate.generate import voronoi_tissue
 from intercalate.minimize import Minimizer
-from intercalate.render import plot_energy_trace, render_tissue
+from intercalate.render import figures, plot_energy_trace, render_tissue
 from intercalate.transition import T1Path
 
 OUT = Path(os.environ.get("INTERCALATE_OUT") or "out/gallery")

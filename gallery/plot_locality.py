@@ -13,7 +13,7 @@ relaxed as the survey relaxes them) this measures, for a sample of edges
 (b) the barrier (shrink half, up to the four-fold state) with only the edge's two vertices
     free, the four cells' vertices, rings 1, 2, 3, and all of them, the rest held at A.
 
-Prints the table of docs/readme/locality.md and writes ``locality.png``.
+Prints the table of docs/guide/locality.md and writes ``locality.png``.
 """
 
 # %%
@@ -26,8 +26,8 @@ import numpy as np
 
 from intercalate.locality import LEVELS, edge_locality, summarize_locality
 from intercalate.presets import PRESETS
+from intercalate.recipe import model_for, relax
 from intercalate.survey import TissueSpec
-from intercalate.survey.tasks import model_for, relaxed_tissue
 from intercalate.topology import TopologyError
 
 OUT = os.environ.get("INTERCALATE_GALLERY_OUT", "out/gallery")
@@ -39,7 +39,7 @@ rows, refused = [], 0
 t0 = time.perf_counter()
 for seed in range(1, 7):
     spec = TissueSpec(64, seed=seed)
-    tissue, model = relaxed_tissue(spec), model_for(spec)
+    tissue, model = relax(spec).tissue, model_for(spec)
     path = acc.t1_path(model)
     for e in range(0, tissue.n_edges, STRIDE):
         try:

@@ -18,11 +18,10 @@ import numpy as np
 
 import intercalate
 from intercalate import io
-from intercalate.analysis import figures
 from intercalate.energy import VertexModel
 from intercalate.generate import voronoi_tissue
 from intercalate.minimize import Minimizer
-from intercalate.render import render_tissue
+from intercalate.render import figures, render_tissue
 from intercalate.transition import T1Path
 
 OUT = Path(os.environ.get("INTERCALATE_OUT") or "out/gallery") / "paraview"

@@ -26,8 +26,9 @@ from pathlib import Path
 
 import numpy as np
 
-from intercalate.analysis import figures, survey_arrays
+from intercalate.analysis import survey_arrays
 from intercalate.analysis.paper import paper_specs, survey_table
+from intercalate.render.figures import barriers as figures
 from intercalate.survey import SurveySettings
 
 OUT = Path(os.environ.get("INTERCALATE_OUT") or "out/gallery")

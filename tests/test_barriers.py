@@ -277,6 +277,7 @@ def test_log_upper_gamma_closed_forms(z):
 
 def test_log_upper_gamma_against_mpmath():
     import mpmath  # part of the [test] extra: an independent arbitrary-precision check
+
     mpmath.mp.dps = 40
     for a in (-30.0, -4.5, -1.0, -1e-9, 0.0, 0.7, 6.0):
         for z in (1e-12, 1e-4, 0.5, 1.0, 7.0, 300.0, 1e5):

@@ -15,7 +15,8 @@ outputs wanted; :mod:`intercalate.scene.plan` works out what to compute. The sec
 
 Every effect and output is a switch: ``true`` (its defaults), a table of its parameters, or
 ``false`` / absent (off). ``SCHEMA`` holds every key with its check, default and meaning;
-:func:`schema_markdown` prints it as the reference table of the scenes page of the guide (``docs/guide/scenes.md``).
+:func:`schema_markdown` prints it as the reference table of the scenes page of the guide
+(``docs/guide/scenes.md``).
 
 ``tomllib`` reports no positions for the values it parses, so :func:`key_lines` finds the line
 of every key in the source text itself (table headers, dotted keys, inline tables). An

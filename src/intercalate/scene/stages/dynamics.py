@@ -20,8 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..recipe import TissueSpec, model_for
-from .stages import Result
+from ...recipe import TissueSpec, model_for
+from .base import Result
 
 __all__ = ["run_dynamics_stage"]
 
@@ -56,10 +56,10 @@ def _files_under(d, prefix: str) -> dict:
 
 def run_dynamics_stage(params, inputs, ctx) -> Result:
     """Run the dynamics the scene asks for (see the module docstring)."""
-    from ..dynamics import Dynamics
-    from ..dynamics import observables as ob
-    from ..io import trajectory
-    from ..render.dynamics import figure_observables
+    from ...dynamics import Dynamics
+    from ...dynamics import observables as ob
+    from ...io import trajectory
+    from ...render.dynamics import figure_observables
 
     tv = inputs[0].value
     model = model_for(TissueSpec.from_dict(tv["spec"]))
@@ -132,7 +132,7 @@ def run_dynamics_stage(params, inputs, ctx) -> Result:
             files.update(_files_under(Path(d) / "pv", "dynamics/paraview"))
             if p["movie"]:
                 try:
-                    from ..render.dynamics import render_trajectory
+                    from ...render.dynamics import render_trajectory
 
                     movie = Path(d) / "movie.gif"
                     render_trajectory(pvd, movie, size=(480, 480), labels=False)
