@@ -123,6 +123,7 @@ if os.environ.get("INTERCALATE_DOCS_INTERSPHINX") != "1":
 # projects are not checked (the build must work offline, without their inventories).
 nitpicky = True
 nitpick_ignore_regex = [
+    (r"py:mod", r"intercalate\._\w+"),  # private modules (compiled kernels) have no page
     (
         r"py:.*",
         r"(matplotlib|mpl_toolkits|distributed|dask|numpy|np|scipy|pyvista|pv|vtk|"
@@ -197,5 +198,6 @@ html_theme_options = {
     "footer_start": ["copyright"],
     "footer_end": ["sphinx-version"],
 }
-html_sidebars = {"index": []}
+# Gallery pages: code at 100 columns and wide figures need the room of the left sidebar.
+html_sidebars = {"index": [], "gallery/*": []}
 html_show_sourcelink = False

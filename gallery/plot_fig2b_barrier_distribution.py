@@ -12,9 +12,12 @@ close on the way stay closed while their tension holds them). Right: the clean s
 paths only, on which no other edge collapsed. A second figure shows how ``c`` depends on the
 threshold.
 
-The survey is read from ``$INTERCALATE_STORE`` (default ``out/surveys/paper6.sqlite`` for the
-default ``INTERCALATE_TISSUES=6``) and computed there first when it is missing (about a minute
-on 2 cores for 6 tissues). Figures go to ``$INTERCALATE_OUT`` (default ``out/gallery``).
+The survey is the paper scene's, read from the scene cache that ``make run`` fills
+(:func:`intercalate.scene.lookup.gallery_survey_table`); without it, or with
+``$INTERCALATE_STORE`` set, it is read from that store (default
+``out/surveys/paper6.sqlite`` for ``INTERCALATE_TISSUES=6``) and computed there first when it
+is missing (about a minute on 2 cores for 6 tissues). Figures go to ``$INTERCALATE_OUT``
+(default ``out/gallery``).
 """
 
 # %%

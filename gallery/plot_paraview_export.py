@@ -1,6 +1,6 @@
 """
 Export to ParaView: a tissue and a T1 path as VTK files, read back exactly
-=========================================================================
+==========================================================================
 
 Every tissue goes out through meshio as a ``.vtu`` (cells written whole across the periodic
 box, the box in the field data, the cell quantities as cell data), and a T1 path as one

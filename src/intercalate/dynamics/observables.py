@@ -38,7 +38,7 @@ __all__ = [
 
 
 def log_lags(n_samples: int, per_decade: int = 8) -> np.ndarray:
-    """Distinct, roughly log-spaced lags ``1 .. n_samples - 1`` (in samples)."""
+    """Distinct, roughly log-spaced lags from 1 to ``n_samples - 1`` (in samples)."""
     if n_samples < 2:
         raise ValueError(f"need at least 2 samples for a lag, got {n_samples}")
     top = np.log10(n_samples - 1)

@@ -33,7 +33,7 @@ def cached_results(
     kind : str
         A stage kind (a key of :data:`intercalate.scene.stages.STAGES`), e.g. ``"survey"``.
     scene : Scene, path, built-in name or None
-        As :func:`intercalate.scene.plan.plan`; ``None`` is the paper scene.
+        As for ``intercalate.scene.plan()``; ``None`` is the paper scene.
     cache : Cache, path or None
         ``None``: the default cache folder.
     overrides : mapping, optional
