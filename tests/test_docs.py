@@ -89,14 +89,12 @@ def test_link_checker_finds_broken_links(tmp_path):
     ]
 
 
-@pytest.fixture(scope="module")
-def site(tmp_path_factory) -> Path:
-    """The site, built once without running the gallery, warnings as errors.
+def build_site(out: Path) -> Path:
+    """The site, built without running the gallery, warnings as errors; returns its html folder.
 
     From a copy of ``docs/``, so that the pages autosummary and sphinx-gallery generate into
     the source folder never meet those of a ``make docs`` running at the same time.
     """
-    out = tmp_path_factory.mktemp("site")
     src = out / "docs"
     generated = shutil.ignore_patterns("_build", "api", "gallery", "sg_execution_times.rst")
     shutil.copytree(DOCS, src, ignore=generated)
@@ -111,44 +109,59 @@ def site(tmp_path_factory) -> Path:
     return out / "html"
 
 
-def test_no_broken_internal_links(site):
-    broken = broken_internal_links(site)
-    assert not broken, "\n".join(broken[:50])
-
-
-def test_every_module_has_an_api_page(site):
-    # autosummary is recursive over the package: a new or moved module needs no list edited.
+def missing_api_pages(site: Path) -> list[str]:
+    """Modules of the package without a page (autosummary is recursive: none should be)."""
     modules = [
         m.name
         for m in pkgutil.walk_packages(intercalate.__path__, "intercalate.")
-        if not m.name.rsplit(".", 1)[-1].startswith("_")
-        and not any(part.startswith("_") for part in m.name.split("."))
+        if not any(part.startswith("_") for part in m.name.split("."))
     ]
     assert len(modules) > 20
-    missing = [m for m in modules if not (site / "api" / f"{m}.html").exists()]
-    assert not missing, missing
+    return [m for m in modules if not (site / "api" / f"{m}.html").exists()]
 
 
-def test_t1path_page_shows_parameters_and_methods(site):
-    page = (site / "api" / "intercalate.transition.T1Path.html").read_text(encoding="utf-8")
-    assert "intercalate.transition.T1Path.run" in page  # the method is documented
-    assert "Parameters" in page
-    ids = parse(site / "api" / "intercalate.transition.T1Path.html").ids
-    assert "intercalate.transition.T1Path" in ids
+def t1path_page_problems(site: Path) -> list[str]:
+    page = site / "api" / "intercalate.transition.T1Path.html"
+    text = page.read_text(encoding="utf-8")
+    problems = []
+    if "intercalate.transition.T1Path" not in parse(page).ids:
+        problems.append("T1Path has no anchor")
+    if "intercalate.transition.T1Path.run" not in text:
+        problems.append("T1Path.run is not documented")
+    if "Parameters" not in text:
+        problems.append("T1Path's parameters are not shown")
+    return problems
 
 
-def test_every_gallery_script_has_a_page(site):
+def gallery_problems(site: Path) -> list[str]:
     scripts = sorted(p.stem for p in (ROOT / "gallery").glob("plot_*.py"))
     assert len(scripts) >= 15
-    missing = [s for s in scripts if not (site / "gallery" / f"{s}.html").exists()]
-    assert not missing, missing
     index = (site / "gallery" / "index.html").read_text(encoding="utf-8")
-    assert all(f"{s}.html" in index for s in scripts)  # each one has a thumbnail
+    return [f"{s}: no page" for s in scripts if not (site / "gallery" / f"{s}.html").exists()] + [
+        f"{s}: no thumbnail on the gallery index" for s in scripts if f"{s}.html" not in index
+    ]
 
 
-def test_guide_pages_are_in_the_site(site):
+def guide_problems(site: Path) -> list[str]:
     pages = sorted(p.stem for p in (DOCS / "guide").glob("*.md"))
-    missing = [p for p in pages if not (site / "guide" / f"{p}.html").exists()]
-    assert not missing, missing
     index = (site / "guide" / "index.html").read_text(encoding="utf-8")
-    assert all(f"{p}.html" in index for p in pages if p != "index")
+    return [f"{p}: no page" for p in pages if not (site / "guide" / f"{p}.html").exists()] + [
+        f"{p}: not in the guide's contents"
+        for p in pages
+        if p != "index" and f"{p}.html" not in index
+    ]
+
+
+def test_site_builds_and_every_page_and_link_is_there(tmp_path):
+    # One test, so that the site is built once per run even when the suite runs on several
+    # workers (about a minute of two cores on a quiet machine).
+    site = build_site(tmp_path)
+    problems = {
+        "broken internal links": broken_internal_links(site),
+        "modules without an API page": missing_api_pages(site),
+        "T1Path page": t1path_page_problems(site),
+        "gallery": gallery_problems(site),
+        "guide": guide_problems(site),
+    }
+    problems = {k: v for k, v in problems.items() if v}
+    assert not problems, "\n".join(f"{k}: {v[:30]}" for k, v in problems.items())
