@@ -13,7 +13,7 @@ relaxed as the survey relaxes them) this measures, for a sample of edges
 (b) the barrier (shrink half, up to the four-fold state) with only the edge's two vertices
     free, the four cells' vertices, rings 1, 2, 3, and all of them, the rest held at A.
 
-Prints the table of docs/readme/locality.md and writes ``locality.png``.
+Prints the table of docs/guide/locality.md and writes ``locality.png``.
 """
 
 # %%
