@@ -41,6 +41,7 @@ from . import topology as topo
 from .energy import VertexModel
 from .geometry import minimum_image
 from .minimize import EdgeLength, Minimizer, State, _cells_at
+from .presets import DEFAULT_PRESET, PRESETS, Accuracy, resolve_accuracy
 from .tissue import Tissue
 
 __all__ = ["T1Path", "T1Result"]
@@ -95,6 +96,12 @@ class T1Result:
     events : list of PathEvent
     iterations, evaluations : int
     seconds : float
+    barrier_index : int or None
+        Morse index (negative Hessian eigenvalues, :func:`intercalate.stability.hessian_index`)
+        of the free energy at the barrier state where the energy is smooth there (1 at a
+        simple saddle); None at the four-fold state, a kink (``barrier_note`` says what is
+        certified there), or when the saddle was not searched.
+    barrier_note : str
     """
 
     lengths: np.ndarray
@@ -121,6 +128,8 @@ class T1Result:
     flip_index: int = 0
     final_state: State | None = None
     edge_start_length: float = 0.0
+    barrier_index: int | None = None
+    barrier_note: str = ""
 
     @property
     def flagged(self) -> bool:
@@ -183,10 +192,15 @@ class T1Path:
     Parameters
     ----------
     model : VertexModel
-    K : int, default 20
+    K : int, optional
         Number of steps from ``L`` to 0 (and from 0 back to ``L``).
     minimizer : Minimizer, optional
-        Default: L-BFGS with ``ftol=1e-9`` at fixed topology.
+        Default: the default preset's (L-BFGS with ``ftol=1e-9``) at fixed topology.
+
+    Every option left out (``None``) takes the value of the ``default`` accuracy preset
+    (:data:`intercalate.presets.PRESETS`): ``T1Path(model)`` is
+    ``T1Path.from_accuracy(model)``. The reference protocol of the paper is ``K=20,
+    warm_start="previous", path_ftol=None, refine_saddle=0``.
     passive_t1 : bool, default False
         Allow other edges that close on the way to reopen the other way (passive T1s).
         By default they may only reopen as they were (they stay merged while their tension
@@ -196,7 +210,7 @@ class T1Path:
     find_saddle : bool, default True
         Release post-flip states to find the saddle side (the default ``barrier``); without
         it, ``barrier`` is the maximum up to and including the four-fold state.
-    warm_start : {"previous", "linear"}, default "previous"
+    warm_start : {"previous", "linear"}, optional
         Where each path step's relaxation starts: the previous step's relaxed state (with
         the constrained edge set to the new length), or the linear extrapolation of the two
         previous relaxed states, ``x_k + (x_k - x_{k-1})`` (refused, falling back to the
@@ -210,17 +224,22 @@ class T1Path:
         one is such a polished state: a loosely converged state lies above its own
         minimum, so the barriers are those of the tight path, while the other recorded
         energies are off by about ``path_ftol**2 / stiffness`` (1e-5 gives below 1e-8).
-    refine_saddle : int, default 0
+    refine_saddle : int, optional
         When the first post-flip state that falls into C is not the four-fold point, bisect
         this many times between it and the previous state (the hair-opened four-fold state
         just after the flip) for the length at which a release starts to fall into C; the
         bisection states join the trace. The discrete saddle side overestimates the barrier
         by up to ``dE/dl * L / K`` there; each bisection halves that (K -> infinity limit).
-    match_by_cells : bool, default True
+    match_by_cells : bool, optional
         In the saddle test, also accept a released state as C when it is C with other vertex
         ids (vertices matched by the cells around them). Without it a state that is C but
         whose vertices were renumbered by merges and splits on the way (another edge closing
         and reopening) is taken for another minimum, and the saddle side runs on.
+    certify : bool, default True
+        Certify A and C by the Hessian (:mod:`intercalate.stability`): a saddle is left down
+        its negative direction, so ``u_a`` and ``u_c`` are those of minima. The saddle test
+        of a loose minimiser (``ftol > 1e-7``) relaxes its released states and C on by a
+        tight certified Newton before it compares them, whatever this option.
 
     Examples
     --------
@@ -234,19 +253,28 @@ class T1Path:
     def __init__(
         self,
         model: VertexModel,
-        K: int = 20,
+        K: int | None = None,
         minimizer: Minimizer | None = None,
         *,
         passive_t1: bool = False,
         relax_start: bool = True,
         find_saddle: bool = True,
-        warm_start: str = "previous",
-        path_ftol: float | None = None,
-        refine_saddle: int = 0,
-        match_by_cells: bool = True,
+        warm_start: str | None = None,
+        path_ftol: float | None | str = "preset",
+        refine_saddle: int | None = None,
+        match_by_cells: bool | None = None,
+        certify: bool = True,
     ):
         if not isinstance(model, VertexModel):
             raise ValueError(f"model must be a VertexModel, got {type(model).__name__}")
+        preset = PRESETS[DEFAULT_PRESET]
+        K = preset.K if K is None else K
+        warm_start = preset.warm_start if warm_start is None else warm_start
+        path_ftol = preset.path_ftol if path_ftol == "preset" else path_ftol
+        refine_saddle = preset.refine_saddle if refine_saddle is None else refine_saddle
+        match_by_cells = preset.match_by_cells if match_by_cells is None else match_by_cells
+        if minimizer is None:
+            minimizer = preset.minimizer(model)
         if int(K) != K or K < 1:
             raise ValueError(f"K must be a positive integer, got {K}")
         if warm_start not in ("previous", "linear"):
@@ -261,7 +289,7 @@ class T1Path:
             raise ValueError(f"refine_saddle must be an integer >= 0, got {refine_saddle}")
         self.model = model
         self.K = int(K)
-        self.minimizer = minimizer or Minimizer(model, topology="fixed")
+        self.minimizer = minimizer
         if self.minimizer.model is not model:
             self.minimizer.model = model
         self.passive_t1 = bool(passive_t1)
@@ -271,6 +299,53 @@ class T1Path:
         self.path_ftol = None if path_ftol is None else float(path_ftol)
         self.refine_saddle = int(refine_saddle)
         self.match_by_cells = bool(match_by_cells)
+        self.certify = bool(certify)
+
+    @classmethod
+    def from_accuracy(
+        cls,
+        model: VertexModel,
+        accuracy: Accuracy | str | None = None,
+        *,
+        threshold: float = 1e-6,
+        max_iterations: int = 20_000,
+        **kwargs,
+    ) -> T1Path:
+        """The T1 path of an accuracy (``None``: the default preset).
+
+        Parameters
+        ----------
+        model : VertexModel
+        accuracy : Accuracy, preset name or None
+        threshold : float
+            Length below which another edge closes (the minimiser's ``merge_length``).
+        max_iterations : int
+            Iteration cap of one minimisation stretch.
+        **kwargs
+            Further ``T1Path`` options (``passive_t1``, ``relax_start``, ``find_saddle``).
+
+        Returns
+        -------
+        T1Path
+
+        Examples
+        --------
+        >>> p = T1Path.from_accuracy(VertexModel(), "fast")
+        >>> p.K, p.minimizer.ftol
+        (5, 1e-07)
+        """
+        acc = resolve_accuracy(accuracy)
+        mini = acc.minimizer(model, maxiter=int(max_iterations), merge_length=float(threshold))
+        return cls(
+            model,
+            K=acc.K,
+            minimizer=mini,
+            warm_start=acc.warm_start,
+            path_ftol=acc.path_ftol,
+            refine_saddle=acc.refine_saddle,
+            match_by_cells=acc.match_by_cells,
+            **kwargs,
+        )
 
     def settings(self) -> dict:
         out = {
@@ -290,6 +365,8 @@ class T1Path:
             out["refine_saddle"] = self.refine_saddle
         if self.match_by_cells:
             out["match_by_cells"] = True
+        if self.certify:
+            out["certify"] = True
         return out
 
     # ---------------------------------------------------------------------------------
@@ -391,7 +468,9 @@ class T1Path:
         # --- A -----------------------------------------------------------------------
         closed_at_start = False
         if self.relax_start:
-            res = mini.minimize(state, allowed_pairs=allowed, reference_pairs=ref)
+            res = mini.minimize(
+                state, allowed_pairs=allowed, reference_pairs=ref, certify=self.certify
+            )
             if any(ev.kind == "merge" and tuple(sorted(ev.cells)) == pair_e for ev in res.events):
                 closed_at_start = True
             elif not _shares(state.cells, a, b):
@@ -472,7 +551,9 @@ class T1Path:
             polish(len(states) - 1)
             state = states[-1]
         cstate = state.copy()
-        res_c = mini.minimize(cstate, allowed_pairs=release_allowed, reference_pairs=ref_after)
+        res_c = mini.minimize(
+            cstate, allowed_pairs=release_allowed, reference_pairs=ref_after, certify=self.certify
+        )
         iters += res_c.iterations
         evals += res_c.evaluations
         if not res_c.converged and ok:
@@ -481,21 +562,51 @@ class T1Path:
         u_c = res_c.energy
         c_stable = _has_pair(cstate.cells, s1, s2)
 
+        judge = _judge_minimizer(mini)
+        c_tight = None  # C relaxed by the judge (tight Newton, certified), when needed
+
+        def same_as(trial, e_trial, target, u_target):
+            return (
+                _has_pair(trial.cells, s1, s2)
+                and abs(e_trial - u_target) <= 1e-7 * max(1.0, abs(u_target))
+                and (
+                    _same_positions(trial, target, target.x)
+                    or (self.match_by_cells and _same_by_cells(trial, target))
+                )
+            )
+
         def falls_into_c(trial):
-            """Relax ``trial`` freely (in place); whether it lands in C."""
-            nonlocal iters, evals
+            """Relax ``trial`` freely (in place); whether it lands in C.
+
+            A loosely converged release (the minimiser's ``ftol`` above 1e-7) can miss C by
+            more than the comparison's tolerances; such a release, and C, are then relaxed on
+            by a tight, certified Newton minimisation before they are compared, so a state is
+            never taken for another minimum only because both are loosely converged.
+            """
+            nonlocal iters, evals, c_tight
             r = mini.minimize(trial, allowed_pairs=release_allowed, reference_pairs=ref_after)
             iters += r.iterations
             evals += r.evaluations
-            return (
-                r.converged
-                and _has_pair(trial.cells, s1, s2)
-                and abs(r.energy - u_c) <= 1e-7 * max(1.0, abs(u_c))
-                and (
-                    _same_positions(trial, cstate, cstate.x)
-                    or (self.match_by_cells and _same_by_cells(trial, cstate))
+            if not r.converged:
+                return False
+            if same_as(trial, r.energy, cstate, u_c):
+                return True
+            if judge is None:
+                return False
+            if c_tight is None:
+                c_tight = cstate.copy()
+                rc = judge.minimize(
+                    c_tight, allowed_pairs=release_allowed, reference_pairs=ref_after, certify=True
                 )
+                iters += rc.iterations
+                evals += rc.evaluations
+                c_tight = (c_tight, rc.energy if rc.converged else np.nan)
+            r = judge.minimize(
+                trial, allowed_pairs=release_allowed, reference_pairs=ref_after, certify=True
             )
+            iters += r.iterations
+            evals += r.evaluations
+            return r.converged and same_as(trial, r.energy, c_tight[0], c_tight[1])
 
         # --- the saddle side --------------------------------------------------------------
         saddle_step = None
@@ -566,6 +677,17 @@ class T1Path:
 
         i_b = argmax_polished(upto + 1)
         i_p = argmax_polished(len(energies))
+        b_index, b_note = None, ""
+        if i_b == flip_index:
+            b_note = (
+                "barrier at the four-fold vertex (a kink): a minimum on the manifold where it "
+                "stays merged; the energy is not smooth there, so it has no Morse index"
+            )
+        elif i_b > flip_index and self.find_saddle:
+            from .stability import hessian_index
+
+            b_index = hessian_index(mini, states[i_b])
+            b_note = f"smooth barrier state, Morse index {b_index} (1: a simple saddle)"
         energies_a = np.asarray(energies)
         lengths_a = np.asarray(lengths)
         return T1Result(
@@ -593,10 +715,22 @@ class T1Path:
             flip_index=flip_index,
             final_state=cstate,
             edge_start_length=L_in,
+            barrier_index=b_index,
+            barrier_note=b_note,
         )
 
 
 # --------------------------------------------------------------------------- helpers
+def _judge_minimizer(mini: Minimizer) -> Minimizer | None:
+    """Tight certified Newton for the saddle test of a loose minimiser (None if not loose)."""
+    if mini.ftol <= 1e-7:
+        return None
+    out = copy.copy(mini)
+    out.method = "newton"
+    out.ftol = 1e-10
+    return out
+
+
 def _evaluate(mini: Minimizer, state: State):
     from .minimize import MinimizeResult
 

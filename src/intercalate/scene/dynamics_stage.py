@@ -20,8 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..survey.store import TissueSpec
-from .stages import Result, spec_model
+from ..recipe import TissueSpec, model_for
+from .stages import Result
 
 __all__ = ["run_dynamics_stage"]
 
@@ -62,7 +62,7 @@ def run_dynamics_stage(params, inputs, ctx) -> Result:
     from ..render.dynamics import figure_observables
 
     tv = inputs[0].value
-    model = spec_model(TissueSpec.from_dict(tv["spec"]))
+    model = model_for(TissueSpec.from_dict(tv["spec"]))
     tissue = tv["tissue"]
     p = dict(params)
     sim = Dynamics(
