@@ -13,7 +13,7 @@ relaxed as the survey relaxes them) this measures, for a sample of edges
 (b) the barrier (shrink half, up to the four-fold state) with only the edge's two vertices
     free, the four cells' vertices, rings 1, 2, 3, and all of them, the rest held at A.
 
-Prints the table of docs/readme/locality.md and writes ``locality.png``.
+Prints the table of docs/guide/locality.md and writes ``locality.png``.
 """
 
 # %%
@@ -26,11 +26,10 @@ import numpy as np
 
 from intercalate.locality import LEVELS, edge_locality, summarize_locality
 from intercalate.presets import PRESETS
-from intercalate.survey import TissueSpec
-from intercalate.survey.tasks import model_for, relaxed_tissue
+from intercalate.recipe import TissueSpec, model_for, relax
 from intercalate.topology import TopologyError
 
-OUT = os.environ.get("INTERCALATE_GALLERY_OUT", "out/gallery")
+OUT = os.environ.get("INTERCALATE_OUT") or "out/gallery"
 STRIDE = int(os.environ.get("INTERCALATE_LOCALITY_STRIDE", "3"))
 os.makedirs(OUT, exist_ok=True)
 acc = PRESETS["default"]
@@ -39,7 +38,7 @@ rows, refused = [], 0
 t0 = time.perf_counter()
 for seed in range(1, 7):
     spec = TissueSpec(64, seed=seed)
-    tissue, model = relaxed_tissue(spec), model_for(spec)
+    tissue, model = relax(spec).tissue, model_for(spec)
     path = acc.t1_path(model)
     for e in range(0, tissue.n_edges, STRIDE):
         try:

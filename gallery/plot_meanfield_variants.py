@@ -14,7 +14,7 @@ This compares, as functions of ``Q_S`` (``kappa = 1``, ``p0 = 3.722``):
   read from the rows ``gallery/plot_locality.py`` saved (``locality_rows.json`` in the
   gallery output directory; run that script first).
 
-Prints the table of docs/readme/meanfield.md and writes ``meanfield_variants.png``.
+Prints the table of docs/guide/meanfield.md and writes ``meanfield_variants.png``.
 """
 
 # %%
@@ -26,7 +26,7 @@ import numpy as np
 
 from intercalate.meanfield_variants import honeycomb_barrier, variant_table
 
-OUT = os.environ.get("INTERCALATE_GALLERY_OUT", "out/gallery")
+OUT = os.environ.get("INTERCALATE_OUT") or "out/gallery"
 QS = (-2, -1, 0, 1, 2)
 tab = variant_table(QS)
 hexenv = honeycomb_barrier()

@@ -24,7 +24,7 @@ from intercalate.analysis.rigidity import rigidity_estimate
 from intercalate.elasticity import shear_modulus_scan
 from intercalate.generate import voronoi_tissue
 
-OUT = os.environ.get("INTERCALATE_GALLERY_OUT", "out/gallery")
+OUT = os.environ.get("INTERCALATE_OUT") or "out/gallery"
 N = int(os.environ.get("INTERCALATE_G_CELLS", "64"))
 N_TISSUES = int(os.environ.get("INTERCALATE_G_TISSUES", "10"))
 os.makedirs(OUT, exist_ok=True)
