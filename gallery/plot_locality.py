@@ -1,6 +1,6 @@
 """
 How local is a T1 barrier? Energy shares by rings of cells, and restricted relaxations
-======================================================================================
+=====================================================================================
 
 The four-cell mean field rests on "most of the change in energy is localized to the four
 cells". On the paper's six tissues (64 cells, seeds 1-6, ``kappa = 1``, ``p0 = 3.722``,
@@ -26,11 +26,10 @@ import numpy as np
 
 from intercalate.locality import LEVELS, edge_locality, summarize_locality
 from intercalate.presets import PRESETS
-from intercalate.recipe import model_for, relax
-from intercalate.survey import TissueSpec
+from intercalate.recipe import TissueSpec, model_for, relax
 from intercalate.topology import TopologyError
 
-OUT = os.environ.get("INTERCALATE_GALLERY_OUT", "out/gallery")
+OUT = os.environ.get("INTERCALATE_OUT") or "out/gallery"
 STRIDE = int(os.environ.get("INTERCALATE_LOCALITY_STRIDE", "3"))
 os.makedirs(OUT, exist_ok=True)
 acc = PRESETS["default"]

@@ -26,7 +26,7 @@ import numpy as np
 
 from intercalate.meanfield_variants import honeycomb_barrier, variant_table
 
-OUT = os.environ.get("INTERCALATE_GALLERY_OUT", "out/gallery")
+OUT = os.environ.get("INTERCALATE_OUT") or "out/gallery"
 QS = (-2, -1, 0, 1, 2)
 tab = variant_table(QS)
 hexenv = honeycomb_barrier()
