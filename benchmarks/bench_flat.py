@@ -8,10 +8,13 @@ tissues (seeds 1-3, relaxed by the same method) and edges 0, 16, ..., 176: the n
 T1 paths that did not converge, of relaxations that did not converge, the median and
 largest barrier difference to the Newton preset's, and the CPU time. Configurations:
 
+``lbfgs-old``
+    ``T1Path(model, certify=False, fallback=None)``: the ``T1Path`` defaults before the
+    Newton fallback (L-BFGS, ``ftol = 1e-9``, ``K = 20``);
 ``lbfgs-t1path``
-    ``T1Path(model)`` defaults (L-BFGS, ``ftol = 1e-9``, ``K = 20``);
+    ``T1Path(model)`` defaults (L-BFGS with the Newton fallback for failed paths);
 ``lbfgs-default``
-    the ``default`` accuracy preset with L-BFGS;
+    the ``default`` accuracy preset with L-BFGS (and the Newton fallback);
 ``newton-default``
     the same preset with ``method = "newton"``.
 """
@@ -30,10 +33,12 @@ from intercalate.minimize import Minimizer
 from intercalate.presets import PRESETS
 from intercalate.transition import T1Path
 
-CONFIGS = ("lbfgs-t1path", "lbfgs-default", "newton-default")
+CONFIGS = ("lbfgs-old", "lbfgs-t1path", "lbfgs-default", "newton-default")
 
 
 def path_for(config: str, model: VertexModel) -> T1Path:
+    if config == "lbfgs-old":
+        return T1Path(model, certify=False, fallback=None)
     if config == "lbfgs-t1path":
         return T1Path(model)
     method = config.split("-")[0]
@@ -46,7 +51,9 @@ def run_point(p0: float, config: str, seeds, edges):
     failed_paths, failed_relax, barriers, reasons = 0, 0, {}, []
     t0 = time.process_time()
     for seed in seeds:
-        res = Minimizer(model, method).relax(voronoi_tissue(64, seed=seed))
+        res = Minimizer(model, method, certify=config != "lbfgs-old").relax(
+            voronoi_tissue(64, seed=seed)
+        )
         if not res.converged:
             failed_relax += 1
         tissue = res.tissue

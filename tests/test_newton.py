@@ -9,6 +9,10 @@ from intercalate.newton import factor_with_inertia, is_sum_of_squares
 from intercalate.transition import T1Path
 
 
+def same_cells(c1, c2):
+    return len(c1) == len(c2) and all(np.array_equal(a, b) for a, b in zip(c1, c2, strict=True))
+
+
 def same_up_to_translation(x1, x2, box, tol):
     d = x1 - x2
     d -= box * np.round(d / box)
@@ -99,7 +103,7 @@ def test_newton_with_line_tension_and_per_cell_parameters_converges_on_the_force
     g = model.gradient(r.tissue)
     assert np.abs(g).max() < 1e-9
     ref = Minimizer(model, "lbfgs", ftol=1e-10).relax(t)
-    if ref.converged and ref.state.cells == r.state.cells:
+    if ref.converged and same_cells(ref.state.cells, r.state.cells):
         assert abs(ref.energy - r.energy) < 1e-9
 
 
@@ -122,3 +126,96 @@ def test_newton_barriers_equal_lbfgs_barriers_with_merges_on_the_path():
 def test_newton_leaves_a_stalled_start_and_reports_bad_methods():
     with pytest.raises(ValueError, match="method must be one of"):
         Minimizer(VertexModel(), "bfgs")
+
+
+# ----------------------------------------------------------------------------- hard cases
+@pytest.fixture(scope="module")
+def near_floppy():
+    """A relaxed 64-cell tissue at p0 = 3.84 (flat landscape near the transition)."""
+    m = VertexModel(p0=3.84)
+    r = Minimizer(m, "newton").relax(voronoi_tissue(64, seed=2))
+    assert r.converged and r.certified
+    return m, r.tissue
+
+
+@pytest.mark.slow
+def test_near_floppy_path_converges_with_newton_and_with_the_default_fallback(near_floppy):
+    from intercalate.presets import PRESETS
+
+    model, t = near_floppy
+    # edge 0 of this tissue: the L-BFGS path crawls ("no convergence in 20000 iterations")
+    newton = PRESETS["default"].t1_path(model)
+    newton.minimizer.method = "newton"
+    a = newton.run(t, 0)
+    assert a.converged, a.reason
+    assert a.barrier > 0
+    # the default preset (L-BFGS) reaches the same barrier through its Newton fallback (the
+    # iteration cap lowered so that L-BFGS gives up sooner)
+    path = PRESETS["default"].t1_path(model)
+    path.minimizer.maxiter = 2000
+    b = path.run(t, 0)
+    assert b.converged, b.reason
+    assert abs(a.barrier - b.barrier) < 1e-10
+
+
+def test_floppy_tissue_has_zero_barriers():
+    model = VertexModel(p0=3.95)
+    r = Minimizer(model, "newton", ftol=1e-10).relax(voronoi_tissue(16, seed=1))
+    assert r.converged and r.certificate.kind == "global minimum"
+    path = T1Path(model, K=5, minimizer=Minimizer(model, "newton", topology="fixed"))
+    res = path.run(r.tissue, 0)
+    assert res.converged
+    # zero-energy states exist on the whole path of a floppy tissue
+    assert res.barrier < 1e-10 and res.u_a < 1e-16
+
+
+@pytest.mark.parametrize("kappa", [0.01, 100.0])
+def test_extreme_kappa_newton_matches_lbfgs_and_is_certified(kappa):
+    model = VertexModel(kappa=kappa, p0=3.7)
+    t = Minimizer(model, ftol=1e-4).relax(voronoi_tissue(16, seed=6)).tissue
+    a = Minimizer(model, "lbfgs", ftol=1e-10).relax(t)
+    b = Minimizer(model, "newton", ftol=1e-10).relax(t)
+    assert a.converged and b.converged and b.certified
+    assert abs(a.energy - b.energy) < 1e-9 * max(1.0, a.energy)
+
+
+@pytest.mark.slow
+def test_large_tissue_newton_polish_and_certificate():
+    model = VertexModel()
+    t = Minimizer(model, ftol=1e-5, certify=False).relax(voronoi_tissue(1024, seed=3)).tissue
+    r = Minimizer(model, "newton", ftol=1e-11).relax(t)
+    assert r.converged
+    assert r.iterations <= 10  # quadratic convergence from an L-BFGS minimum
+    assert r.certificate.kind == "minimum" and r.min_eigenvalue > 0
+
+
+def test_tissue_with_a_triangle_hessian_and_newton():
+    from intercalate.energy import energy_and_gradient
+    from intercalate.hessian import hessian
+
+    model = VertexModel(p0=3.7)
+    for seed in range(40):
+        t = voronoi_tissue(64, seed=seed, method="poisson")
+        if t.neighbour_counts().min() <= 3:
+            break
+    else:
+        pytest.fail("no Poisson tissue with a triangle in 40 seeds")
+    tri = int(np.argmin(t.neighbour_counts()))
+    # Hessian columns of the triangle's vertices against central differences of the gradient
+    h = hessian(model, t.vertices, t._corners, t.box)
+    eps = 1e-6
+    for v in t.cells[tri]:
+        for a in (0, 1):
+            xp, xm = t.vertices.copy(), t.vertices.copy()
+            xp[v, a] += eps
+            xm[v, a] -= eps
+            col = (
+                energy_and_gradient(model, xp, t._corners, t.box)[1]
+                - energy_and_gradient(model, xm, t._corners, t.box)[1]
+            ).ravel() / (2 * eps)
+            assert np.abs(h[:, 2 * v + a].toarray().ravel() - col).max() < 1e-6
+    a_ = Minimizer(model, "lbfgs", ftol=1e-10).relax(t)
+    b_ = Minimizer(model, "newton", ftol=1e-10).relax(t)
+    assert b_.converged and b_.certified
+    if a_.converged and same_cells(a_.state.cells, b_.state.cells):
+        assert abs(a_.energy - b_.energy) < 1e-9

@@ -234,6 +234,10 @@ class T1Path:
         its negative direction, so ``u_a`` and ``u_c`` are those of minima. The saddle test
         of a loose minimiser (``ftol > 1e-7``) relaxes its released states and C on by a
         tight certified Newton before it compares them, whatever this option.
+    fallback : {"newton", "lbfgs", "fire"} or None, default "newton"
+        A path on which a relaxation fails is computed again with this minimiser (same
+        tolerance and options), before the reference-protocol retry of the speed options;
+        the evaluations and time of every attempt count.
 
     Examples
     --------
@@ -258,6 +262,7 @@ class T1Path:
         refine_saddle: int = 0,
         match_by_cells: bool = True,
         certify: bool = True,
+        fallback: str | None = "newton",
     ):
         if not isinstance(model, VertexModel):
             raise ValueError(f"model must be a VertexModel, got {type(model).__name__}")
@@ -286,6 +291,9 @@ class T1Path:
         self.refine_saddle = int(refine_saddle)
         self.match_by_cells = bool(match_by_cells)
         self.certify = bool(certify)
+        if fallback is not None and fallback not in ("lbfgs", "fire", "newton"):
+            raise ValueError(f"fallback must be a minimiser method or None, got {fallback!r}")
+        self.fallback = fallback
 
     def settings(self) -> dict:
         out = {
@@ -307,14 +315,17 @@ class T1Path:
             out["match_by_cells"] = True
         if self.certify:
             out["certify"] = True
+        if self.fallback is not None:
+            out["fallback"] = self.fallback
         return out
 
     # ---------------------------------------------------------------------------------
     def run(self, tissue: Tissue, edge) -> T1Result:
         """Run the protocol on one edge (an index or the pair of cells sharing it).
 
-        With the speed options (``warm_start="linear"``, ``path_ftol``), a path on which a
-        relaxation fails is computed again by the reference protocol (warm start from the
+        A path on which a relaxation fails is computed again with the ``fallback`` minimiser;
+        with the speed options (``warm_start="linear"``, ``path_ftol``), one that still fails
+        is computed again by the reference protocol (warm start from the
         previous state, every step at the minimiser's tolerance); the evaluations and time of
         both count.
 
@@ -328,13 +339,27 @@ class T1Path:
         """
         fast = self.warm_start == "linear" or self._step_minimizer() is not None
         res = self._run(tissue, edge, self.warm_start == "linear", self.path_ftol)
-        if res.converged or not fast:
-            return res
-        again = self._run(tissue, edge, False, None)
-        again.iterations += res.iterations
-        again.evaluations += res.evaluations
-        again.seconds += res.seconds
-        return again
+        tried = [res]
+        if not res.converged and self.fallback is not None:
+            if self.fallback != self.minimizer.method:
+                # the same path with the fallback minimiser (Newton converges on the flat
+                # landscapes near the rigidity transition where L-BFGS crawls)
+                keep = self.minimizer
+                self.minimizer = copy.copy(keep)
+                self.minimizer.method = self.fallback
+                try:
+                    res = self._run(tissue, edge, self.warm_start == "linear", self.path_ftol)
+                finally:
+                    self.minimizer = keep
+                tried.append(res)
+        if not res.converged and fast:
+            res = self._run(tissue, edge, False, None)
+            tried.append(res)
+        for other in tried[:-1]:
+            res.iterations += other.iterations
+            res.evaluations += other.evaluations
+            res.seconds += other.seconds
+        return res
 
     def _step_minimizer(self, path_ftol=None):
         """A copy of the minimiser at the path tolerance if that is looser, else None."""

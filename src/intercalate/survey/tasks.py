@@ -69,6 +69,9 @@ def initial_tissue(spec: TissueSpec) -> Tissue:
 def relaxed_tissue(spec: TissueSpec) -> Tissue:
     """Generate and relax the tissue of a spec (cached per process).
 
+    L-BFGS, certified (:mod:`intercalate.stability`); a relaxation that does not converge is
+    done again by Newton.
+
     Raises
     ------
     RuntimeError
@@ -77,6 +80,9 @@ def relaxed_tissue(spec: TissueSpec) -> Tissue:
     model = model_for(spec)
     topology = spec.extra.get("relax_topology", "passive")
     res = Minimizer(model, topology=topology).relax(initial_tissue(spec))
+    if not res.converged:
+        # flat landscapes near the rigidity transition: exact-Hessian Newton converges there
+        res = Minimizer(model, "newton", topology=topology).relax(initial_tissue(spec))
     if not res.converged:
         raise RuntimeError(f"relaxing tissue {spec.label} failed: {res.reason}")
     return res.tissue
