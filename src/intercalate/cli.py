@@ -53,7 +53,7 @@ def _path_args(p: argparse.ArgumentParser) -> None:
         "-K", "--steps", type=int, default=20, help="path steps from L to 0 (default 20)"
     )
     p.add_argument("--ftol", type=float, default=1e-9, help="force tolerance (default 1e-9)")
-    p.add_argument("--minimizer", choices=["lbfgs", "fire"], default="lbfgs")
+    p.add_argument("--minimizer", choices=["lbfgs", "fire", "newton"], default="lbfgs")
     p.add_argument(
         "--passive-t1",
         action="store_true",
