@@ -81,3 +81,16 @@ def test_escape_saddle_lowers_the_energy_and_refuses_at_a_minimum():
     x = st.x.copy()
     assert not escape_saddle(mini, st, _Coords(st, None))
     assert np.array_equal(st.x, x)
+
+
+def test_hessian_index_counts_negative_eigenvalues_of_the_free_energy():
+    from intercalate.stability import hessian_index
+
+    model = VertexModel(p0=3.8)
+    mini = Minimizer(model)
+    st = State.from_tissue(honeycomb(4, 4))
+    hz, _, _ = reduced_hessian_of(mini, st, _Coords(st, None))
+    w = np.linalg.eigvalsh(hz.toarray())
+    assert hessian_index(mini, st) == np.count_nonzero(w < -1e-6) > 0
+    res = Minimizer(VertexModel(p0=3.7)).relax(voronoi_tissue(16, seed=2))
+    assert hessian_index(Minimizer(VertexModel(p0=3.7)), res.state) == 0
