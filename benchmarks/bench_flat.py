@@ -25,8 +25,6 @@ import argparse
 import time
 from dataclasses import replace
 
-import numpy as np
-
 from intercalate.energy import VertexModel
 from intercalate.generate import voronoi_tissue
 from intercalate.minimize import Minimizer
@@ -76,7 +74,11 @@ def run_point(p0: float, config: str, seeds, edges):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--p0", default="3.80,3.84,3.86,3.90,3.95")
-    ap.add_argument("--methods", default=",".join(CONFIGS))
+    ap.add_argument(
+        "--methods",
+        default=",".join(CONFIGS[::-1]),
+        help="configurations, run in this order (newton-default first: the reference)",
+    )
     ap.add_argument("--seeds", default="1,2,3")
     ap.add_argument("--edges", default="0:177:16")
     ap.add_argument("--verbose", action="store_true")
@@ -92,22 +94,23 @@ def main(argv=None):
         f"{'CPU s':>7} {'max |db| vs newton':>18}"
     )
     for p0 in p0s:
-        results = {c: run_point(p0, c, seeds, edges) for c in configs}
-        ref = results.get("newton-default")
+        ref = None
         for c in configs:
-            fp, fr, bars, cpu, reasons = results[c]
+            fp, fr, bars, cpu, reasons = run_point(p0, c, seeds, edges)
+            if c == "newton-default":
+                ref = bars
             diff = ""
             if ref is not None and c != "newton-default":
-                common = [k for k in bars if k in ref[2]]
+                common = [k for k in bars if k in ref]
                 if common:
-                    diff = f"{max(abs(bars[k] - ref[2][k]) for k in common):.2e}"
-            print(f"{p0:5.2f} {c:>15} {len(bars):6d} {fp:7d} {fr:10d} {cpu:7.1f} {diff:>18}")
+                    diff = f"{max(abs(bars[k] - ref[k]) for k in common):.2e}"
+            print(
+                f"{p0:5.2f} {c:>15} {len(bars):6d} {fp:7d} {fr:10d} {cpu:7.1f} {diff:>18}",
+                flush=True,
+            )
             if args.verbose:
                 for line in reasons:
-                    print("      ", line)
-        if ref is not None:
-            b = np.array(list(ref[2].values()))
-            print(f"{'':5} {'newton <du>':>15} {b.mean():.4g} (zero: {np.mean(b < 1e-8):.2f})")
+                    print("      ", line, flush=True)
 
 
 if __name__ == "__main__":
