@@ -94,3 +94,27 @@ def test_hessian_index_counts_negative_eigenvalues_of_the_free_energy():
     assert hessian_index(mini, st) == np.count_nonzero(w < -1e-6) > 0
     res = Minimizer(VertexModel(p0=3.7)).relax(voronoi_tissue(16, seed=2))
     assert hessian_index(Minimizer(VertexModel(p0=3.7)), res.state) == 0
+
+
+def test_inertia_only_certificate_gives_the_same_kind():
+    cases = [
+        (VertexModel(p0=3.8), State.from_tissue(honeycomb(4, 4))),
+        (
+            VertexModel(p0=3.7),
+            Minimizer(VertexModel(p0=3.7)).relax(voronoi_tissue(16, seed=2)).state,
+        ),
+        (
+            VertexModel(p0=3.95),
+            Minimizer(VertexModel(p0=3.95)).relax(voronoi_tissue(16, seed=4)).state,
+        ),
+    ]
+    kinds = []
+    for model, st in cases:
+        mini = Minimizer(model)
+        e = mini.full_evaluation(st.x, st)[0]
+        full = certify(mini, st, _Coords(st, None), e)
+        fast = certify(mini, st, _Coords(st, None), e, eigenvalue=False)
+        assert full.kind == fast.kind
+        assert np.isnan(fast.min_eigenvalue)
+        kinds.append(full.kind)
+    assert kinds[:2] == ["saddle", "minimum"]

@@ -419,7 +419,7 @@ class Minimizer:
         pinned=(),
         protect=(),
         reference_pairs: set | None = None,
-        certify: bool = False,
+        certify: bool | str = False,
     ) -> MinimizeResult:
         """Minimise a working :class:`State` in place.
 
@@ -436,9 +436,11 @@ class Minimizer:
             Vertex pairs whose edge must not be merged.
         reference_pairs : set, optional
             Adjacency against which a split counts as a passive T1 (default: the state's).
-        certify : bool, default False
+        certify : bool or "inertia", default False
             Certify the final state by the Hessian and step down from saddles
             (:mod:`intercalate.stability`); ``converged`` then means a certified minimum.
+            ``"inertia"``: the same verdict from factorisations alone, without
+            ``min_eigenvalue`` (cheaper).
         """
         events: list[Event] = []
         pinned = set(int(v) for v in pinned)
@@ -488,7 +490,9 @@ class Minimizer:
                     from .stability import certify as certify_state
                     from .stability import escape_saddle
 
-                    cert = certify_state(self, state, coords, energy, pinned)
+                    cert = certify_state(
+                        self, state, coords, energy, pinned, eigenvalue=certify != "inertia"
+                    )
                     if cert.kind == "saddle":
                         if escapes < self.max_escapes and escape_saddle(
                             self, state, coords, protect, cert.vector

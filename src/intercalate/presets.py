@@ -10,7 +10,8 @@ A preset fixes what sets the cost and the error of a barrier:
     relaxed start A, the four-fold state, C, the saddle tests and every state that can be
     the maximum;
 ``method``, ``warm_start``, ``path_ftol``, ``refine_saddle``, ``match_by_cells``
-    the minimiser and the path options of ``T1Path`` (linear warm starts; path steps
+    the minimiser (``"lbfgs"``, ``"fire"`` or ``"newton"``, the exact-Hessian Newton of
+    :mod:`intercalate.newton`) and the path options of ``T1Path`` (linear warm starts; path steps
     relaxed to ``path_ftol`` with the maxima polished to ``tolerance``; bisections of a
     post-flip saddle; the saddle test matching C by the cells around each vertex).
 
@@ -37,6 +38,13 @@ On this set every point with ``match_by_cells`` lies within 1e-10 of the referen
 directly; the presets keep some ``K`` and bisections as a margin for paths where it is not
 (another edge closing on the way, other parameters). Changing a preset changes the cache
 keys of every stage that uses it, so nothing stale is ever reused.
+
+The presets keep L-BFGS: at p0 = 3.722 its paths converge and cost less CPU per barrier
+than Newton's on 64 cells. Where L-BFGS does not converge (the flat landscapes near the
+rigidity transition) the ``T1Path`` of every preset computes the path again with Newton
+(``T1Path(fallback="newton")``, the default), so the method is chosen per path by need.
+``benchmarks/bench_accuracy.py`` has Newton grid points (``--methods newton``) for a new
+front.
 
 >>> PRESETS["default"].K, PRESETS["default"].tolerance
 (10, 1e-09)

@@ -95,7 +95,7 @@ def reduced_hessian_of(mini, state, coords):
     return reduced_hessian(h, g, coords, z), z, coeffs
 
 
-def certify(mini, state, coords, energy: float, pinned=()) -> Certificate:
+def certify(mini, state, coords, energy: float, pinned=(), eigenvalue: bool = True) -> Certificate:
     """The :class:`Certificate` of a converged state.
 
     Parameters
@@ -108,6 +108,11 @@ def certify(mini, state, coords, energy: float, pinned=()) -> Certificate:
         The state's energy.
     pinned : iterable of int
         Vertices kept merged (certified on the merged manifold only).
+    eigenvalue : bool, default True
+        Compute ``min_eigenvalue``. Without it the kind comes from inertia alone (a second
+        factorisation, of ``H - tol I``: more negative pivots than translations means
+        eigenvalues within ``tol`` of zero, a degenerate minimum), which is cheaper; a
+        saddle's eigenvector (for :func:`escape_saddle`) is then computed only when needed.
     """
     deg = topo.vertex_degrees(state.cells, len(state.x))
     pinned = [v for v in pinned if 0 <= v < len(deg) and deg[v] > 3]
@@ -134,8 +139,16 @@ def certify(mini, state, coords, energy: float, pinned=()) -> Certificate:
         return Certificate("global minimum", -1, float("nan"), tol, note)
     if n == 0:
         return Certificate("minimum", 0, float("nan"), tol, note)
-    _, neg = factor_with_inertia(hz + tol * sp.identity(n, format="csc"))
+    eye = sp.identity(n, format="csc")
+    _, neg = factor_with_inertia(hz + tol * eye)
     modes = translation_modes(coords, n)
+    if not eigenvalue and neg >= 0:
+        if neg > 0:
+            return Certificate("saddle", neg, float("nan"), tol, note)
+        _, low = factor_with_inertia(hz - tol * eye)
+        if low >= 0:
+            kind = "minimum" if low <= modes.shape[1] else "degenerate minimum"
+            return Certificate(kind, 0, float("nan"), tol, note)
     # no eigenvalue below -tol: shift-invert just below; else Lanczos for the lowest
     sigma = -(tol + 1e-3 * scale) if neg == 0 else None
     w, v = lowest_eigenvalues(hz, modes, k=1, sigma=sigma, tol=1e-6)

@@ -291,6 +291,7 @@ class T1Path:
         self.refine_saddle = int(refine_saddle)
         self.match_by_cells = bool(match_by_cells)
         self.certify = bool(certify)
+        self._cert = "inertia" if self.certify else False
         if fallback is not None and fallback not in ("lbfgs", "fire", "newton"):
             raise ValueError(f"fallback must be a minimiser method or None, got {fallback!r}")
         self.fallback = fallback
@@ -434,7 +435,7 @@ class T1Path:
         closed_at_start = False
         if self.relax_start:
             res = mini.minimize(
-                state, allowed_pairs=allowed, reference_pairs=ref, certify=self.certify
+                state, allowed_pairs=allowed, reference_pairs=ref, certify=self._cert
             )
             if any(ev.kind == "merge" and tuple(sorted(ev.cells)) == pair_e for ev in res.events):
                 closed_at_start = True
@@ -517,7 +518,7 @@ class T1Path:
             state = states[-1]
         cstate = state.copy()
         res_c = mini.minimize(
-            cstate, allowed_pairs=release_allowed, reference_pairs=ref_after, certify=self.certify
+            cstate, allowed_pairs=release_allowed, reference_pairs=ref_after, certify=self._cert
         )
         iters += res_c.iterations
         evals += res_c.evaluations
