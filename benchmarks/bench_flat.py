@@ -8,10 +8,13 @@ tissues (seeds 1-3, relaxed by the same method) and edges 0, 16, ..., 176: the n
 T1 paths that did not converge, of relaxations that did not converge, the median and
 largest barrier difference to the Newton preset's, and the CPU time. Configurations:
 
+``lbfgs-old``
+    ``T1Path(model, certify=False, fallback=None)``: the ``T1Path`` defaults before the
+    Newton fallback (L-BFGS, ``ftol = 1e-9``, ``K = 20``);
 ``lbfgs-t1path``
-    ``T1Path(model)`` defaults (L-BFGS, ``ftol = 1e-9``, ``K = 20``);
+    ``T1Path(model)`` defaults (L-BFGS with the Newton fallback for failed paths);
 ``lbfgs-default``
-    the ``default`` accuracy preset with L-BFGS;
+    the ``default`` accuracy preset with L-BFGS (and the Newton fallback);
 ``newton-default``
     the same preset with ``method = "newton"``.
 """
@@ -22,18 +25,18 @@ import argparse
 import time
 from dataclasses import replace
 
-import numpy as np
-
 from intercalate.energy import VertexModel
 from intercalate.generate import voronoi_tissue
 from intercalate.minimize import Minimizer
 from intercalate.presets import PRESETS
 from intercalate.transition import T1Path
 
-CONFIGS = ("lbfgs-t1path", "lbfgs-default", "newton-default")
+CONFIGS = ("lbfgs-old", "lbfgs-t1path", "lbfgs-default", "newton-default")
 
 
 def path_for(config: str, model: VertexModel) -> T1Path:
+    if config == "lbfgs-old":
+        return T1Path(model, certify=False, fallback=None)
     if config == "lbfgs-t1path":
         return T1Path(model)
     method = config.split("-")[0]
@@ -46,7 +49,9 @@ def run_point(p0: float, config: str, seeds, edges):
     failed_paths, failed_relax, barriers, reasons = 0, 0, {}, []
     t0 = time.process_time()
     for seed in seeds:
-        res = Minimizer(model, method).relax(voronoi_tissue(64, seed=seed))
+        res = Minimizer(model, method, certify=config != "lbfgs-old").relax(
+            voronoi_tissue(64, seed=seed)
+        )
         if not res.converged:
             failed_relax += 1
         tissue = res.tissue
@@ -69,7 +74,11 @@ def run_point(p0: float, config: str, seeds, edges):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--p0", default="3.80,3.84,3.86,3.90,3.95")
-    ap.add_argument("--methods", default=",".join(CONFIGS))
+    ap.add_argument(
+        "--methods",
+        default=",".join(CONFIGS[::-1]),
+        help="configurations, run in this order (newton-default first: the reference)",
+    )
     ap.add_argument("--seeds", default="1,2,3")
     ap.add_argument("--edges", default="0:177:16")
     ap.add_argument("--verbose", action="store_true")
@@ -85,22 +94,23 @@ def main(argv=None):
         f"{'CPU s':>7} {'max |db| vs newton':>18}"
     )
     for p0 in p0s:
-        results = {c: run_point(p0, c, seeds, edges) for c in configs}
-        ref = results.get("newton-default")
+        ref = None
         for c in configs:
-            fp, fr, bars, cpu, reasons = results[c]
+            fp, fr, bars, cpu, reasons = run_point(p0, c, seeds, edges)
+            if c == "newton-default":
+                ref = bars
             diff = ""
             if ref is not None and c != "newton-default":
-                common = [k for k in bars if k in ref[2]]
+                common = [k for k in bars if k in ref]
                 if common:
-                    diff = f"{max(abs(bars[k] - ref[2][k]) for k in common):.2e}"
-            print(f"{p0:5.2f} {c:>15} {len(bars):6d} {fp:7d} {fr:10d} {cpu:7.1f} {diff:>18}")
+                    diff = f"{max(abs(bars[k] - ref[k]) for k in common):.2e}"
+            print(
+                f"{p0:5.2f} {c:>15} {len(bars):6d} {fp:7d} {fr:10d} {cpu:7.1f} {diff:>18}",
+                flush=True,
+            )
             if args.verbose:
                 for line in reasons:
-                    print("      ", line)
-        if ref is not None:
-            b = np.array(list(ref[2].values()))
-            print(f"{'':5} {'newton <du>':>15} {b.mean():.4g} (zero: {np.mean(b < 1e-8):.2f})")
+                    print("      ", line, flush=True)
 
 
 if __name__ == "__main__":

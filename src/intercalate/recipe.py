@@ -480,6 +480,10 @@ class RelaxedTissue:
 def _relax(spec: TissueSpec, method: str, tolerance: float) -> RelaxedTissue:
     acc = replace(PRESETS[DEFAULT_PRESET], method=method, tolerance=tolerance)
     res = acc.minimizer(model_for(spec), topology=spec.relax).relax(initial_tissue(spec))
+    if not res.converged and method != "newton":
+        # flat landscapes near the rigidity transition: exact-Hessian Newton converges there
+        mini = replace(acc, method="newton").minimizer(model_for(spec), topology=spec.relax)
+        res = mini.relax(initial_tissue(spec))
     if not res.converged:
         raise RuntimeError(f"relaxing tissue {spec.label} failed: {res.reason}")
     return RelaxedTissue(
