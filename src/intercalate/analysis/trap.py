@@ -71,7 +71,8 @@ class AccuracyWarning(UserWarning):
     """A result is outside the range where it is computed to full accuracy."""
 
 
-def _rng(rng):
+def as_generator(rng) -> np.random.Generator:
+    """``rng`` if it is a numpy Generator, else ``np.random.default_rng(rng)``."""
     return rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
 
 
@@ -148,7 +149,7 @@ def _log_phi_large(a: float, logz: float) -> float:
 # --------------------------------------------------------------------------------------------
 # Barrier densities
 # --------------------------------------------------------------------------------------------
-def _quad_segments(f, edges, *, rtol=1e-10, what="integral"):
+def quad_segments(f, edges, *, rtol=1e-10, what="integral"):
     """Integrate ``f`` over consecutive segments ``edges[i]..edges[i+1]`` (last may be inf).
 
     Each piece goes to QUADPACK with ``epsrel=rtol``. An :class:`AccuracyWarning` naming the
@@ -183,7 +184,7 @@ def _quad_segments(f, edges, *, rtol=1e-10, what="integral"):
     return total, err
 
 
-def _merge_points(points, min_gap):
+def merge_points(points, min_gap):
     """Sorted finite points with neighbours closer than ``min_gap`` merged (QUADPACK dislikes
     slivers)."""
     out = []
@@ -257,7 +258,7 @@ class ExponentialBarriers(BarrierDensity):
         return np.where(du >= 0, np.exp(-np.maximum(du, 0) / self._eps0) / self._eps0, 0.0)
 
     def sample(self, size, rng=None) -> np.ndarray:
-        return _rng(rng).exponential(self._eps0, size)
+        return as_generator(rng).exponential(self._eps0, size)
 
     def expect(self, g, *, breakpoints=(), what="E[g]"):
         """Quadrature in ``s = du/eps0`` with weight ``exp(-s)``, split at ``breakpoints``."""
@@ -267,7 +268,7 @@ class ExponentialBarriers(BarrierDensity):
         def f(s):
             return math.exp(-s) * float(g(self._eps0 * s))
 
-        return _quad_segments(f, edges, what=what)[0]
+        return quad_segments(f, edges, what=what)[0]
 
 
 class EmpiricalBarriers(BarrierDensity):
@@ -335,7 +336,7 @@ class EmpiricalBarriers(BarrierDensity):
         raise TypeError("an empirical barrier distribution is a sum of deltas: it has no pdf")
 
     def sample(self, size, rng=None) -> np.ndarray:
-        return _rng(rng).choice(self.values, size=size, replace=True)
+        return as_generator(rng).choice(self.values, size=size, replace=True)
 
     def expect(self, g, *, breakpoints=(), what="E[g]"):
         return float(np.mean(g(self.values)))
@@ -393,7 +394,7 @@ class CallableBarriers(BarrierDensity):
         if not np.isfinite(hi):
             # a break at a few mean-like scales helps QUADPACK's infinite-range map
             pts = sorted({*pts, lo + 1.0})
-        return _quad_segments(f, [lo, *pts, hi], what=what)[0]
+        return quad_segments(f, [lo, *pts, hi], what=what)[0]
 
     @property
     def mean(self) -> float:
@@ -438,7 +439,7 @@ class CallableBarriers(BarrierDensity):
 
     def sample(self, size, rng=None) -> np.ndarray:
         grid, cdf = self._cdf_table()
-        return np.interp(_rng(rng).random(size), cdf, grid)
+        return np.interp(as_generator(rng).random(size), cdf, grid)
 
 
 # --------------------------------------------------------------------------------------------
@@ -456,7 +457,9 @@ def _check_x_steady(x: float) -> None:
 def trap_correlation(t, x: float, omega0: float = 1.0):
     """Stationary ``C(t) = phi_{x-1}(omega0 t)`` of the trap model, exponential barriers.
 
-    Raises :class:`NoSteadyStateError` for ``x <= 1``. Examples
+    Raises :class:`NoSteadyStateError` for ``x <= 1``.
+
+    Examples
     --------
     >>> float(trap_correlation(0.0, 2.0))
     1.0
@@ -613,7 +616,7 @@ class TrapModel:
     def sample_lifetimes(self, du, rng=None) -> np.ndarray:
         """Escape times of fresh traps of depths ``du``: exponential with rate ``R(du)``."""
         du = np.asarray(du, dtype=float)
-        return _rng(rng).exponential(1.0, du.shape) * np.exp(du / self.eps) / self.omega0
+        return as_generator(rng).exponential(1.0, du.shape) * np.exp(du / self.eps) / self.omega0
 
     # -- fresh trap ---------------------------------------------------------------------------
     def lifetime_pdf(self, tau):
@@ -762,7 +765,7 @@ class TrapModel:
             return trap_caging_time(self.x, self.omega0)
         if isinstance(self.barriers, EmpiricalBarriers):
             self._check_empirical_range()
-        return _solve_caging_time(self.correlation, 1.0 / self.omega0)
+        return solve_caging_time(self.correlation, 1.0 / self.omega0)
 
     def log_caging_time(self) -> float:
         """``log(tau)``; for exponential barriers valid even where ``tau`` overflows."""
@@ -790,7 +793,7 @@ class TrapModel:
         return float(out) if out.ndim == 0 else out
 
 
-def _solve_caging_time(corr, t0: float, level: float = CAGE_LEVEL) -> float:
+def solve_caging_time(corr, t0: float, level: float = CAGE_LEVEL) -> float:
     """Solve ``corr(t) = level`` for a decreasing ``corr`` with ``corr(0) = 1``, in ``log t``."""
 
     def h(logt):

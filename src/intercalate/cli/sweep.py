@@ -12,7 +12,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from ..analysis.rigidity import estimate_p0_star, p0_report, tail_by_point
+from ..analysis.rigidity_barriers import estimate_p0_star, p0_report, tail_by_point
 from ..survey.studies import p0_study, robustness_study
 from ..survey.sweep import Sweep, SweepResult, parse_values
 

@@ -5,4 +5,5 @@ import sys
 
 from ..cli.render import main
 
-sys.exit(main())
+if __name__ == "__main__":  # importing it (the docs build does) runs nothing
+    sys.exit(main())

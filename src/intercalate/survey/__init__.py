@@ -8,7 +8,7 @@ The pieces: :mod:`.store` (specs, settings, keys and the SQLite store), :mod:`.e
 (serial, local processes, Dask), :mod:`.runner` (the resumable runner and its command line)
 and :mod:`.progress` (the progress bar). The barrier task is the recipe's
 (:func:`intercalate.recipe.barrier_task`).
-See docs/readme/survey.md.
+See docs/guide/survey.md.
 """
 
 from __future__ import annotations
