@@ -22,7 +22,7 @@ import os
 import matplotlib.pyplot as plt
 import numpy as np
 
-from intercalate.analysis.rigidity import P0_FIT_WINDOW, p0_report
+from intercalate.analysis.rigidity_barriers import P0_FIT_WINDOW, p0_report
 from intercalate.survey.studies import p0_study
 
 OUT = os.environ.get("INTERCALATE_GALLERY_OUT", "out/gallery")

@@ -20,7 +20,7 @@ import os
 import matplotlib.pyplot as plt
 import numpy as np
 
-from intercalate.analysis.rigidity import tail_by_point
+from intercalate.analysis.rigidity_barriers import tail_by_point
 from intercalate.survey.studies import p0_study, robustness_study
 
 OUT = os.environ.get("INTERCALATE_GALLERY_OUT", "out/gallery")

@@ -15,7 +15,7 @@ import sqlite3
 import numpy as np
 import pytest
 
-from intercalate.analysis.rigidity import FLOPPY_ENERGY_TOL, regular_polygon_shape_index
+from intercalate.analysis.rigidity_barriers import FLOPPY_ENERGY_TOL, regular_polygon_shape_index
 from intercalate.recipe import barrier_task
 from intercalate.survey import SurveySettings, SurveyStore, TissueSpec, comparable
 from intercalate.survey.sweep import Sweep, parse_values, zero_tolerance

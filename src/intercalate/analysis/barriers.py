@@ -112,7 +112,8 @@ DEFAULT_QUANTILES = tuple(round(q, 2) for q in np.arange(0.10, 0.801, 0.05))
 MIN_TAIL = 50
 
 
-def _rng(seed) -> np.random.Generator:
+def as_generator(seed) -> np.random.Generator:
+    """``seed`` if it is a numpy Generator, else ``np.random.default_rng(seed)``."""
     return seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
 
 
@@ -795,7 +796,7 @@ def bootstrap_tail(
     s = prepare_barriers(du, mask=mask, zero_tol=zero_tol)
     rule = _TailRule.make(u_min, quantiles, min_tail)
     fit = _fit_from_sample(s, rule)[0]
-    rng = _rng(seed)
+    rng = as_generator(seed)
     v = np.sort(s.values)  # sorted once: a sorted index draw then gives a sorted resample
     out = np.empty((int(n_boot), 4))
     for b in range(int(n_boot)):
@@ -877,7 +878,7 @@ def tail_goodness_of_fit(
     fit, y = _fit_from_sample(s, rule)
     ks_obs = fit.ks
     ad_obs = _ad_exponential(y / fit.eps0)
-    rng = _rng(seed)
+    rng = as_generator(seed)
     ks_sim = np.full(int(n_sim), np.nan)
     ad_sim = np.full(int(n_sim), np.nan)
     for i, xs in enumerate(_null_samples(s, fit, int(n_sim), rng)):
@@ -1184,7 +1185,7 @@ def compare_tail_models(
     lr_p_sim = None
     if n_sim > 0:
         sims = []
-        for xs in _null_samples(s, fit, int(n_sim), _rng(seed)):
+        for xs in _null_samples(s, fit, int(n_sim), as_generator(seed)):
             try:
                 u, _, _, _, ys = rule.apply(xs, warn=False)
             except ValueError:
@@ -1336,7 +1337,7 @@ def analyze_barriers(
     """
     du = np.asarray(du, dtype=float).ravel()
     use = np.ones(du.shape, bool) if valid is None else np.asarray(valid, bool).ravel()
-    rng = _rng(seed)
+    rng = as_generator(seed)
     kw = dict(quantiles=quantiles, min_tail=min_tail)
     sets = {"all": use}
     n_flagged = 0

@@ -39,13 +39,14 @@ from .trap import (
     ExponentialBarriers,
     NoSteadyStateError,
     TrapModel,
-    _rng,
+    as_generator,
 )
 
 __all__ = ["RegionsKMC", "sample_stationary_residuals", "default_wait", "advance_regions"]
 
 
-def _trap_of(model) -> TrapModel | None:
+def trap_of(model) -> TrapModel | None:
+    """The trap model behind ``model`` (itself, or an SGR model with ``b = 0``), else None."""
     if isinstance(model, TrapModel):
         return model
     if isinstance(model, SGRModel) and model.b == 0:
@@ -59,8 +60,8 @@ def sample_stationary_residuals(model, n: int, rng=None) -> np.ndarray:
     Raises :class:`NoSteadyStateError` where none exists and ``NotImplementedError`` for
     models or densities without an exact sampler (use ``start="fresh"`` with a burn-in).
     """
-    rng = _rng(rng)
-    trap = _trap_of(model)
+    rng = as_generator(rng)
+    trap = trap_of(model)
     if trap is None:
         raise NotImplementedError(
             "exact stationary sampling is implemented for the trap model; "
@@ -157,7 +158,7 @@ class RegionsKMC:
         self.model = model
         self.n_regions = int(n_regions)
         if start is None:
-            start = "stationary" if _trap_of(model) is not None else "fresh"
+            start = "stationary" if trap_of(model) is not None else "fresh"
         if start not in ("fresh", "stationary"):
             raise ValueError("start must be 'fresh' or 'stationary'")
         self.start = start
@@ -171,7 +172,7 @@ class RegionsKMC:
 
     def compute(self) -> RegionsKMC:
         """Run the simulation (returns ``self``)."""
-        rng = _rng(self.seed)
+        rng = as_generator(self.seed)
         n = self.n_regions
         if self.start == "stationary":
             t_next = sample_stationary_residuals(self.model, n, rng)

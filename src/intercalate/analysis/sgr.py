@@ -51,10 +51,10 @@ from .trap import (
     ExponentialBarriers,
     NoSteadyStateError,
     TrapModel,
-    _merge_points,
-    _quad_segments,
-    _rng,
-    _solve_caging_time,
+    as_generator,
+    merge_points,
+    quad_segments,
+    solve_caging_time,
 )
 
 __all__ = ["SGRModel", "exp1_scaled", "sgr_caging_time"]
@@ -177,7 +177,7 @@ class SGRModel:
         du = np.asarray(du, dtype=float)
         if self.b == 0:
             return self.trap.sample_lifetimes(du, rng)
-        e = _rng(rng).exponential(1.0, du.shape)
+        e = as_generator(rng).exponential(1.0, du.shape)
         with np.errstate(divide="ignore"):
             logz = np.log(e) + du / self.eps - math.log(self.kappa)
         return (self.eps / self.b) * np.logaddexp(0.0, logz)
@@ -252,14 +252,14 @@ class SGRModel:
         u_lo = max(0.0, u1 - 8.0) if np.isfinite(u1) else 0.0
         big_u = max(lkq, u_lo) + 40.0 / x
         cand = (u1, lkq, lkq + 2.0 / x)
-        pts = [p for p in _merge_points(cand, 0.25) if u_lo + 0.25 < p < big_u - 0.25]
+        pts = [p for p in merge_points(cand, 0.25) if u_lo + 0.25 < p < big_u - 0.25]
         edges = [u_lo, *pts, big_u]
 
         def f(s):  # s = u - u_lo
             u = u_lo + s
             return x * math.exp(-x * s) * float(g(self.eps * u))
 
-        val, _ = _quad_segments(f, [e - u_lo for e in edges], what="SGR integrated survival")
+        val, _ = quad_segments(f, [e - u_lo for e in edges], what="SGR integrated survival")
         c = big_u - lkq - np.euler_gamma
         tail = math.exp(-x * (big_u - u_lo)) * (c + 1.0 / x)
         return (val + tail) * math.exp(-x * u_lo)
@@ -308,7 +308,7 @@ class SGRModel:
         """Caging time ``tau(eps, b)``: ``C(tau) = 1/e``."""
         if self.b == 0:
             return self.trap.caging_time()
-        return _solve_caging_time(self.correlation, min(1.0, self.mean_lifetime) / self.omega0)
+        return solve_caging_time(self.correlation, min(1.0, self.mean_lifetime) / self.omega0)
 
     def relaxation_time(self, tol: float = 1e-9) -> float:
         """Time after which a fresh trap survives with probability below ``tol``.
@@ -317,7 +317,7 @@ class SGRModel:
         """
         if self.b == 0:
             raise NoSteadyStateError("a trap model has power-law lifetimes: no finite bound")
-        return _solve_caging_time(self.survival, 1.0 / self.omega0, level=tol)
+        return solve_caging_time(self.survival, 1.0 / self.omega0, level=tol)
 
 
 def sgr_caging_time(x, b, *, eps0: float = 1.0, omega0: float = 1.0):

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import special, stats
 
-from .barriers import ZERO_TOL, Histogram, _rng, clean_barriers
+from .barriers import ZERO_TOL, Histogram, as_generator, clean_barriers
 
 __all__ = [
     "AboavWeaire",
@@ -190,7 +190,7 @@ def qs_statistics(
     sc = _scale_of(du, scale)
     x = du / sc
     values, inverse, count = np.unique(q, return_inverse=True, return_counts=True)
-    rng = _rng(seed)
+    rng = as_generator(seed)
     k = values.size
     mean, std, sem, med = (np.full(k, np.nan) for _ in range(4))
     lo, hi = np.full(k, np.nan), np.full(k, np.nan)
@@ -575,7 +575,7 @@ def edge_length_statistics(
     if x.size < 3:
         raise ValueError("need at least 3 edge lengths")
     ks, ad = (float(v[0]) for v in _normal_ks_ad(x[None, :]))
-    rng = _rng(seed)
+    rng = as_generator(seed)
     ks_sim, ad_sim = [], []
     chunk = max(1, int(2_000_000 // x.size))
     left = int(n_sim)

@@ -49,8 +49,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .kmc import _trap_of, advance_regions, default_wait, sample_stationary_residuals
-from .trap import _rng
+from .kmc import advance_regions, default_wait, sample_stationary_residuals, trap_of
+from .trap import as_generator
 
 __all__ = [
     "CagedWalk",
@@ -357,7 +357,7 @@ class CagedWalk:
 
     def _start(self, n, rng, start, t_wait):
         if start is None:
-            start = "stationary" if _trap_of(self.model) is not None else "fresh"
+            start = "stationary" if trap_of(self.model) is not None else "fresh"
         if start == "stationary":
             t_next = sample_stationary_residuals(self.model, n, rng)
             t0 = 0.0 if t_wait is None else float(t_wait)
@@ -374,7 +374,7 @@ class CagedWalk:
 
     def escape_counts(self, n_tracks: int, n_frames: int, rng=None, *, start=None, t_wait=None):
         """Escapes per frame interval, shape (n_tracks, n_frames), from the steady state."""
-        rng = _rng(rng)
+        rng = as_generator(rng)
         t_next = self._start(n_tracks, rng, start, t_wait)
         t_end = (n_frames - 1) * self.dt
         counts = np.zeros((n_tracks, n_frames), dtype=np.int32)
@@ -392,7 +392,7 @@ class CagedWalk:
         ``start``/``t_wait`` as in :class:`~intercalate.analysis.kmc.RegionsKMC` (exact
         stationary start for the trap model, burn-in from fresh traps for SGR).
         """
-        rng = _rng(seed)
+        rng = as_generator(seed)
         counts = self.escape_counts(n_tracks, n_frames, rng, start=start, t_wait=t_wait)
         hops = (
             rng.normal(size=(n_tracks, n_frames, 2)) * (self.hop_size * np.sqrt(counts))[..., None]
@@ -406,7 +406,7 @@ class CagedWalk:
         self, n_tracks: int, n_frames: int, lags=None, seed=None, *, batch: int = 128, **kwargs
     ) -> DisplacementMoments:
         """Displacement moments of ``n_tracks`` simulated tracks, in batches (bounded memory)."""
-        rng = _rng(seed)
+        rng = as_generator(seed)
         lags = default_lags(n_frames) if lags is None else np.asarray(lags, dtype=np.int64)
         out = None
         for b0 in range(0, n_tracks, batch):

@@ -322,7 +322,8 @@ def survey(
         spec returning either.
     settings : SurveySettings or dict
         Settings of the barrier computation (default: the default accuracy preset); a dict
-        as :meth:`SurveySettings.from_dict` (an unknown key is an error naming it).
+        as :meth:`intercalate.recipe.SurveySettings.from_dict` (an unknown key is an error
+        naming it).
     store : SurveyStore, path or None
         Where rows go as they finish; a path opens (or creates) that SQLite file, ``None`` an
         in-memory store (nothing survives the process). Re-running with the same store

@@ -21,11 +21,10 @@ name                                           goes to
 =============================================  ==========================================
 ``kappa``, ``p0``, ``a0_spread``, ``area_k``,  ``TissueSpec.params`` (the model)
 ``a0``, ``gamma``
-``n_cells``, ``method``, ``packing_fraction``  the :class:`TissueSpec` fields (generation)
-``K``, ``tolerance``, ``minimizer``, the       the :class:`SurveySettings` (its accuracy
-other :class:`~intercalate.presets.Accuracy`   and the path options of the barrier
-fields, ``passive_t1``, ``threshold``,         computation)
-``max_iterations``, ``trace``
+``n_cells``, ``method``, ``packing_fraction``  the ``TissueSpec`` fields (generation)
+``K``, ``tolerance``, ``minimizer``, the       the ``SurveySettings`` (its accuracy
+other ``Accuracy`` fields, ``passive_t1``,     and the path options of the barrier
+``threshold``, ``max_iterations``, ``trace``   computation)
 ``relax``                                      ``TissueSpec.relax`` (``passive``/``fixed``)
 ``extra.NAME``                                 ``TissueSpec.extra`` (custom tasks)
 ``settings.NAME``                              ``SurveySettings.extra``
@@ -33,7 +32,8 @@ fields, ``passive_t1``, ``threshold``,         computation)
 =============================================  ==========================================
 
 Floppy tissues, vanishing barriers and the fits of the transition:
-:mod:`intercalate.analysis.rigidity`; the predefined studies: :mod:`intercalate.survey.studies`.
+:mod:`intercalate.analysis.rigidity_barriers`; the predefined studies:
+:mod:`intercalate.survey.studies`.
 """
 
 from __future__ import annotations
@@ -48,7 +48,7 @@ from typing import Any
 
 import numpy as np
 
-from ..analysis.rigidity import (
+from ..analysis.rigidity_barriers import (
     FLOPPY_ENERGY_TOL,
     cluster_mean,
     is_floppy,
