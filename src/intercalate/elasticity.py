@@ -292,7 +292,7 @@ class ModulusResult:
         The modulus (energy per area), see the module docstring for the conventions.
     affine, nonaffine : float
         ``d2E/deps2`` and ``Xi^T H^+ Xi`` (energy units); ``modulus = (affine -
-        nonaffine) / (2 c A)`` with ``c`` the factor of :data:`STRAIN_PATHS`.
+        nonaffine) / (2 c A)`` with ``c`` the factor of ``STRAIN_PATHS``.
     first_derivative : float
         ``dE/deps`` at ``eps = 0`` (``A sigma : S``).
     box_area : float
@@ -356,7 +356,7 @@ def modulus(
     force_tol : float, default 1e-7
         Largest gradient component for the state to count as a minimum.
     hessian : sparse or dense matrix (2V, 2V), optional
-        The Hessian if already computed (default: :meth:`VertexModel.hessian`).
+        The Hessian if already computed (default: :meth:`~intercalate.energy.VertexModel.hessian`).
 
     Returns
     -------

@@ -196,7 +196,7 @@ class RestrictedPath:
 
     @property
     def flagged(self) -> bool:
-        """Whether another edge closed on the way (as :attr:`T1Result.flagged`)."""
+        """Whether another edge closed on the way (as ``T1Result.flagged``)."""
         return bool(self.events)
 
 
@@ -315,7 +315,7 @@ def edge_locality(
     path : T1Path
         Runs the full path (its saddle barrier, and the states whose energy is shared out).
     levels : sequence
-        Restricted relaxations (:func:`restricted_barrier`), default :data:`LEVELS`.
+        Restricted relaxations (:func:`restricted_barrier`), default ``LEVELS``.
     n_rings : int, default 3
         Rings counted in the shares (farther cells are pooled as ring ``n_rings + 1``).
     minimizer : Minimizer, optional
