@@ -1,7 +1,9 @@
 import csv
 import json
+import sqlite3
 
 import numpy as np
+import pytest
 
 from intercalate.cli import main
 
@@ -37,7 +39,7 @@ def test_barrier_command_writes_trace_and_summary(tmp_path, capsys):
 
 def test_bad_edge_is_a_clear_error(tmp_path, capsys):
     rc = main(["barrier", "--cells", "16", "--edge", "9999", "-o", str(tmp_path)])
-    assert rc == 1
+    assert rc == 2
     assert "not in the tissue" in capsys.readouterr().err
 
 
@@ -51,7 +53,6 @@ def test_info(capsys):
 # run / plan and scenes
 # ------------------------------------------------------------------------------------------
 
-import pytest  # noqa: E402
 
 TRAP_SMALL = [
     "--set",
@@ -157,3 +158,94 @@ def test_every_subcommand_has_help(sub, capsys):
         main([sub, "--help"])
     assert e.value.code == 0
     assert "usage: intercalate" in capsys.readouterr().out
+
+
+# -- bad input: one line naming the problem, non-zero exit, nothing stored ------------------
+
+SURVEY = ["survey", "--cells", "16", "-q"]
+BAD_INPUTS = [
+    (SURVEY + ["--param", "p0=nan"], "p0 must be finite"),
+    (SURVEY + ["--param", "kappa=-1"], "kappa must be non-negative"),
+    (SURVEY + ["--param", "bogus=1"], "unknown model parameters ['bogus']"),
+    (SURVEY + ["--setting", "K=0"], "K (path steps) must be at least 1"),
+    (SURVEY + ["--setting", "K=2.5"], "K (path steps) must be a whole number"),
+    (SURVEY + ["--setting", "minimizer=bogus"], "minimizer"),
+    (SURVEY + ["--setting", "tolerence=1e-3"], "did you mean 'tolerance'"),
+    (SURVEY + ["--packing-fraction", "0.9"], "jams at 0.547"),
+    (["survey", "--cells", "15", "--method", "honeycomb", "-q"], "no periodic honeycomb"),
+    (SURVEY + ["--seeds", "5-1"], "--seeds: the range '5-1' is empty"),
+    (["survey", "--cells", "100000000", "-q"], "100000000 cells is more than"),
+    (["sweep", "--param", "p0=nan", "--cells", "16", "-q"], "p0 must be finite"),
+    (["sweep", "--study", "p0", "--only", "nosuch", "-q"], "no sweep nosuch"),
+    (["barrier", "--mesh", "missing.vtu"], "missing.vtu: no such file"),
+    (["barrier", "--cells", "16", "--edge", "foo"], "--edge 'foo'"),
+    (["barrier", "--cells", "16", "--edge", "1,2,3"], "--edge '1,2,3'"),
+    (["barrier", "--cells", "100000000"], "100000000 cells is more than"),
+    (["export", "t.vtu", "--method", "honeycomb", "--cells", "63"], "no periodic honeycomb"),
+]
+
+
+@pytest.mark.parametrize(("argv", "expected"), BAD_INPUTS, ids=[" ".join(a) for a, _ in BAD_INPUTS])
+def test_bad_input_is_one_clear_line_and_stores_nothing(
+    argv, expected, tmp_path, capsys, monkeypatch
+):
+    monkeypatch.chdir(tmp_path)
+    store = ["--store", str(tmp_path / "s.sqlite")] if argv[0] in ("survey", "sweep") else []
+    rc = main(argv + store)
+    out, err = capsys.readouterr()
+    assert rc != 0
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert expected in lines[0]
+    assert "Traceback" not in err + out
+    assert sorted(p.name for p in tmp_path.iterdir()) == []  # no store, no output files
+
+
+def _store_file(tmp_path, kind):
+    p = tmp_path / f"{kind}.sqlite"
+    if kind == "garbage":
+        p.write_bytes(b"not a database at all" * 10)
+    elif kind == "foreign":
+        con = sqlite3.connect(p)
+        con.execute("CREATE TABLE transitions (who TEXT, what TEXT)")
+        con.commit()
+        con.close()
+    elif kind == "truncated":
+        from intercalate.survey.store import SurveySettings, SurveyStore, TissueSpec
+
+        with SurveyStore(tmp_path / "good.sqlite") as st:
+            rows = [{"edge_id": i, "barrier": 0.1, "extra": {"x": "y" * 500}} for i in range(200)]
+            st.put_rows("demo", TissueSpec(16, seed=1), SurveySettings(), rows)
+        data = (tmp_path / "good.sqlite").read_bytes()
+        for f in tmp_path.iterdir():
+            f.unlink()
+        p.write_bytes(data[: len(data) // 3])
+    return p
+
+
+@pytest.mark.parametrize("kind", ["garbage", "foreign", "truncated"])
+def test_damaged_or_foreign_store_is_refused_before_writing(kind, tmp_path, capsys):
+    p = _store_file(tmp_path, kind)
+    before = p.read_bytes()
+    rc = main(SURVEY + ["--store", str(p)])
+    err = capsys.readouterr().err
+    assert rc != 0
+    assert len(err.strip().splitlines()) == 1 and p.name in err and "Traceback" not in err
+    assert p.read_bytes() == before  # nothing written into it
+    assert sorted(f.name for f in tmp_path.iterdir()) == [p.name]
+
+
+def test_store_in_a_missing_folder_is_refused(tmp_path, capsys):
+    rc = main(SURVEY + ["--store", str(tmp_path / "nowhere" / "s.sqlite")])
+    err = capsys.readouterr().err
+    assert rc != 0 and "does not exist" in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "nowhere").exists()
+
+
+def test_unreadable_vtu_names_a_reason(tmp_path, capsys):
+    bad = tmp_path / "bad.vtu"
+    bad.write_text("<VTKFile> truncated")
+    rc = main(["barrier", "--mesh", str(bad), "-o", str(tmp_path / "o")])
+    err = capsys.readouterr().err.strip()
+    assert rc != 0 and len(err.splitlines()) == 1
+    assert "not a readable VTU file (" in err and "()" not in err

@@ -80,3 +80,34 @@ def test_honeycomb_box_and_refusals():
     assert t.box.prod() == pytest.approx(64.0)
     with pytest.raises(ValueError, match="even"):
         gen.honeycomb(3, 3)
+
+
+def test_cell_counts_are_checked_clearly():
+    from intercalate.generate import MAX_CELLS, check_cell_count
+
+    with pytest.raises(ValueError, match="whole number, got 2.5"):
+        gen.voronoi_tissue(2.5)
+    with pytest.raises(ValueError, match="at least 2"):
+        gen.voronoi_tissue(1)
+    with pytest.raises(ValueError, match="more than the"):
+        gen.voronoi_tissue(MAX_CELLS + 1)
+    assert check_cell_count(64.0) == 64
+    with pytest.raises(ValueError, match="whole number"):
+        check_cell_count(True)
+
+
+@pytest.mark.parametrize("n", [4, 12, 16, 24, 30, 36, 64, 100])
+def test_honeycomb_shape_has_exactly_the_cells(n):
+    from intercalate.generate import honeycomb_shape
+
+    nx, ny = honeycomb_shape(n)
+    assert nx * ny == n and ny % 2 == 0
+    assert gen.honeycomb(nx, ny).n_cells == n
+
+
+@pytest.mark.parametrize(("n", "near"), [(15, "14 or 16"), (63, "62 or 64"), (3, "2 or 4")])
+def test_honeycomb_shape_refuses_impossible_counts(n, near):
+    from intercalate.generate import honeycomb_shape
+
+    with pytest.raises(ValueError, match=f"no periodic honeycomb has {n} cells.*{near}"):
+        honeycomb_shape(n)

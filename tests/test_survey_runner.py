@@ -140,10 +140,10 @@ def test_rows_and_table(tmp_path):
         assert col in t
     assert t["param_p0"][0] == 3.8
     assert t["status"][2] == "failed" and t["reason"][2] == "no convergence"
-    assert t["status"][3] == "flagged"
+    assert t["status"][3] == "ok" and t["flagged"][3]  # flagged is the row's flag
     assert t["extra"][0] == '{"trace_len": 12}'
     s = t.summary
-    assert (s.rows, s.ok, s.failed, s.flagged, s.computed, s.reused) == (24, 20, 2, 2, 24, 0)
+    assert (s.rows, s.ok, s.failed, s.flagged, s.computed, s.reused) == (24, 22, 2, 2, 24, 0)
     assert s.tissues == 2
 
 
@@ -528,7 +528,7 @@ def test_command_line(tmp_path, capsys):
 
 
 def test_int_lists():
-    assert runner_mod._int_list("1-3,7, 9-10") == [1, 2, 3, 7, 9, 10]
+    assert runner_mod.parse_int_list("1-3,7, 9-10") == [1, 2, 3, 7, 9, 10]
 
 
 # -- progress ----------------------------------------------------------------------------------
@@ -587,3 +587,27 @@ def test_survey_reports_progress_and_summary(capsys):
 def test_settings_from_a_dict():
     cfg = runner_mod._as_settings({"K": 10.0, "steps": 5, "extra": {"a": 1}})
     assert cfg == SurveySettings(K=10.0, extra={"a": 1, "steps": 5})
+
+
+def test_check_inputs_refuses_typos_and_bad_specs_before_storing(tmp_path):
+    from intercalate.survey.tasks import barrier_task
+
+    store = tmp_path / "s.sqlite"
+    with pytest.raises(ValueError, match="unknown setting 'tolerence'; did you mean 'tolerance'"):
+        survey([TissueSpec(16)], settings={"tolerence": 1e-3}, store=store, task_fn=barrier_task)
+    with pytest.raises(ValueError, match="tissue N16-rsa-s1: unknown model parameters"):
+        survey([TissueSpec(16, seed=1, params={"bogus": 1})], store=store, task_fn=barrier_task)
+    with pytest.raises(ValueError, match="setting minimizer"):
+        survey([TissueSpec(16)], settings={"minimizer": "bogus"}, store=store)
+    assert not store.exists()
+
+
+def test_summary_counts_flagged_rows_as_the_rows_do():
+    def task(spec, edge_ids, settings):
+        return [{"edge_id": e, "barrier": 0.1, "flagged": e % 3 == 0} for e in edge_ids]
+
+    table = survey(
+        [TissueSpec(4, seed=1)], list(range(7)), task_fn=task, executor="serial", progress=False
+    )
+    assert table.summary.flagged == int(np.sum(table["flagged"])) == 3
+    assert table.summary.ok == 7 and "flagged 3" in str(table.summary)

@@ -167,8 +167,9 @@ def test_round_trip_of_every_field(tmp_path):
     assert r0["seconds"] == 0.5 and r0["host"] and r0["finished_at"] > 0
     assert got[1]["barrier"] is None  # SQLite has no NaN
     assert (got[1]["status"], got[1]["reason"]) == ("failed", "no convergence")
-    assert got[2]["E1"] == 9 and got[2]["status"] == "flagged"
-    assert st.counts() == {"ok": 1, "failed": 1, "flagged": 1}
+    # a legacy status "flagged" is stored as the one meaning of flagged: ok with the flag set
+    assert got[2]["E1"] == 9 and got[2]["status"] == "ok" and got[2]["flagged"] is True
+    assert st.counts() == {"ok": 2, "failed": 1, "flagged": 1}
     assert st.count(status="failed") == 1
     assert st.integrity_check() == "ok"
 
@@ -322,3 +323,55 @@ def test_comparable_drops_run_fields():
     (row,) = comparable(st.rows())
     assert not set(NONDETERMINISTIC_FIELDS) & set(row)
     assert row["barrier"] == full_row(0)["barrier"]
+
+
+@pytest.mark.parametrize(
+    ("kw", "match"),
+    [
+        ({"K": 2.5}, "K .* whole number"),
+        ({"K": 0}, "K .* at least 1"),
+        ({"tolerance": 0.0}, "tolerance must be a positive"),
+        ({"tolerance": float("nan")}, "tolerance must be a positive"),
+        ({"max_iterations": 10.5}, "max_iterations must be a whole"),
+        ({"passive_t1": "yes"}, "passive_t1 must be true or false"),
+    ],
+)
+def test_settings_refuse_bad_values(kw, match):
+    with pytest.raises(ValueError, match=match):
+        SurveySettings(**kw)
+    assert SurveySettings(K=20.0).key == SurveySettings(K=20).key  # 20.0 is 20
+
+
+def test_spec_refuses_nan_params():
+    with pytest.raises(ValueError, match="parameter p0 must be finite"):
+        TissueSpec(16, params={"p0": float("nan")})
+    with pytest.raises(ValueError, match="parameter a0 must be finite"):
+        TissueSpec(16, params={"a0": [1.0, float("inf")]})
+
+
+def test_store_refuses_foreign_and_damaged_files_without_touching_them(tmp_path):
+    from intercalate.survey.store import StoreError
+
+    foreign = tmp_path / "foreign.sqlite"
+    con = sqlite3.connect(foreign)
+    con.execute("CREATE TABLE transitions (a, b)")
+    con.execute("CREATE TABLE people (name)")
+    con.commit()
+    con.close()
+    before = foreign.read_bytes()
+    with pytest.raises(StoreError, match="foreign.sqlite: an SQLite file of something else"):
+        SurveyStore(foreign)
+    assert foreign.read_bytes() == before
+    text = tmp_path / "notes.sqlite"
+    text.write_text("hello")
+    with pytest.raises(StoreError, match="notes.sqlite: not an SQLite file"):
+        SurveyStore(text)
+    with pytest.raises(StoreError, match="does not exist"):
+        SurveyStore(tmp_path / "no" / "s.sqlite")
+    good = tmp_path / "good.sqlite"
+    with SurveyStore(good) as st:  # a store of ours reopens
+        st.put_rows("t", TissueSpec(4), SurveySettings(), [{"edge_id": 0, "barrier": 1.0}])
+    with SurveyStore(good) as st:
+        assert st.count() == 1
+    (tmp_path / "empty.sqlite").write_bytes(b"")
+    SurveyStore(tmp_path / "empty.sqlite").close()  # an empty file becomes a store

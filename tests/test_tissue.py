@@ -151,3 +151,24 @@ def test_t1_refusals():
     verts, cells, box = square_grid(3)
     with pytest.raises(TopologyError, match="three-fold"):
         Tissue(verts, cells, box).t1(0)
+
+
+def _plain(t):
+    return t.vertices.copy(), [c.tolist() for c in t.cells], t.box
+
+
+def test_from_polygons_refuses_coincident_vertices():
+    v, cells, box = _plain(honeycomb(4, 4))
+    Tissue.from_polygons(v, cells, box)  # the honeycomb itself is fine
+    v[1] = v[0]
+    with pytest.raises(TopologyError, match="vertices 0 and 1 are at the same point"):
+        Tissue.from_polygons(v, cells, box)
+
+
+def test_float_vertex_indices_are_refused_not_truncated():
+    v, cells, box = _plain(honeycomb(4, 4))
+    whole = [[float(i) for i in c] for c in cells]
+    assert Tissue.from_polygons(v, whole, box).n_cells == 16  # 3.0 is the index 3
+    whole[2][1] += 0.5
+    with pytest.raises(ValueError, match="cell 2 has non-integer vertex indices"):
+        Tissue.from_polygons(v, whole, box)

@@ -167,11 +167,12 @@ def test_tiny_starting_edge(relaxed64):
     _set_length(st, a, b, 5e-7)
     t_short = Tissue(st.x, st.cells, st.box)
     assert t_short.edge_lengths()[e] < 1e-6
-    for relax in (False, True):
-        r = T1Path(model, K=6, relax_start=relax).run(t_short, e)
-        assert r.converged, r.reason
-        assert np.all(np.isfinite(r.energies)) and r.barrier >= 0
-        r.final.check()
+    r = T1Path(model, K=6, relax_start=True).run(t_short, e)
+    assert r.converged, r.reason
+    assert np.all(np.isfinite(r.energies)) and r.barrier >= 0
+    r.final.check()
+    with pytest.raises(ValueError, match="needs a relaxed tissue"):  # forced short: not A
+        T1Path(model, K=6, relax_start=False).run(t_short, e)
 
 
 def test_four_fold_vertex_at_the_t1_point(relaxed64):
@@ -290,3 +291,33 @@ def test_other_edge_closes_into_a_stable_four_fold_vertex_and_reopens():
         assert np.isfinite(r.energies[k])
     assert topo.cells_share_edge(r.final_state.cells, 14, 26)
     r.final.check()
+
+
+def test_relax_start_false_refuses_an_unrelaxed_tissue():
+    model = VertexModel(kappa=1.0, p0=3.722)
+    raw = voronoi_tissue(16, seed=2)
+    with pytest.raises(ValueError, match="relax_start=False needs a relaxed tissue"):
+        T1Path(model, K=4, relax_start=False).run(raw, 0)
+    relaxed = Minimizer(model, topology="fixed").relax(raw).tissue
+    kept = T1Path(model, K=4, relax_start=False).run(relaxed, 0)
+    again = T1Path(model, K=4, relax_start=True).run(relaxed, 0)
+    assert kept.u_a == pytest.approx(model.energy(relaxed), abs=1e-12)
+    assert kept.barrier == pytest.approx(again.barrier, abs=1e-8)
+
+
+def test_floppy_tissue_reports_noise_barriers_as_zero_and_says_floppy():
+    # p0 = 4.2 is above every polygon's minimal shape index up to squares: zero energy
+    model = VertexModel(kappa=1.0, p0=4.2)
+    t = Minimizer(model).relax(voronoi_tissue(16, seed=1)).tissue
+    assert model.energy(t) / t.n_cells < 1e-10
+    path = T1Path(model, K=4)
+    seen = []
+    for e in range(0, t.n_edges, 4):
+        r = path.run(t, e)
+        assert r.floppy and r.summary()["floppy"] is True
+        # noise is exactly 0; a real barrier stays above the vanishing tolerance
+        assert r.barrier == 0.0 or r.barrier > 10 * path.minimizer.ftol
+        seen.append(r.barrier)
+    assert 0.0 in seen
+    rigid = Minimizer(VertexModel(kappa=1.0, p0=3.6)).relax(voronoi_tissue(16, seed=1)).tissue
+    assert not T1Path(VertexModel(kappa=1.0, p0=3.6), K=4).run(rigid, 0).floppy

@@ -6,9 +6,10 @@ tissue), ``survey`` (every barrier of many tissues), ``info`` (versions, back en
 ``render`` and ``export`` when their modules are installed. ``intercalate SUBCOMMAND --help``
 for each.
 
-Exit codes: 0 success, 1 a run that failed (non-convergence, bad input, a scene output that
-could not be made), 2 usage errors (including an invalid scene file: nothing ran),
-130 interrupted.
+Exit codes: 0 success, 1 a run that failed (non-convergence, a store that cannot be used, a
+scene output that could not be made), 2 bad input (usage errors, invalid values, missing or
+damaged files, an invalid scene file: nothing ran or was stored), 130 interrupted. Errors
+are one line on stderr, never a traceback.
 """
 
 from __future__ import annotations
@@ -86,10 +87,15 @@ def _pick_edge(tissue, spec: str):
         return int(
             {"shortest": order[0], "longest": order[-1], "median": order[len(order) // 2]}[spec]
         )
-    if "," in spec:
-        i, j = (int(s) for s in spec.split(","))
-        return tissue.edge(i, j)
-    return int(spec)
+    try:
+        parts = [int(s) for s in spec.split(",")]
+    except ValueError:
+        parts = []
+    if len(parts) not in (1, 2):
+        raise ValueError(
+            f"--edge {spec!r}: give an edge index, two cells 'i,j', shortest, longest or median"
+        )
+    return tissue.resolve_edge(parts[0] if len(parts) == 1 else tuple(parts))
 
 
 def write_trace(path: Path, result) -> None:
@@ -137,6 +143,8 @@ def cmd_barrier(args) -> int:
         f"L = {res.L:.6f}, Q_S = {res.q_s}"
     )
     print(f"barrier (saddle)    du = {res.barrier:.10f}  at l = {res.barrier_length:+.4f}")
+    if res.floppy:
+        print("floppy tissue (U_A = 0 to tolerance): barriers below 10 * ftol are reported as 0")
     print(
         f"forced protocol max du = {res.protocol_barrier:.10f}  at l = {res.protocol_length:+.4f}"
     )
@@ -148,7 +156,7 @@ def cmd_barrier(args) -> int:
         f"converged: {res.converged} ({res.reason}); {res.evaluations} energy evaluations, "
         f"{res.seconds:.2f} s"
     )
-    print(f"energy trace written to {out / 'trace.csv'}")
+    print(f"wrote {out / 'trace.csv'} (energy trace) and {out / 'barrier.json'} (summary)")
     return 0 if res.converged else 1
 
 
@@ -380,9 +388,26 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
-    except (ValueError, RuntimeError) as exc:
-        print(f"intercalate: error: {exc}", file=sys.stderr)
-        return 1
+    except (ValueError, OSError, RuntimeError) as exc:
+        return report_error(exc)
+
+
+def report_error(exc: BaseException) -> int:
+    """Print one line naming the problem of ``exc``; the exit code (2 bad input, 1 a failure).
+
+    Bad input is a ValueError (invalid values, a tissue that is not a tiling, a damaged
+    file) or an OSError (a missing or unreadable file); anything else that reaches here is a
+    run that failed (a RuntimeError: a relaxation that did not converge, a store that cannot
+    be used).
+    """
+    if isinstance(exc, OSError) and exc.strerror:
+        where = f"{exc.filename}: " if exc.filename else ""
+        msg = f"{where}{exc.strerror}"
+    else:
+        lines = str(exc).strip().splitlines()
+        msg = lines[0] if lines else type(exc).__name__
+    print(f"intercalate: error: {msg}", file=sys.stderr)
+    return 2 if isinstance(exc, (ValueError, OSError)) else 1
 
 
 if __name__ == "__main__":  # pragma: no cover

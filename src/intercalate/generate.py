@@ -16,11 +16,46 @@ from .tissue import Tissue, validate_box
 #: Random sequential addition of disks jams at this packing fraction (2D).
 RSA_JAMMING = 0.547
 
+#: Largest tissue the generators make unless told otherwise (``max_cells=``): relaxing it
+#: already takes minutes, and a mistyped count (``100000000``) should fail at once.
+MAX_CELLS = 100_000
+
+
+def check_cell_count(n_cells, *, minimum: int = 1, max_cells: int | None = MAX_CELLS) -> int:
+    """``n_cells`` as an int, or a ValueError naming the problem.
+
+    Refuses non-integers (``2.5``, ``True``, ``"64"``), counts below ``minimum`` and counts
+    above ``max_cells`` (``None`` for no cap).
+
+    Examples
+    --------
+    >>> check_cell_count(64)
+    64
+    >>> check_cell_count(2.5)
+    Traceback (most recent call last):
+    ...
+    ValueError: the number of cells must be a whole number, got 2.5
+    """
+    if isinstance(n_cells, (bool, np.bool_)) or not isinstance(n_cells, (int, np.integer)):
+        if isinstance(n_cells, (float, np.floating)) and float(n_cells).is_integer():
+            n_cells = int(n_cells)
+        else:
+            raise ValueError(f"the number of cells must be a whole number, got {n_cells!r}")
+    n = int(n_cells)
+    if n < minimum:
+        raise ValueError(f"the number of cells must be at least {minimum}, got {n}")
+    if max_cells is not None and n > max_cells:
+        raise ValueError(
+            f"{n} cells is more than the {max_cells} this generator makes by default "
+            "(a mistyped count? relaxing such a tissue would take hours); pass max_cells= "
+            "to allow it"
+        )
+    return n
+
 
 def square_box(n_cells: int, aspect: float = 1.0) -> np.ndarray:
     """Box of area ``n_cells`` with ``Lx / Ly = aspect``, shape (2,)."""
-    if n_cells < 1:
-        raise ValueError(f"n_cells must be at least 1, got {n_cells}")
+    n_cells = check_cell_count(n_cells, max_cells=None)
     if not aspect > 0:
         raise ValueError(f"aspect must be positive, got {aspect}")
     ly = np.sqrt(n_cells / aspect)
@@ -59,8 +94,7 @@ def rsa_points(
     ndarray, shape (n, 2)
     """
     box = validate_box(box)
-    if n < 1:
-        raise ValueError(f"n must be at least 1, got {n}")
+    n = check_cell_count(n, max_cells=None)
     if not 0 <= packing_fraction < RSA_JAMMING:
         raise ValueError(
             f"packing_fraction must be in [0, {RSA_JAMMING}) (RSA jams at {RSA_JAMMING}), "
@@ -192,6 +226,7 @@ def voronoi_tissue(
     *,
     packing_fraction: float = 0.5,
     aspect: float = 1.0,
+    max_cells: int | None = MAX_CELLS,
 ) -> Tissue:
     """A random periodic Voronoi tissue of ``n_cells`` cells with mean area 1.
 
@@ -207,7 +242,16 @@ def voronoi_tissue(
         Disk packing fraction for ``"rsa"``.
     aspect : float, default 1
         ``Lx / Ly`` of the box.
+    max_cells : int or None, default :data:`MAX_CELLS`
+        Refuse larger tissues (``None``: no cap).
+
+    Raises
+    ------
+    ValueError
+        For a count that is not a whole number >= 2 or is above ``max_cells``, an unknown
+        method or a packing fraction outside ``[0, RSA_JAMMING)``.
     """
+    n_cells = check_cell_count(n_cells, minimum=2, max_cells=max_cells)
     box = square_box(n_cells, aspect)
     if method == "rsa":
         pts = rsa_points(n_cells, box, packing_fraction, seed)
@@ -225,6 +269,8 @@ def honeycomb(nx: int, ny: int, area: float = 1.0) -> Tissue:
     that the lattice is periodic). Box ``(nx * sqrt(3) * l, ny * 1.5 * l)`` with ``l`` the
     hexagon edge (0.6204 for unit area).
     """
+    nx = check_cell_count(nx, max_cells=None)
+    ny = check_cell_count(ny, max_cells=None)
     if nx < 1 or ny < 2 or ny % 2:
         raise ValueError(f"honeycomb needs nx >= 1 and an even ny >= 2, got nx={nx}, ny={ny}")
     if not area > 0:
@@ -237,3 +283,43 @@ def honeycomb(nx: int, ny: int, area: float = 1.0) -> Tissue:
         [(a * (i + 0.5 * (j % 2) + 0.25)).ravel(), (1.5 * edge * (j + 0.5)).ravel()]
     )
     return periodic_voronoi(pts, box)
+
+
+def honeycomb_shape(n_cells: int) -> tuple[int, int]:
+    """The most nearly square ``(nx, ny)`` honeycomb of exactly ``n_cells`` cells.
+
+    ``ny`` must be even for the lattice to be periodic, so odd counts (and a few others)
+    have no honeycomb: a ValueError names the nearest counts that do.
+
+    Examples
+    --------
+    >>> honeycomb_shape(64)
+    (8, 8)
+    >>> honeycomb_shape(15)
+    Traceback (most recent call last):
+    ...
+    ValueError: no periodic honeycomb has 15 cells (nx * ny with an even ny); nearest: 14 or 16
+    """
+    n = check_cell_count(n_cells, minimum=2)
+
+    def shape(m: int) -> tuple[int, int] | None:
+        best = None
+        for ny in range(2, m + 1, 2):
+            if m % ny == 0:
+                nx = m // ny
+                if best is None or abs(nx - ny) < abs(best[0] - best[1]):
+                    best = (nx, ny)
+        return best
+
+    nx = max(1, int(round(np.sqrt(n))))
+    if n % nx == 0 and (n // nx) % 2 == 0:
+        return nx, n // nx  # the rule surveys have always used, where it applies
+    found = shape(n)
+    if found is not None:
+        return found
+    below = next(m for m in range(n - 1, 1, -1) if shape(m))
+    above = next(m for m in range(n + 1, 2 * n + 3) if shape(m))
+    raise ValueError(
+        f"no periodic honeycomb has {n} cells (nx * ny with an even ny); "
+        f"nearest: {below} or {above}"
+    )

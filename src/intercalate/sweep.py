@@ -88,7 +88,8 @@ import numpy as np
 
 from .survey import SurveySettings, SurveyStore, TissueSpec, failed_row, survey
 from .survey.executors import Executor, make_executor
-from .survey.runner import resolve_task
+from .survey.runner import check_inputs, resolve_task
+from .transition import FLOPPY_ENERGY_TOL
 
 __all__ = [
     "FLOPPY_ENERGY_TOL",
@@ -114,8 +115,6 @@ __all__ = [
     "zero_tolerance",
 ]
 
-#: A relaxed tissue with energy per cell at or below this is floppy (zero-energy ground state).
-FLOPPY_ENERGY_TOL = 1e-10
 
 SPEC_FIELDS = ("n_cells", "method", "packing_fraction")
 SETTINGS_FIELDS = ("K", "tolerance", "max_iterations", "minimizer", "passive_t1")
@@ -501,6 +500,10 @@ class Sweep:
         floppy_tol : float
             Energy per cell at or below which a relaxed tissue is floppy.
         """
+        if compute:  # bad parameters or settings fail here, before the store is touched
+            task = resolve_task(self.task_fn)[0]
+            for settings, specs in self._groups().items():
+                check_inputs(task, specs, settings)
         own_store = not isinstance(store, SurveyStore)
         st = SurveyStore(":memory:" if store is None else store) if own_store else store
         ex, own_ex = (None, False)
@@ -1553,6 +1556,26 @@ def _kv(items: Sequence[str] | None) -> dict[str, list]:
     return out
 
 
+def select_sweeps(study: Mapping[str, Sweep], only: str | None) -> dict[str, Sweep]:
+    """The sweeps of a study named in ``only`` (comma-separated; ``None``: all of them).
+
+    Raises
+    ------
+    ValueError
+        For a name the study does not have (the known names are listed).
+    """
+    if not only:
+        return dict(study)
+    names = [n.strip() for n in only.split(",") if n.strip()]
+    unknown = [n for n in names if n not in study]
+    if unknown or not names:
+        raise ValueError(
+            f"--only {only!r}: the study has no sweep {', '.join(unknown) or '(none given)'}; "
+            f"its sweeps are {', '.join(study)}"
+        )
+    return {k: v for k, v in study.items() if k in names}
+
+
 def run_from_args(args: argparse.Namespace) -> int:
     """Run the sweep (or study) described by :func:`add_arguments` options; the exit code."""
     executor = args.executor if args.executor is not None else args.jobs
@@ -1572,8 +1595,7 @@ def run_from_args(args: argparse.Namespace) -> int:
                     else {"edges_per_tissue": args.edges_per_tissue}
                 ),
             )
-            if args.only:
-                study = {k: v for k, v in study.items() if k in args.only.split(",")}
+            study = select_sweeps(study, args.only)
             done = {k: s.run(args.store, **kw) for k, s in study.items()}
             results = list(done.values())
             _print_p0_report(done, args.n_boot)
@@ -1586,8 +1608,7 @@ def run_from_args(args: argparse.Namespace) -> int:
                     else {"edges_per_tissue": args.edges_per_tissue}
                 )
             )
-            if args.only:
-                study = {k: v for k, v in study.items() if k in args.only.split(",")}
+            study = select_sweeps(study, args.only)
             for name, s in study.items():
                 r = s.run(args.store, **kw)
                 results.append(r)

@@ -27,6 +27,31 @@ def _faces_to_cells(faces: np.ndarray) -> list[np.ndarray]:
     return cells
 
 
+def vertex_indices(cell, i: int = 0) -> np.ndarray:
+    """The vertex indices of cell ``i`` as int64, refusing non-integers instead of truncating.
+
+    Examples
+    --------
+    >>> vertex_indices([0, 1.0, 2]).tolist()
+    [0, 1, 2]
+    >>> vertex_indices([0, 1.5, 2], 3)
+    Traceback (most recent call last):
+    ...
+    ValueError: cell 3 has non-integer vertex indices [1.5]
+    """
+    a = np.asarray(cell).reshape(-1)
+    if a.dtype.kind in "iu":
+        return a.astype(np.int64)
+    if a.dtype == bool or a.dtype.kind not in "f" and len(a):
+        raise ValueError(f"cell {i} has vertex indices of type {a.dtype}, not integers")
+    if len(a) == 0:
+        return a.astype(np.int64)
+    bad = a[~(np.isfinite(a) & (a == np.round(a)))]
+    if len(bad):
+        raise ValueError(f"cell {i} has non-integer vertex indices {bad[:5].tolist()}")
+    return a.astype(np.int64)
+
+
 def _cells_to_faces(cells: list[np.ndarray]) -> np.ndarray:
     if not cells:
         return np.zeros(0, dtype=np.int64)
@@ -81,7 +106,7 @@ class Tissue:
             raise ValueError(
                 f"vertex coordinates must be finite; vertices {bad[:10].tolist()} are not"
             )
-        cells = [np.asarray(c, dtype=np.int64).reshape(-1) for c in cells]
+        cells = [vertex_indices(c, i) for i, c in enumerate(cells)]
         if len(cells) == 0:
             raise ValueError("a tissue needs at least one cell")
         for i, c in enumerate(cells):
@@ -109,8 +134,20 @@ class Tissue:
             Each cell's vertex indices, counter-clockwise (clockwise cells are refused).
         box : array_like, shape (2,)
             Periodic box ``(Lx, Ly)``.
+        validate : bool
+            Check the tiling (:meth:`check`) and that no two vertices coincide
+            (:meth:`check_distinct_vertices`).
+
+        Raises
+        ------
+        ValueError
+            Non-integer vertex indices, coincident vertices, or not a tiling
+            (:class:`~intercalate.topology.TopologyError`).
         """
-        return cls(vertices, cells, box, validate=validate)
+        t = cls(vertices, cells, box, validate=validate)
+        if validate:
+            t.check_distinct_vertices()
+        return t
 
     @classmethod
     def from_mesh(cls, mesh: pv.PolyData, box=None, *, validate: bool = True) -> Tissue:
@@ -119,12 +156,15 @@ class Tissue:
             if "box" not in mesh.field_data:
                 raise ValueError("mesh has no 'box' field data and no box was given")
             box = np.asarray(mesh.field_data["box"]).reshape(-1)[:2]
-        return cls(
+        t = cls(
             np.asarray(mesh.points)[:, :2],
             _faces_to_cells(np.asarray(mesh.faces)),
             box,
             validate=validate,
         )
+        if validate:
+            t.check_distinct_vertices()
+        return t
 
     def copy(self) -> Tissue:
         """A deep copy (mesh arrays included)."""
@@ -444,6 +484,32 @@ class Tissue:
         vc = topo.vertex_cells(cells, nv)
         for v in np.flatnonzero(deg > 3):
             topo.ring(cells, int(v), vc[v])
+
+    def check_distinct_vertices(self, rtol: float = 1e-9) -> None:
+        """Refuse two vertices at the same point (closer than ``rtol`` times the cell size).
+
+        Such a pair is a zero-length edge or two stacked vertices: the energy's gradient is
+        undefined there and a relaxation returns ``inf``.
+
+        Raises
+        ------
+        TopologyError
+            Naming the first coincident pair.
+        """
+        from scipy.spatial import cKDTree
+
+        x = self.vertices
+        if len(x) < 2:
+            return
+        scale = float(np.sqrt(self.box.prod() / self.n_cells))
+        tree = cKDTree(wrap(x, self.box), boxsize=self.box * (1 + 1e-15))
+        pairs = tree.query_pairs(r=rtol * scale, output_type="ndarray")
+        if len(pairs):
+            i, j = sorted(int(v) for v in pairs[0])
+            raise topo.TopologyError(
+                f"vertices {i} and {j} are at the same point {x[i].tolist()} "
+                f"({len(pairs)} coincident pair(s)); merge them into one vertex"
+            )
 
     def __repr__(self) -> str:
         b = self.box

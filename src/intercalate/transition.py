@@ -43,7 +43,7 @@ from .geometry import minimum_image
 from .minimize import EdgeLength, Minimizer, State, _cells_at
 from .tissue import Tissue
 
-__all__ = ["T1Path", "T1Result"]
+__all__ = ["FLOPPY_ENERGY_TOL", "T1Path", "T1Result", "check_relaxed", "floppy_zero"]
 
 
 @dataclass
@@ -95,6 +95,10 @@ class T1Result:
     events : list of PathEvent
     iterations, evaluations : int
     seconds : float
+    floppy : bool
+        Whether A is a zero-energy state (``U_A`` per cell <= :data:`FLOPPY_ENERGY_TOL`): a
+        floppy tissue. Its barriers below ``10 * ftol`` are noise of the zero-energy
+        manifold and are reported as exactly 0 (as sweeps report them).
     """
 
     lengths: np.ndarray
@@ -121,6 +125,7 @@ class T1Result:
     flip_index: int = 0
     final_state: State | None = None
     edge_start_length: float = 0.0
+    floppy: bool = False
 
     @property
     def flagged(self) -> bool:
@@ -168,6 +173,7 @@ class T1Result:
             "c_stable": self.c_stable,
             "converged": self.converged,
             "flagged": self.flagged,
+            "floppy": self.floppy,
             "passive_t1": self.passive_t1,
             "n_collapsed": len(self.collapsed),
             "iterations": self.iterations,
@@ -398,6 +404,7 @@ class T1Path:
                 closed_at_start = True
         else:
             res = _evaluate(mini, state)
+            check_relaxed(mini, state, 1e3 * mini.ftol)
         if closed_at_start:
             # the edge closed while relaxing A: A is the four-fold state itself
             v = _merged_vertex(state, e1, e2, s1, s2)
@@ -568,6 +575,8 @@ class T1Path:
         i_p = argmax_polished(len(energies))
         energies_a = np.asarray(energies)
         lengths_a = np.asarray(lengths)
+        floppy = bool(u_a <= FLOPPY_ENERGY_TOL * len(states[0].cells))
+        zero_tol = 10.0 * mini.ftol
         return T1Result(
             lengths=lengths_a,
             energies=energies_a,
@@ -578,9 +587,9 @@ class T1Path:
             L=float(grow_to),
             u_a=float(u_a),
             u_c=float(u_c),
-            barrier=float(max(energies_a[i_b] - u_a, 0.0)),
+            barrier=floppy_zero(energies_a[i_b] - u_a, floppy, zero_tol),
             barrier_length=float(lengths_a[i_b]),
-            protocol_barrier=float(max(energies_a[i_p] - u_a, 0.0)),
+            protocol_barrier=floppy_zero(energies_a[i_p] - u_a, floppy, zero_tol),
             protocol_length=float(lengths_a[i_p]),
             saddle_step=saddle_step,
             c_stable=c_stable,
@@ -593,10 +602,38 @@ class T1Path:
             flip_index=flip_index,
             final_state=cstate,
             edge_start_length=L_in,
+            floppy=floppy,
         )
 
 
 # --------------------------------------------------------------------------- helpers
+#: A relaxed tissue with energy per cell at or below this is floppy (zero-energy ground state).
+FLOPPY_ENERGY_TOL = 1e-10
+
+
+def floppy_zero(du: float, floppy: bool, zero_tol: float) -> float:
+    """A barrier as reported: ``max(du, 0)``, and exactly 0 for noise in a floppy tissue."""
+    du = float(max(du, 0.0))
+    return 0.0 if floppy and du <= zero_tol else du
+
+
+def check_relaxed(mini: Minimizer, state: State, fmax_tol: float) -> None:
+    """Refuse a start that is not relaxed (``relax_start=False`` needs a minimum as A).
+
+    Raises
+    ------
+    ValueError
+        When the largest force component exceeds ``fmax_tol``.
+    """
+    fmax = float(np.max(np.abs(mini._eval(state.x, state)[1])))
+    if not fmax <= fmax_tol:
+        raise ValueError(
+            f"relax_start=False needs a relaxed tissue, but its largest force is {fmax:.3g} "
+            f"(> {fmax_tol:.3g}): the path would fall below U_A; relax it first or use "
+            "relax_start=True"
+        )
+
+
 def _evaluate(mini: Minimizer, state: State):
     from .minimize import MinimizeResult
 

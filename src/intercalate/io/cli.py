@@ -43,14 +43,11 @@ def default_tissue(
     relax: bool = True,
 ):
     """The relaxed periodic Voronoi tissue the examples use (64 cells, seed 1)."""
-    from ..generate import honeycomb, voronoi_tissue
+    from ..generate import honeycomb, honeycomb_shape, voronoi_tissue
     from ..minimize import Minimizer
 
     if method == "honeycomb":
-        import math
-
-        side = int(round(math.sqrt(n_cells)))
-        t = honeycomb(side, side)
+        t = honeycomb(*honeycomb_shape(n_cells))  # exactly n_cells, or a clear error
     else:
         t = voronoi_tissue(n_cells, seed=seed, method=method)
     if relax:
@@ -59,10 +56,15 @@ def default_tissue(
 
 
 def _edge(text: str):
-    if "," in text:
-        i, j = text.split(",", 1)
-        return (int(i), int(j))
-    return int(text)
+    try:
+        parts = [int(x) for x in text.split(",")]
+    except ValueError:
+        parts = []
+    if len(parts) not in (1, 2):
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not an edge: give its index (12) or the two cells sharing it (3,7)"
+        )
+    return parts[0] if len(parts) == 1 else tuple(parts)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:

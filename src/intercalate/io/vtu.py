@@ -116,7 +116,9 @@ def _read_mesh(path) -> meshio.Mesh:
         # the format's own reader raises; meshio.read() would print and sys.exit(1)
         return meshio.vtu.read(path)
     except Exception as exc:  # meshio raises ReadError, ValueError, ParseError ...
-        raise TilingError(f"{path}: not a readable VTU file ({exc})") from exc
+        why = str(exc).strip().splitlines()
+        why = why[0] if why else f"{type(exc).__name__} while parsing"
+        raise TilingError(f"{path}: not a readable VTU file ({why})") from exc
 
 
 def read_snapshot(path, **options) -> Snapshot:

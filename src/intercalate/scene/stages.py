@@ -567,7 +567,8 @@ def stage_survey(params, inputs, ctx) -> Result:
     )
     cols = {k: np.asarray(v) for k, v in table.items()}
     status = cols.get("status", np.array([], dtype=str)).astype(str)
-    counts = {s: int(np.sum(status == s)) for s in ("ok", "failed", "flagged")}
+    counts = {s: int(np.sum(status == s)) for s in ("ok", "failed")}
+    counts["flagged"] = table.summary.flagged  # rows with the flag set, as the summary says
     notes = []
     if counts["failed"]:
         notes.append(

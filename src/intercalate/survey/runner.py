@@ -10,13 +10,15 @@ A task function computes the transitions of some edges of one tissue::
             yield {"edge_id": e, "E1": ..., "barrier": ..., "converged": True, ...}
 
 It returns (or yields) one dict per edge, keyed by the names of
-:data:`~intercalate.survey.store.RESULT_FIELDS`, plus optionally ``status``
-(``"ok"``, ``"failed"`` or ``"flagged"``), ``reason``, ``seconds``, and anything else (kept in
-the row's JSON ``extra``). A transition that does not converge or whose flip is refused is a
-row with ``status="failed"`` and its ``reason`` (see :func:`failed_row`), not an exception.
-An exception anyway becomes a failed row with reason ``"ExcType: message"``: when a chunk
-raises, its edges that have no row yet are retried one by one, so that only the edge that
-raises fails.
+:data:`~intercalate.survey.store.RESULT_FIELDS`, plus optionally ``status`` (``"ok"`` or
+``"failed"``), ``reason``, ``seconds``, and anything else (kept in the row's JSON ``extra``).
+A result that is usable but suspect sets ``flagged=True`` (the barrier task flags a path on
+which another edge closed); the survey summary counts those rows as ``flagged``, whatever
+their status. (A legacy ``status="flagged"`` is stored as ``"ok"`` with ``flagged=True``.)
+A transition that does not converge or whose flip is refused is a row with ``status="failed"``
+and its ``reason`` (see :func:`failed_row`), not an exception. An exception anyway becomes a
+failed row with reason ``"ExcType: message"``: when a chunk raises, its edges that have no row
+yet are retried one by one, so that only the edge that raises fails.
 
 It may have an attribute ``enumerate_edges(spec, settings) -> list[int]`` listing the edge
 ids of the relaxed tissue; with it, a survey of all edges is split into chunks of
@@ -47,12 +49,14 @@ from __future__ import annotations
 import argparse
 import contextlib
 import dataclasses
+import difflib
 import importlib
 import itertools
 import json
 import os
 import signal
 import socket
+import sqlite3
 import sys
 import threading
 import time
@@ -63,14 +67,17 @@ from typing import Any
 
 from .executors import Executor, WorkerCrashed, make_executor
 from .progress import Progress, format_duration
-from .store import STATUSES, SurveySettings, SurveyStore, Table, TissueSpec
+from .store import STATUSES, StoreError, SurveySettings, SurveyStore, Table, TissueSpec
 
 __all__ = [
     "DEFAULT_TASK",
     "SurveySummary",
     "add_arguments",
+    "check_inputs",
+    "count_flagged",
     "failed_row",
     "main",
+    "parse_int_list",
     "resolve_task",
     "run_from_args",
     "survey",
@@ -110,6 +117,43 @@ def resolve_task(task_fn: Callable | str | None = None) -> tuple[Callable, str]:
     if not isinstance(name, str) or not name:
         name = f"{task_fn.__module__}:{getattr(task_fn, '__qualname__', repr(task_fn))}"
     return task_fn, name
+
+
+def check_inputs(task_fn: Callable, specs: Sequence[TissueSpec], settings: SurveySettings) -> None:
+    """Refuse specs and settings the task cannot use, before anything is stored.
+
+    A task may declare ``task_fn.settings_extra`` (the names it reads from
+    ``settings.extra``): any other name there is refused as a likely typo, with the nearest
+    known name. A task may have ``task_fn.check_settings(settings)`` and
+    ``task_fn.check_spec(spec, settings)``, each raising a
+    ValueError naming what is wrong with a spec (unknown or invalid parameters, a tissue
+    that cannot be generated).
+
+    Raises
+    ------
+    ValueError
+        Naming the first problem.
+    """
+    known = getattr(task_fn, "settings_extra", None)
+    if known is not None:
+        fields = [f.name for f in dataclasses.fields(SurveySettings) if f.name != "extra"]
+        for name in settings.extra:
+            if name not in known:
+                near = difflib.get_close_matches(name, [*fields, *known], n=1, cutoff=0.6)
+                hint = f"; did you mean {near[0]!r}?" if near else ""
+                raise ValueError(
+                    f"unknown setting {name!r}{hint} (known: {', '.join([*fields, *known])})"
+                )
+    check_settings = getattr(task_fn, "check_settings", None)
+    if check_settings is not None:
+        check_settings(settings)
+    check_spec = getattr(task_fn, "check_spec", None)
+    if check_spec is not None:
+        for spec in specs:
+            try:
+                check_spec(spec, settings)
+            except ValueError as exc:
+                raise ValueError(f"tissue {spec.label}: {exc}") from exc
 
 
 # --------------------------------------------------------------------------------------------
@@ -161,7 +205,9 @@ def _call(task_fn, spec, edge_ids, settings) -> tuple[dict[int, dict], BaseExcep
             t = now
             row["edge_id"] = int(row["edge_id"])
             status = row.get("status", "ok")
-            if status not in STATUSES:
+            if status == "flagged":  # one meaning of flagged: the row's flag, not a status
+                row["status"], row["flagged"] = "ok", True
+            elif status not in STATUSES:
                 row = failed_row(row["edge_id"], f"the task returned status {status!r}")
             rows[row["edge_id"]] = row
         if eager and rows:
@@ -214,6 +260,17 @@ def execute(item: WorkItem) -> dict:
 # --------------------------------------------------------------------------------------------
 
 
+def count_flagged(table: Mapping) -> int:
+    """Rows whose ``flagged`` column is set (another edge closed on the path), any status."""
+    col = table.get("flagged") if isinstance(table, Mapping) else None
+    if col is None or len(col) == 0:
+        return 0
+    import numpy as np
+
+    vals = np.asarray(col, dtype=object)
+    return int(sum(bool(v) and v == v for v in vals))  # None and NaN are not set
+
+
 @dataclass
 class SurveySummary:
     """What a survey did."""
@@ -223,6 +280,7 @@ class SurveySummary:
     reused: int = 0  #: rows found in the store
     ok: int = 0  #: status counts of the returned table
     failed: int = 0
+    #: rows with the ``flagged`` column set (another edge closed on the path), of any status
     flagged: int = 0
     tissues: int = 0
     seconds: float = 0.0
@@ -371,6 +429,7 @@ def survey(
     task_fn, task = resolve_task(task_fn)
     specs = list(dict.fromkeys(_as_spec(s) for s in specs))
     settings = _as_settings(settings)
+    check_inputs(task_fn, specs, settings)  # bad input fails here, before the store is opened
     if isinstance(store, SurveyStore):
         st, own_store = store, False
     else:
@@ -446,7 +505,7 @@ def survey(
             bar.update(
                 len(rows),
                 failed=sum(r.get("status") == "failed" for r in rows),
-                flagged=sum(r.get("status") == "flagged" for r in rows),
+                flagged=sum(bool(r.get("flagged")) for r in rows),
             )
 
         outcomes = ex.run(execute, queue)
@@ -494,6 +553,8 @@ def survey(
                 interrupted = True
             finally:
                 outcomes.close()  # cancels what is pending, stops the workers if unfinished
+    except sqlite3.DatabaseError as exc:
+        raise StoreError(f"{st.path}: the survey store is damaged or unreadable ({exc})") from exc
     finally:
         if bar is not None:
             bar.close()
@@ -502,12 +563,15 @@ def survey(
 
     try:
         table = _collect(st, task, specs, settings, edges)
+    except sqlite3.DatabaseError as exc:
+        raise StoreError(f"{st.path}: the survey store is damaged or unreadable ({exc})") from exc
     finally:
         if own_store:
             st.close()
     summary.rows = table.n_rows
     for s in STATUSES:
         setattr(summary, s, int((table["status"] == s).sum()) if table.n_rows else 0)
+    summary.flagged = count_flagged(table)
     summary.seconds = time.monotonic() - t_start
     summary.interrupted = interrupted
     table.summary = summary
@@ -539,18 +603,38 @@ def _collect(st: SurveyStore, task, specs, settings, edges) -> Table:
 # --------------------------------------------------------------------------------------------
 
 
-def _int_list(text: str) -> list[int]:
-    """``"1-6"``, ``"0,3,5-9"`` -> list of ints."""
+def parse_int_list(text: str, what: str = "value") -> list[int]:
+    """``"1-6"``, ``"0,3,5-9"`` -> list of ints; a ValueError naming ``what`` otherwise.
+
+    Examples
+    --------
+    >>> parse_int_list("0,3,5-7")
+    [0, 3, 5, 6, 7]
+    >>> parse_int_list("5-1", "--seeds")
+    Traceback (most recent call last):
+    ...
+    ValueError: --seeds: the range '5-1' is empty (write it low-high, e.g. '1-5')
+    """
     out: list[int] = []
-    for part in text.split(","):
+    for part in str(text).split(","):
         part = part.strip()
         if not part:
             continue
-        if "-" in part:
-            a, b = part.split("-", 1)
-            out.extend(range(int(a), int(b) + 1))
-        else:
-            out.append(int(part))
+        a, sep, b = part.partition("-")
+        try:
+            lo = int(a)
+            hi = int(b) if sep else lo
+        except ValueError:
+            raise ValueError(
+                f"{what}: {part!r} is not a whole number or a range like 1-6"
+            ) from None
+        if hi < lo:
+            raise ValueError(
+                f"{what}: the range {part!r} is empty (write it low-high, e.g. '{hi}-{lo}')"
+            )
+        out.extend(range(lo, hi + 1))
+    if not out:
+        raise ValueError(f"{what}: no values in {text!r}")
     return out
 
 
@@ -622,13 +706,16 @@ def _specs_from_args(args) -> tuple[list[TissueSpec], dict, list[int] | None]:
             settings = dict(data.get("settings", {}))
             edges = data.get("edges")
             data = data.get("specs", [])
-        specs = [TissueSpec.from_dict(d) for d in data]
+        try:
+            specs = [TissueSpec.from_dict(d) for d in data]
+        except (TypeError, AttributeError) as exc:
+            raise ValueError(f"{args.spec_file}: not a list of tissue specs ({exc})") from None
     if args.cells:
         grid = _key_values(args.param)
         names = sorted(grid)
         for n, seed, values in itertools.product(
-            _int_list(args.cells),
-            _int_list(args.seeds),
+            parse_int_list(args.cells, "--cells"),
+            parse_int_list(args.seeds, "--seeds"),
             itertools.product(*(grid[k] for k in names)),
         ):
             specs.append(
@@ -645,7 +732,7 @@ def _specs_from_args(args) -> tuple[list[TissueSpec], dict, list[int] | None]:
     for k, v in _key_values(args.setting).items():
         settings[k] = v[0] if len(v) == 1 else v
     if args.edges is not None:
-        edges = _int_list(args.edges)
+        edges = parse_int_list(args.edges, "--edges")
     return specs, settings, edges
 
 
@@ -674,7 +761,7 @@ def run_from_args(args: argparse.Namespace) -> int:
         )
         return 130
     except RuntimeError as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        print(f"intercalate: error: {exc}", file=sys.stderr)
         return 1
     if args.csv:
         table.to_csv(args.csv)

@@ -37,6 +37,7 @@ import time
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -46,11 +47,14 @@ __all__ = [
     "NONDETERMINISTIC_FIELDS",
     "RESULT_FIELDS",
     "STATUSES",
+    "StoreError",
     "SurveySettings",
     "SurveyStore",
     "Table",
     "TissueSpec",
     "canonical_json",
+    "check_finite_params",
+    "check_whole",
     "comparable",
     "stable_key",
 ]
@@ -60,8 +64,8 @@ SCHEMA_VERSION = 1
 #: Generation methods a :class:`TissueSpec` accepts.
 METHODS = ("rsa", "poisson", "honeycomb")
 
-#: Values of the ``status`` column.
-STATUSES = ("ok", "failed", "flagged")
+#: Values of the ``status`` column. A usable but suspect row is ``ok`` with ``flagged`` set.
+STATUSES = ("ok", "failed")
 
 # --------------------------------------------------------------------------------------------
 # canonical JSON and keys
@@ -130,6 +134,45 @@ def _plain(x: Any) -> Any:
 # --------------------------------------------------------------------------------------------
 
 
+def check_whole(value: Any, name: str, minimum: int | None = None) -> int:
+    """``value`` as an int if it is a whole number (``20`` or ``20.0``), else a ValueError.
+
+    Examples
+    --------
+    >>> check_whole(20.0, "K")
+    20
+    >>> check_whole(2.5, "K")
+    Traceback (most recent call last):
+    ...
+    ValueError: setting K must be a whole number, got 2.5
+    """
+    ok = isinstance(value, (int, np.integer)) or (
+        isinstance(value, (float, np.floating)) and math.isfinite(value) and value == int(value)
+    )
+    if isinstance(value, (bool, np.bool_)) or not ok:
+        raise ValueError(f"setting {name} must be a whole number, got {value!r}")
+    if minimum is not None and value < minimum:
+        raise ValueError(f"setting {name} must be at least {minimum}, got {value!r}")
+    return int(value)
+
+
+def check_finite_params(params: Mapping) -> None:
+    """Refuse parameters holding a NaN or an infinity (anywhere in nested lists)."""
+
+    def bad(x: Any) -> bool:
+        if isinstance(x, (float, np.floating)):
+            return not math.isfinite(float(x))
+        if isinstance(x, (list, tuple)):
+            return any(bad(v) for v in x)
+        if isinstance(x, Mapping):
+            return any(bad(v) for v in x.values())
+        return False
+
+    for k, v in params.items():
+        if bad(v):
+            raise ValueError(f"parameter {k} must be finite, got {v!r}")
+
+
 @dataclass(frozen=True, eq=True)
 class TissueSpec:
     """Everything that determines one tissue of a survey.
@@ -189,6 +232,7 @@ class TissueSpec:
             object.__setattr__(self, "packing_fraction", float(self.packing_fraction))
         object.__setattr__(self, "params", _plain(dict(self.params)))
         object.__setattr__(self, "extra", _plain(dict(self.extra)))
+        check_finite_params(self.params)
         canonical_json(self.to_dict())  # fail now, not in the middle of a survey
 
     def to_dict(self) -> dict:
@@ -258,6 +302,19 @@ class SurveySettings:
     extra: dict = field(default_factory=dict)
 
     def __post_init__(self):
+        check_whole(self.K, "K (path steps)", minimum=1)
+        check_whole(self.max_iterations, "max_iterations", minimum=1)
+        tol = self.tolerance
+        if isinstance(tol, bool) or not isinstance(tol, (int, float, np.number)):
+            raise ValueError(f"setting tolerance must be a number, got {tol!r}")
+        if not (math.isfinite(float(tol)) and float(tol) > 0):
+            raise ValueError(f"setting tolerance must be a positive number, got {tol!r}")
+        if not isinstance(self.minimizer, str):
+            raise ValueError(f"setting minimizer must be a name, got {self.minimizer!r}")
+        if not isinstance(self.passive_t1, (bool, np.bool_)):
+            raise ValueError(f"setting passive_t1 must be true or false, got {self.passive_t1!r}")
+        if not isinstance(self.extra, Mapping):
+            raise ValueError(f"setting extra must be a mapping, got {self.extra!r}")
         object.__setattr__(self, "extra", _plain(dict(self.extra)))
         canonical_json(self.to_dict())
 
@@ -488,6 +545,81 @@ def _write_csv(path, columns, records) -> None:
 # --------------------------------------------------------------------------------------------
 
 
+class StoreError(RuntimeError):
+    """A store file that cannot be used: missing folder, not SQLite, damaged, or foreign."""
+
+
+#: The tables a survey store holds; a file with any other table belongs to something else.
+STORE_TABLES = ("meta", "transitions", "tissues", "settings", "edge_sets")
+
+_SQLITE_MAGIC = b"SQLite format 3\x00"
+
+
+def check_store_file(path: str | os.PathLike) -> None:
+    """Refuse a store path that cannot be a survey store, before anything is written to it.
+
+    A missing file is fine (it will be created) if its folder exists. An existing file must
+    be empty, or an SQLite database that passes ``PRAGMA quick_check`` and holds only the
+    tables of a survey store, with its ``schema_version``.
+
+    Raises
+    ------
+    StoreError
+        Naming the file and the problem.
+    """
+    path = os.fspath(path)
+    folder = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(folder):
+        raise StoreError(f"{path}: the folder {folder} does not exist; create it first")
+    if not os.path.exists(path):
+        return
+    if os.path.isdir(path):
+        raise StoreError(f"{path}: is a folder, not a survey store file")
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(len(_SQLITE_MAGIC))
+    except OSError as exc:
+        raise StoreError(f"{path}: cannot be read ({exc.strerror or exc})") from exc
+    if not head:
+        return  # an empty file: SQLite makes a database in it
+    if head != _SQLITE_MAGIC:
+        raise StoreError(f"{path}: not an SQLite file (is it a survey store?)")
+    try:
+        # immutable: reading must not create -wal / -shm files next to a file we may refuse
+        immutable = "" if os.path.exists(path + "-wal") else "&immutable=1"
+        uri = Path(path).resolve().as_uri()
+        conn = sqlite3.connect(f"{uri}?mode=ro{immutable}", uri=True)
+        try:
+            check = conn.execute("PRAGMA quick_check").fetchone()[0]
+            if check != "ok":
+                found = [x for x in str(check).splitlines() if x and not x.startswith("***")]
+                more = f" and {len(found) - 1} more problems" if len(found) > 1 else ""
+                raise StoreError(
+                    f"{path}: the SQLite file is damaged ({found[0] if found else check}{more})"
+                )
+            tables = {
+                r[0]
+                for r in conn.execute("SELECT name FROM sqlite_master WHERE type = 'table'")
+                if not r[0].startswith("sqlite_")
+            }
+            foreign = sorted(tables - set(STORE_TABLES))
+            if foreign:
+                raise StoreError(
+                    f"{path}: an SQLite file of something else (tables {foreign}), not a "
+                    "survey store; choose another --store"
+                )
+            if tables and "meta" not in tables:
+                raise StoreError(f"{path}: an SQLite file without a survey store's meta table")
+            if "meta" in tables:
+                row = conn.execute("SELECT value FROM meta WHERE key = 'schema_version'")
+                if row.fetchone() is None:
+                    raise StoreError(f"{path}: an SQLite file without a schema version")
+        finally:
+            conn.close()
+    except sqlite3.DatabaseError as exc:
+        raise StoreError(f"{path}: the SQLite file is damaged or unreadable ({exc})") from exc
+
+
 class SurveyStore:
     """Persistent store of survey rows in one SQLite file.
 
@@ -523,6 +655,9 @@ class SurveyStore:
 
     def __init__(self, path: str | os.PathLike = ":memory:", timeout: float = 30.0):
         self.path = os.fspath(path)
+        self._conn = None
+        if self.path != ":memory:":
+            check_store_file(self.path)
         self._conn = sqlite3.connect(self.path, timeout=timeout, isolation_level=None)
         self._conn.row_factory = sqlite3.Row
         self._conn.execute(f"PRAGMA busy_timeout = {int(timeout * 1000)}")
@@ -562,7 +697,7 @@ class SurveyStore:
             if row is None:
                 c.execute("INSERT INTO meta VALUES ('schema_version', ?)", (str(SCHEMA_VERSION),))
             elif int(row[0]) != SCHEMA_VERSION:
-                raise RuntimeError(
+                raise StoreError(
                     f"{self.path}: survey store schema {row[0]}, this code reads "
                     f"{SCHEMA_VERSION}; export it with an older intercalate or start a new store"
                 )
@@ -687,6 +822,8 @@ class SurveyStore:
                 else:
                     extra[k] = v
             rec.setdefault("status", "ok")
+            if rec["status"] == "flagged":  # legacy: flagged is the row's flag, not a status
+                rec["status"], rec["flagged"] = "ok", True
             if rec["status"] not in STATUSES:
                 raise ValueError(f"status must be one of {STATUSES}, got {rec['status']!r}")
             rec["extra"] = extra or None
@@ -789,13 +926,18 @@ class SurveyStore:
         return self._conn.execute(f"SELECT COUNT(*) FROM transitions{where}", args).fetchone()[0]
 
     def counts(self, **filters) -> dict[str, int]:
-        """Number of stored rows of each status."""
+        """Number of stored rows of each status, and ``flagged``: rows with the flag set
+        (another edge closed on the path), of any status."""
         where, args = self._where(**filters)
         cur = self._conn.execute(
             f"SELECT status, COUNT(*) FROM transitions{where} GROUP BY status", args
         )
         out = dict.fromkeys(STATUSES, 0)
         out.update({s: n for s, n in cur.fetchall()})
+        flag = " AND flagged = 1" if where else " WHERE flagged = 1"
+        out["flagged"] = self._conn.execute(
+            f"SELECT COUNT(*) FROM transitions{where}{flag}", args
+        ).fetchone()[0]
         return out
 
     def table(self, **filters) -> Table:

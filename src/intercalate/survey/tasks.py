@@ -22,7 +22,7 @@ from functools import lru_cache
 import numpy as np
 
 from ..energy import VertexModel
-from ..generate import honeycomb, voronoi_tissue
+from ..generate import RSA_JAMMING, check_cell_count, honeycomb, honeycomb_shape, voronoi_tissue
 from ..minimize import Minimizer
 from ..tissue import Tissue
 from ..topology import TopologyError
@@ -30,7 +30,14 @@ from ..transition import T1Path
 from .runner import failed_row
 from .store import SurveySettings, TissueSpec
 
-__all__ = ["barrier_task", "model_for", "relaxed_tissue", "barrier_row"]
+__all__ = [
+    "barrier_task",
+    "barrier_row",
+    "check_settings",
+    "check_spec",
+    "model_for",
+    "relaxed_tissue",
+]
 
 
 def model_for(spec: TissueSpec) -> VertexModel:
@@ -54,11 +61,7 @@ def model_for(spec: TissueSpec) -> VertexModel:
 def initial_tissue(spec: TissueSpec) -> Tissue:
     """The unrelaxed tissue of a spec."""
     if spec.method == "honeycomb":
-        nx = int(round(np.sqrt(spec.n_cells)))
-        ny = spec.n_cells // nx
-        if nx * ny != spec.n_cells or ny % 2:
-            raise ValueError(f"a honeycomb of {spec.n_cells} cells needs nx * ny with ny even")
-        return honeycomb(nx, ny)
+        return honeycomb(*honeycomb_shape(spec.n_cells))
     kw = {}
     if spec.packing_fraction is not None:
         kw["packing_fraction"] = spec.packing_fraction
@@ -135,6 +138,7 @@ def barrier_row(tissue: Tissue, path: T1Path, e: int, trace: bool = True) -> dic
                 "protocol_length",
                 "c_stable",
                 "flagged",
+                "floppy",
                 "n_collapsed",
                 "passive_t1",
                 "evaluations",
@@ -171,7 +175,52 @@ def _enumerate_edges(spec: TissueSpec, settings: SurveySettings):
     return range(relaxed_tissue(spec).n_edges)
 
 
+def check_spec(spec: TissueSpec, settings: SurveySettings) -> None:
+    """Refuse a spec or settings the barrier task cannot run (cheap: nothing is relaxed).
+
+    Raises
+    ------
+    ValueError
+        Unknown or invalid model parameters, a cell count out of range, a honeycomb that
+        does not exist, an RSA packing fraction at or above jamming, or a minimiser
+        setting the minimiser refuses.
+    """
+    model_for(spec)  # the model checks its parameters
+    if spec.method == "honeycomb":
+        honeycomb_shape(spec.n_cells)
+    else:
+        check_cell_count(spec.n_cells, minimum=2)
+        pf = spec.packing_fraction
+        if spec.method == "rsa" and pf is not None and not 0 <= pf < RSA_JAMMING:
+            raise ValueError(
+                f"packing fraction {pf} is out of range: random sequential addition jams at "
+                f"{RSA_JAMMING}"
+            )
+
+
+def check_settings(settings: SurveySettings) -> None:
+    """Refuse settings the minimiser or the T1 path refuses (an unknown minimiser, say).
+
+    Raises
+    ------
+    ValueError
+        Naming the setting.
+    """
+    try:
+        Minimizer(VertexModel(), settings.minimizer)
+    except ValueError as exc:
+        raise ValueError(f"setting minimizer: {exc}") from None
+    try:
+        _path_for(TissueSpec(2), settings)
+    except ValueError as exc:
+        raise ValueError(f"survey settings: {exc}") from None
+
+
 barrier_task.enumerate_edges = _enumerate_edges
+barrier_task.check_spec = check_spec
+barrier_task.check_settings = check_settings
+#: The names the task reads from ``settings.extra`` (others are refused as typos).
+barrier_task.settings_extra = ("trace", "warm_start", "path_ftol")
 # v2: the saddle test recognises C when merges renumbered its vertices (T1Path
 # match_by_cells); v1 rows overestimated some barriers whose path had another edge close.
 barrier_task.task_name = "barrier/v2"
