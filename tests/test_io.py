@@ -20,6 +20,8 @@ from intercalate.energy import VertexModel
 from intercalate.generate import honeycomb, voronoi_tissue
 from intercalate.io import csv as trace_csv
 from intercalate.io import pvd, vtu
+from intercalate.minimize import Minimizer
+from intercalate.transition import T1Path
 
 SRC = Path(__file__).resolve().parents[1] / "src" / "intercalate"
 MODEL = VertexModel(kappa=1.0, p0=3.722)
@@ -133,7 +135,8 @@ def test_arrays_written(tmp_path):
     np.testing.assert_allclose(cd["perimeter"], t.perimeters(), rtol=1e-14)
     np.testing.assert_allclose(cd["shape_index"], t.shape_indices(), rtol=1e-14)
     np.testing.assert_array_equal(cd["neighbour_count"], t.neighbour_counts())
-    np.testing.assert_allclose(cd["energy"], model.cell_energies(t), rtol=1e-13, atol=1e-15)
+    np.testing.assert_allclose(cd["cell_energy"], model.cell_energies(t), rtol=1e-13, atol=1e-15)
+    assert "energy" not in cd  # a per-cell total, named as such
     np.testing.assert_array_equal(cd["preferred_area"], a0)
     np.testing.assert_array_equal(cd["extra"], np.arange(t.n_cells) * 2.0)
     expect = np.zeros(t.n_cells, dtype=np.int64)
@@ -144,7 +147,8 @@ def test_arrays_written(tmp_path):
     np.testing.assert_allclose(pd["force"][:, :2], model.forces(t), rtol=1e-12, atol=1e-14)
     np.testing.assert_array_equal(pd["coordination"], t.vertex_degrees())
     np.testing.assert_array_equal(pd["vertex_id"], np.arange(t.n_vertices))
-    np.testing.assert_array_equal(fd["box"], t.box)
+    assert fd["box"].shape == (1, 2)  # one (Lx, Ly) tuple
+    np.testing.assert_array_equal(fd["box"][0], t.box)
     assert fd["kappa"][0] == 0.5 and fd["p0"][0] == 3.8
     assert fd["energy_total"][0] == pytest.approx(model.energy(t), rel=1e-13)
 
@@ -158,7 +162,7 @@ def test_integer_arrays_are_int64_and_paraview_reads_the_file(tmp_path):
     assert "Int32" not in types
     g = pv.read(p)  # VTK's own XML reader, as ParaView uses
     assert g.n_cells == t.n_cells
-    np.testing.assert_array_equal(np.asarray(g.field_data["box"]), t.box)
+    np.testing.assert_array_equal(np.asarray(g.field_data["box"]), [t.box])  # one 2-tuple
     for name in ("cell_id", "neighbour_count", "role"):
         assert g.cell_data[name].dtype == np.int64
     for name in ("vertex_id", "coordination"):
@@ -414,3 +418,48 @@ def test_layering():
         ), (name, imps)
     for f in (SRC / "io").glob("*.py"):
         assert not any("render" in i for i in _imports(f)), f
+
+
+def test_path_is_exported_centred_on_the_t1_edge(tmp_path):
+    """Edge 0 of seed 1 crosses the periodic box: re-centred, its four cells are together."""
+    model = VertexModel(kappa=1.0, p0=3.722)
+    t = Minimizer(model).relax(voronoi_tissue(64, seed=1)).tissue
+    res = T1Path(model, K=4).run(t, 0)
+    box = t.box
+    diameter = 2 * np.sqrt(1.0 / np.pi) * 1.5  # a generous cell diameter at area 1
+    for frame in ("centred", "tiled"):
+        files = io.write_path(tmp_path / frame / "t1.pvd", res, model, frame=frame)
+        reader = pv.get_reader(files.pvd)
+        for i in (0, res.flip_index, len(res.states) - 1):
+            reader.set_active_time_value(reader.time_values[i])
+            mesh = reader.read()[0]
+            image = mesh.cell_data["image"] if frame == "tiled" else np.zeros(mesh.n_cells)
+            cid = mesh.cell_data["cell_id"]
+            names = mesh.cell_data["role_name"]
+            cents = []
+            for role in ("E1", "E2", "S1", "S2"):
+                sel = np.flatnonzero((cid == res.roles[role]) & (image == 0))
+                assert len(sel) == 1 and names[sel[0]] == role
+                cell = mesh.extract_cells(sel)
+                cents.append(np.asarray(cell.points)[:, :2].mean(axis=0))
+            cents = np.array(cents)
+            assert np.all(np.linalg.norm(cents - box / 2, axis=1) < diameter)  # all at the centre
+            assert "signed length" in str(mesh.field_data["time_meaning"][0])
+            assert mesh.field_data["box"].shape == (1, 2)
+        series = io.read_path(files.pvd)  # the periodic tissue reads back bit for bit
+        same_tissue(res.tissue(res.flip_index), series.tissue(res.flip_index))
+    if frame == "tiled":
+        assert mesh.n_cells == 9 * 64
+    # the old placement draws this path in pieces: its cells are not all near one point
+    files = io.write_path(tmp_path / "box" / "t1.pvd", res, model, frame="box")
+    mesh = pv.read(files.snapshots[0])
+    cid = mesh.cell_data["cell_id"]
+    cents = np.array(
+        [
+            np.asarray(mesh.extract_cells(np.flatnonzero(cid == res.roles[r])).points)[:, :2].mean(
+                0
+            )
+            for r in ("E1", "E2", "S1", "S2")
+        ]
+    )
+    assert np.ptp(cents, axis=0).max() > box.max() / 2

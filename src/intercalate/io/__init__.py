@@ -178,12 +178,21 @@ def write(
     return os.fspath(path)
 
 
-def write_path(path, result, model=None, *, time: str = "length", final: bool = True):
+def write_path(
+    path,
+    result,
+    model=None,
+    *,
+    time: str = "length",
+    final: bool = True,
+    frame: str = "centred",
+):
     """Write a T1 path as ``.vtu`` snapshots + ``.pvd`` collection + energy CSV.
 
-    See :func:`intercalate.io.pvd.write`. Returns a :class:`PathFiles`.
+    See :func:`intercalate.io.pvd.write` (``frame``: ``"centred"`` on the T1 edge, the
+    default; ``"box"``; ``"tiled"`` with ghost cells). Returns a :class:`PathFiles`.
     """
-    return pvd.write(path, result, model, time=time, final=final)
+    return pvd.write(path, result, model, time=time, final=final, frame=frame)
 
 
 def read_path(path) -> PathSeries:
@@ -203,8 +212,11 @@ def write_trace(path, trace) -> str:
 
 def add_arguments(parser):
     """Add ``intercalate export``'s options to ``parser``."""
+    from .cli import DESCRIPTION
     from .cli import add_arguments as _add
 
+    if not parser.description:  # mounted as a subcommand without one
+        parser.description = DESCRIPTION
     return _add(parser)
 
 

@@ -111,7 +111,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
         default="length",
         help="ParaView time: signed edge length (default) or step index",
     )
-    p.add_argument("-q", "--quiet", action="store_true")
+    path.add_argument(
+        "--frame",
+        choices=("centred", "box", "tiled"),
+        default="centred",
+        help="placement of the cells: centred on the T1 edge (default), as the periodic "
+        "coordinates put them (box), or centred with ghost cells around the box (tiled)",
+    )
+    p.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
     return p
 
 
@@ -137,7 +144,7 @@ def run_from_args(args: argparse.Namespace) -> int:
             from ..transition import T1Path
 
             result = T1Path(model, K=args.K).run(tissue, args.edge)
-            files = io.write_path(out, result, model, time=args.time)
+            files = io.write_path(out, result, model, time=args.time, frame=args.frame)
             if not args.quiet:
                 print(
                     f"wrote {files.pvd}: {len(files.snapshots)} snapshots "
@@ -148,8 +155,9 @@ def run_from_args(args: argparse.Namespace) -> int:
             io.write(out, tissue, model=model)
             if not args.quiet:
                 print(f"wrote {out}: {tissue!r}")
-    except (ValueError, TopologyError, FileNotFoundError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
+    except (ValueError, TopologyError, OSError) as exc:
+        lines = str(exc).strip().splitlines()
+        print(f"intercalate: error: {lines[0] if lines else exc!r}", file=sys.stderr)
         return 1
     return 0
 
@@ -157,13 +165,17 @@ def run_from_args(args: argparse.Namespace) -> int:
 _TISSUE_EXTS = (".vtu", ".vtk", ".obj", ".ply", ".xdmf", ".xmf", ".off", ".stl", ".msh")
 
 
+#: What ``intercalate export --help`` says first.
+DESCRIPTION = (
+    "Write a tissue (.vtu) or a whole T1 path (.pvd time series of .vtu snapshots, an energy "
+    "CSV and a JSON summary) for ParaView. The path is drawn centred on the T1 edge; the "
+    "collection's time is the signed edge length (or the step, --time step)."
+)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """``intercalate export``; returns the exit code."""
-    parser = argparse.ArgumentParser(
-        prog="intercalate export",
-        description="Write a tissue (.vtu) or a whole T1 path (.pvd time series + energy CSV) "
-        "for ParaView.",
-    )
+    parser = argparse.ArgumentParser(prog="intercalate export", description=DESCRIPTION)
     add_arguments(parser)
     return run_from_args(parser.parse_args(argv))
 

@@ -10,12 +10,16 @@ Layout of an exported tissue (what every writer puts in the file)
   block per run of equal polygon sizes, in order). ``cell_id`` (int64) is the tissue cell of
   each polygon, so a reader that regrouped the blocks still restores the order.
 * **cell data**: ``cell_id``, ``area``, ``perimeter``, ``shape_index``, ``neighbour_count``;
-  with a model also ``energy`` and ``preferred_area``; during a transition ``role``
-  (:data:`ROLE_CODES`: 0 other, 1 E1, 2 E2, 3 S1, 4 S2).
+  with a model also ``cell_energy`` (the energy of each cell: a per-cell total, not a density,
+  so integrating it over area means nothing) and ``preferred_area``; during a transition
+  ``role`` (:data:`ROLE_CODES`: 0 other, 1 E1, 2 E2, 3 S1, 4 S2; the ``.vtu`` writer adds the
+  same as the string array ``role_name``); in a tiled file ``image`` (0 the central copy).
 * **point data**: ``vertex_id`` (int64, the periodic vertex of each written point),
   ``coordination`` (int64, cells meeting at that vertex); with a model ``force`` (3 components,
   z = 0, so ParaView's glyphs take it as it is).
-* **field data**: ``box`` (Lx, Ly); with a model ``kappa`` and ``p0`` when they are numbers
+* **field data**: ``box`` (one 2-component tuple Lx, Ly); for a re-centred frame
+  ``frame_origin`` (drawn point + origin = periodic position) and the exact periodic
+  coordinates as ``periodic_position`` point data; with a model ``kappa`` and ``p0`` when they are numbers
   and ``energy_total``; for a snapshot of a T1 path also ``t1_roles`` (E1, E2, S1, S2),
   ``step``, ``signed_length``, ``TimeValue`` (ParaView's time), ``flip_index``, ``u_a``,
   ``barrier``, ``barrier_length``, ``protocol_barrier``.
@@ -46,6 +50,8 @@ __all__ = [
     "to_meshio",
     "from_meshio",
     "role_array",
+    "centred_points",
+    "frame_centre",
 ]
 
 #: Integer code of each role in the ``role`` cell data (0 is every other cell).
@@ -125,6 +131,8 @@ class Snapshot:
         """
         if name in self.cell_data:
             return np.asarray(self.cell_data[name])
+        if name == "energy" and "cell_energy" in self.cell_data:
+            return np.asarray(self.cell_data["cell_energy"])
         t = self.tissue
         computed = {
             "area": t.areas,
@@ -135,7 +143,7 @@ class Snapshot:
         }
         if name in computed:
             return np.asarray(computed[name]())
-        if name == "energy" and model is not None:
+        if name in ("energy", "cell_energy") and model is not None:
             return model.cell_energies(t)
         if name == "role":
             return role_array(t.n_cells, self.roles)
@@ -194,12 +202,49 @@ def _placed_points(tissue: Tissue):
     return pts, cv, off
 
 
+def centred_points(tissue: Tissue, centre) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Whole polygons of every cell drawn in the box-sized window centred on ``centre``.
+
+    Each cell is translated by a whole number of boxes so that its centroid falls in
+    ``centre - box/2 <= c < centre + box/2``, then the window is moved to ``[0, Lx) x [0,
+    Ly)`` (``centre`` lands on the box centre). Cells around ``centre`` are therefore drawn
+    side by side, however the periodic coordinates wrap.
+
+    Returns
+    -------
+    points : ndarray (C, 2), corner_vertex : ndarray (C,), offsets : ndarray (F+1,)
+        As :func:`_placed_points`; the points are the drawn ones (``frame_origin`` added to
+        them gives a periodic image of each vertex).
+    """
+    box = tissue.box
+    centre = np.asarray(centre, dtype=float).reshape(2)
+    cells = tissue.cells
+    cv = np.concatenate(cells).astype(np.int64)
+    off = np.concatenate([[0], np.cumsum([len(c) for c in cells])]).astype(np.int64)
+    polys = tissue.unwrapped_polygons()
+    low = centre - 0.5 * box
+    out = []
+    for poly in polys:
+        c = poly.mean(axis=0)
+        k = -np.floor((c - low) / box)
+        out.append(poly + k * box - low)
+    return np.concatenate(out), cv, off
+
+
+def frame_centre(tissue: Tissue, roles: dict) -> np.ndarray:
+    """The midpoint of the edge shared by ``roles["E1"]`` and ``roles["E2"]`` (periodic)."""
+    e = tissue.edge(int(roles["E1"]), int(roles["E2"]))
+    u, v = (int(i) for i in tissue.edges[e])
+    x = tissue.vertices
+    return wrap(x[u] + 0.5 * minimum_image(x[v] - x[u], tissue.box), tissue.box)
+
+
 def _model_arrays(model, tissue: Tissue):
     cell, point, fdata = {}, {}, {}
     if model is None:
         return cell, point, fdata
     e = model.cell_energies(tissue)
-    cell["energy"] = e
+    cell["cell_energy"] = e  # energy of each cell (not a density: do not integrate over area)
     fdata["energy_total"] = np.array([float(e.sum())])
     try:
         p = model.params()
@@ -226,6 +271,8 @@ def to_meshio(
     cell_data=None,
     point_data=None,
     field_data=None,
+    centre=None,
+    tile: bool = False,
 ) -> meshio.Mesh:
     """The exported form of a tissue (see the module docstring for the layout).
 
@@ -242,10 +289,24 @@ def to_meshio(
         Extra per-vertex arrays (periodic vertex order); copied onto every written point.
     field_data : dict of name -> array, optional
         Extra field data (numbers; written as float64 or int64).
+    centre : array_like (2,), optional
+        Draw the cells in the box-sized window centred here, moved onto the box
+        (:func:`centred_points`): ``frame_origin`` field data says by how much, and
+        ``periodic_position`` point data keeps the exact periodic coordinates (reading uses
+        them, so the tissue still reads back bit for bit).
+    tile : bool, default False
+        Also draw the eight neighbouring periodic images around the box (3 x 3 copies), so
+        that the boundary has no holes in ParaView. ``image`` cell data is 0 on the
+        central copy, 1-8 on the ghosts; reading keeps image 0 only.
     """
     if not isinstance(tissue, Tissue):
         raise TypeError(f"expected a Tissue, got {type(tissue).__name__}")
-    pts2, cv, off = _placed_points(tissue)
+    if centre is None:
+        pts2, cv, off = _placed_points(tissue)
+        origin = None
+    else:
+        pts2, cv, off = centred_points(tissue, centre)
+        origin = np.asarray(centre, dtype=float).reshape(2) - 0.5 * tissue.box
     sizes = np.diff(off)
     pts = np.zeros((len(pts2), 3))
     pts[:, :2] = pts2
@@ -270,7 +331,10 @@ def to_meshio(
         "vertex_id": np.arange(tissue.n_vertices, dtype=np.int64),
         "coordination": tissue.vertex_degrees().astype(np.int64),
     }
-    fdata = {"box": tissue.box.astype(np.float64)}
+    fdata = {"box": tissue.box.astype(np.float64).reshape(1, 2)}  # one (Lx, Ly) tuple
+    if origin is not None:
+        fdata["frame_origin"] = origin.reshape(1, 2)
+        point["periodic_position"] = tissue.vertices.astype(np.float64)
     mc, mp, mf = _model_arrays(model, tissue)
     cell.update(mc)
     point.update(mp)
@@ -305,13 +369,35 @@ def to_meshio(
         n: [norm(v)[a:b] for a, b in zip(starts, ends, strict=True)] for n, v in cell.items()
     }
     point_rows = {n: norm(v)[cv] for n, v in point.items()}
+    if tile:
+        pts, blocks, point_rows, cell_blocks = _tiled(
+            pts, blocks, point_rows, cell_blocks, tissue.box
+        )
     return meshio.Mesh(
         pts,
         blocks,
         point_data=point_rows,
         cell_data=cell_blocks,
-        field_data={n: norm(v) for n, v in fdata.items()},
+        field_data={
+            n: v.astype(str) if v.dtype.kind in "USO" else norm(v) for n, v in fdata.items()
+        },
     )
+
+
+def _tiled(pts, blocks, point_rows, cell_blocks, box):
+    """3 x 3 periodic copies: the central one first (``image`` 0), then the eight ghosts."""
+    shifts = [(0, 0)] + [(i, j) for j in (-1, 0, 1) for i in (-1, 0, 1) if (i, j) != (0, 0)]
+    n = len(pts)
+    all_pts = np.concatenate([pts + np.array([i * box[0], j * box[1], 0.0]) for i, j in shifts])
+    new_blocks = [
+        meshio.CellBlock(b.type, b.data + k * n) for k in range(len(shifts)) for b in blocks
+    ]
+    rows = {name: np.concatenate([v] * len(shifts)) for name, v in point_rows.items()}
+    cells = {name: [part for _ in shifts for part in v] for name, v in cell_blocks.items()}
+    cells["image"] = [
+        np.full(len(b.data), k, dtype=np.int64) for k in range(len(shifts)) for b in blocks
+    ]
+    return all_pts, new_blocks, rows, cells
 
 
 # ----------------------------------------------------------------------------- reading
@@ -410,11 +496,20 @@ def from_meshio(
     """
     box = _box_from(mesh, box, source)
     polys, where = _polygons(mesh, source)
+    image = _gather_cell_data(mesh, where).get("image")
+    if image is not None and len(image) == len(polys):  # a tiled file: the central copy only
+        keep = np.flatnonzero(np.asarray(image).reshape(-1) == 0)
+        polys, where = [polys[i] for i in keep], [where[i] for i in keep]
     pts = np.asarray(mesh.points, dtype=float)
     if pts.ndim != 2 or pts.shape[1] < 2 or not np.all(np.isfinite(pts[:, :2])):
         raise TilingError(f"{source}: points must be finite 2-D or 3-D coordinates")
     xy = pts[:, :2]
+    if "frame_origin" in mesh.field_data:  # drawn in a re-centred frame: back to periodic
+        xy = xy + np.asarray(mesh.field_data["frame_origin"], dtype=float).reshape(-1)[:2]
     cell_data = _gather_cell_data(mesh, where)
+    cell_data.pop("image", None)
+    if "energy" in cell_data and "cell_energy" not in cell_data:  # files of older versions
+        cell_data["cell_energy"] = cell_data["energy"]
 
     order = None
     if "cell_id" in cell_data:
@@ -464,6 +559,9 @@ def from_meshio(
             f"{source}: copies of one 'vertex_id' are {err:.3g} apart; the points were moved "
             "apart or the ids are wrong (read with use_vertex_id=False to merge by position)"
         )
+    exact = mesh.point_data.get("periodic_position")
+    if exact is not None and use_vertex_id and len(exact) == len(xy):
+        vx[label[first]] = np.asarray(exact, dtype=float)[first, :2]  # bit for bit
     cells = [label[p] for p in polys]
 
     try:

@@ -11,7 +11,10 @@ which gets ``t1.pvd``)::
 
 The collection's time is the signed edge length (``time="length"``, negative before the
 flip, increasing along the path) or the step index (``time="step"``). Every snapshot also
-carries it as ``TimeValue`` field data, with ``step``, ``signed_length`` and the roles.
+carries it as ``TimeValue`` field data, with ``step``, ``signed_length``, the roles, and in
+words ``time_meaning`` and ``role_legend`` (string field data; also a comment in the .pvd).
+By default the frame is re-centred on the T1 edge (``frame="centred"``), so the four cells
+are drawn together; ``frame="tiled"`` adds ghost cells around the box.
 
 ``read(path)`` gives a :class:`PathSeries`: the times and files of the collection, the
 energy trace, and each snapshot read on demand.
@@ -27,9 +30,28 @@ import numpy as np
 
 from . import csv as trace_csv
 from . import vtu
-from .core import Snapshot, TilingError
+from .core import Snapshot, TilingError, frame_centre
 
-__all__ = ["write", "read", "PathFiles", "PathSeries", "write_collection", "read_collection"]
+__all__ = [
+    "FRAMES",
+    "PathFiles",
+    "PathSeries",
+    "read",
+    "read_collection",
+    "write",
+    "write_collection",
+]
+
+#: How a path's snapshots are placed (see :func:`write`).
+FRAMES = ("centred", "box", "tiled")
+#: What the collection's time is, written into every snapshot as ``time_meaning``.
+TIME_MEANING = {
+    "length": "signed length of the T1 edge: -L..0 while it shrinks (before the flip), "
+    "0..L while the new edge grows",
+    "step": "step index along the path (0 = state A)",
+}
+#: The codes of the ``role`` cell data (also written as the string array ``role_name``).
+ROLE_LEGEND = "0 other, 1 E1, 2 E2 (share the edge), 3 S1, 4 S2 (hold its ends)"
 
 
 @dataclass
@@ -52,9 +74,12 @@ def _stem(path) -> tuple[str, str]:
     return path, "t1"
 
 
-def write_collection(path, entries) -> str:
-    """Write a ``.pvd`` collection from ``(time, file)`` pairs (files relative to it)."""
+def write_collection(path, entries, comment: str | None = None) -> str:
+    """Write a ``.pvd`` collection from ``(time, file)`` pairs (files relative to it);
+    ``comment`` goes into the file as an XML comment (what time means, say)."""
     root = ET.Element("VTKFile", type="Collection", version="0.1", byte_order="LittleEndian")
+    if comment:
+        root.append(ET.Comment(" " + comment.replace("--", "-") + " "))
     col = ET.SubElement(root, "Collection")
     for t, f in entries:
         ET.SubElement(col, "DataSet", timestep=repr(float(t)), group="", part="0", file=f)
@@ -92,6 +117,7 @@ def write(
     time: str = "length",
     final: bool = True,
     compression: str | None = "zlib",
+    frame: str = "centred",
 ) -> PathFiles:
     """Write every state of a T1 path as a ParaView time series.
 
@@ -106,6 +132,13 @@ def write(
         The collection's time: the signed edge length or the step index.
     final : bool, default True
         Also write state C as ``<stem>_final.vtu``.
+    frame : {"centred", "box", "tiled"}, default "centred"
+        ``"centred"``: the periodic frame shifted so that the T1 edge (its midpoint in
+        state A) sits at the box centre, the same shift for every snapshot: the four cells
+        of the T1 are drawn side by side. ``"box"``: cells drawn where their periodic
+        coordinates put them (a T1 near the box edge is drawn in pieces). ``"tiled"``: centred,
+        plus the eight periodic images around the box (ghost cells with ``image`` 1-8), so
+        the boundary has no holes. Reading gives the same periodic tissue for all three.
 
     Raises
     ------
@@ -114,6 +147,10 @@ def write(
     """
     if time not in ("length", "step"):
         raise ValueError(f"time must be 'length' or 'step', got {time!r}")
+    if frame not in FRAMES:
+        raise ValueError(f"frame must be one of {FRAMES}, got {frame!r}")
+    centre = None if frame == "box" else frame_centre(result.tissue(0), result.roles)
+    placement = {"centre": centre, "tile": frame == "tiled"}
     directory, stem = _stem(path)
     os.makedirs(directory, exist_ok=True)
     lengths = np.asarray(result.lengths, dtype=float)
@@ -123,6 +160,8 @@ def write(
     times = lengths if time == "length" else np.arange(n, dtype=float)
     width = max(4, len(str(n - 1)))
     common = {
+        "time_meaning": np.array([TIME_MEANING[time]]),
+        "role_legend": np.array([ROLE_LEGEND]),
         "flip_index": np.array([int(result.flip_index)], dtype=np.int64),
         "n_states": np.array([n], dtype=np.int64),
         "u_a": np.array([float(result.u_a)]),
@@ -149,10 +188,13 @@ def write(
             roles=result.roles,
             field_data=fd,
             compression=compression,
+            **placement,
         )
         names.append(name)
     pvd_path = write_collection(
-        os.path.join(directory, stem + ".pvd"), zip(times, names, strict=True)
+        os.path.join(directory, stem + ".pvd"),
+        zip(times, names, strict=True),
+        comment=f"time: {TIME_MEANING[time]}; role: {ROLE_LEGEND}; frame: {frame}",
     )
     final_path = None
     if final and result.final_state is not None:
@@ -167,6 +209,7 @@ def write(
             roles=result.roles,
             field_data=fd,
             compression=compression,
+            **placement,
         )
     trace = trace_csv.EnergyTrace.from_result(result, files=names)
     trace.summary["time"] = time

@@ -17,20 +17,40 @@ read_snapshot(path, **options) -> Snapshot
 from __future__ import annotations
 
 import os
+import re
+import tempfile
 from xml.sax.saxutils import quoteattr
 
 import meshio
 import numpy as np
 
-from .core import Snapshot, TilingError, from_meshio, to_meshio
+from .core import ROLE_NAMES, Snapshot, TilingError, from_meshio, to_meshio
 
 __all__ = ["write", "read", "read_snapshot", "write_mesh"]
+
+
+_STRING_ARRAY = re.compile(rb'<DataArray type="String"[^>]*>[^<]*</DataArray>')
+
+
+def string_array_xml(name: str, values) -> str:
+    """A VTK XML ``String`` data array (ASCII: each string's bytes, then a 0)."""
+    codes = []
+    for v in values:
+        codes.extend(str(b) for b in str(v).encode())
+        codes.append("0")
+    return (
+        f'<DataArray type="String" Name={quoteattr(str(name))} NumberOfTuples="{len(values)}" '
+        f'format="ascii">{" ".join(codes)}</DataArray>'
+    )
 
 
 def _field_data_xml(field_data: dict) -> str:
     parts = []
     for name, v in field_data.items():
         a = np.asarray(v)
+        if a.dtype.kind in "USO":
+            parts.append(string_array_xml(name, [str(x) for x in a.reshape(-1)]))
+            continue
         if a.dtype.kind in "biu":
             typ, text = "Int64", " ".join(str(int(x)) for x in a.reshape(-1))
         elif a.dtype.kind == "f":
@@ -46,8 +66,18 @@ def _field_data_xml(field_data: dict) -> str:
     return "<FieldData>" + "".join(parts) + "</FieldData>"
 
 
-def write_mesh(path, mesh: meshio.Mesh, *, compression: str | None = "zlib") -> None:
-    """Write a meshio mesh to ``.vtu``, field data included (meshio alone would drop it)."""
+def write_mesh(
+    path,
+    mesh: meshio.Mesh,
+    *,
+    compression: str | None = "zlib",
+    string_cell_data: dict | None = None,
+) -> None:
+    """Write a meshio mesh to ``.vtu``, field data included (meshio alone would drop it).
+
+    ``string_cell_data`` (name -> one string per cell, in file order) adds string cell
+    arrays, which meshio cannot write (ParaView colours them as categories).
+    """
     path = os.fspath(path)
     d = os.path.dirname(path)
     if d:
@@ -57,16 +87,28 @@ def write_mesh(path, mesh: meshio.Mesh, *, compression: str | None = "zlib") -> 
         mesh.points, mesh.cells, point_data=mesh.point_data, cell_data=mesh.cell_data
     )
     meshio.vtu.write(path, plain, binary=True, compression=compression)
-    if not field_data:
+    if not field_data and not string_cell_data:
         return
     with open(path, "rb") as fh:
         text = fh.read()
+    if string_cell_data:
+        arrays = "".join(string_array_xml(k, list(v)) for k, v in string_cell_data.items())
+        i = text.find(b"<CellData>")
+        if i < 0:
+            i = text.find(b"<Points>")
+            arrays = f"<CellData>{arrays}</CellData>"
+        else:
+            i += len(b"<CellData>")
+        if i < 0:  # pragma: no cover - meshio always writes points
+            raise RuntimeError(f"{path}: unexpected VTU layout from meshio")
+        text = text[:i] + arrays.encode() + text[i:]
     tag = b"<UnstructuredGrid>"
     i = text.find(tag)
     if i < 0:  # pragma: no cover - meshio always writes this element
         raise RuntimeError(f"{path}: unexpected VTU layout from meshio, cannot add field data")
     j = i + len(tag)
-    text = text[:j] + _field_data_xml(field_data).encode() + text[j:]
+    if field_data:
+        text = text[:j] + _field_data_xml(field_data).encode() + text[j:]
     with open(path, "wb") as fh:
         fh.write(text)
 
@@ -81,6 +123,8 @@ def write(
     point_data=None,
     field_data=None,
     compression: str | None = "zlib",
+    centre=None,
+    tile: bool = False,
 ) -> str:
     """Write a tissue to a ``.vtu`` file; returns the path.
 
@@ -95,6 +139,11 @@ def write(
     cell_data, point_data, field_data : dict, optional
         Extra arrays (see :func:`intercalate.io.core.to_meshio`).
     compression : {"zlib", "lzma", None}
+    centre : array_like (2,), optional
+        Draw the cells around this point, moved to the box centre (see
+        :func:`intercalate.io.core.to_meshio`).
+    tile : bool, default False
+        Add the eight periodic images around the box (ghost cells, ``image`` 1-8).
     """
     mesh = to_meshio(
         tissue,
@@ -103,8 +152,14 @@ def write(
         cell_data=cell_data,
         point_data=point_data,
         field_data=field_data,
+        centre=centre,
+        tile=tile,
     )
-    write_mesh(path, mesh, compression=compression)
+    strings = None
+    if roles is not None:
+        codes = np.concatenate(mesh.cell_data["role"])
+        strings = {"role_name": [ROLE_NAMES[int(c)] for c in codes]}
+    write_mesh(path, mesh, compression=compression, string_cell_data=strings)
     return os.fspath(path)
 
 
@@ -113,8 +168,18 @@ def _read_mesh(path) -> meshio.Mesh:
     if not os.path.exists(path):
         raise FileNotFoundError(f"{path}: no such file")
     try:
-        # the format's own reader raises; meshio.read() would print and sys.exit(1)
-        return meshio.vtu.read(path)
+        with open(path, "rb") as fh:
+            text = fh.read()
+        if b'type="String"' not in text:
+            # the format's own reader raises; meshio.read() would print and sys.exit(1)
+            return meshio.vtu.read(path)
+        # meshio reads no string arrays (role_name, notes): read the file without them
+        text = _STRING_ARRAY.sub(b"", text)
+        with tempfile.TemporaryDirectory(prefix="intercalate-vtu-") as d:
+            plain = os.path.join(d, "plain.vtu")
+            with open(plain, "wb") as fh:
+                fh.write(text)
+            return meshio.vtu.read(plain)
     except Exception as exc:  # meshio raises ReadError, ValueError, ParseError ...
         why = str(exc).strip().splitlines()
         why = why[0] if why else f"{type(exc).__name__} while parsing"

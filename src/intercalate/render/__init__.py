@@ -111,6 +111,11 @@ def _kind(inp: str, out: str, kind: str) -> str:
 def add_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """Add ``intercalate render``'s options to ``parser``."""
     p = parser
+    if not p.description:  # mounted as a subcommand without one
+        p.description = (
+            "Render a tissue (.vtu), a T1 path (.pvd: a movie or one frame) or an energy "
+            "trace (.csv) off screen, to PNG, GIF or MP4."
+        )
     p.add_argument(
         "input",
         nargs="?",

@@ -45,6 +45,7 @@ QUANTITY_LABELS = {
     "area": "area a",
     "perimeter": "perimeter",
     "energy": "cell energy",
+    "cell_energy": "cell energy",
     "neighbour_count": "sides Z",
     "preferred_area": "preferred area",
     "role": "role",
