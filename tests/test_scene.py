@@ -335,14 +335,14 @@ def test_damaged_entry_is_detected_and_recomputed(tmp_path, damage):
         path.write_bytes(b"garbage" + data[7:])
     elif damage == "empty":
         path.write_bytes(b"")
-    else:  # a valid header and checksum over bytes that are not a pickle
+    else:  # a valid header and checksum over bytes that are not plain data
         import hashlib
         import json
 
         payload = b"not a pickle"
         head = {"sha256": hashlib.sha256(payload).hexdigest(), "size": len(payload)}
         path.write_bytes(MAGIC + json.dumps(head).encode() + b"\n" + payload)
-    if damage != "unpicklable":  # has() checks the checksum, not the pickle
+    if damage != "unpicklable":  # has() checks the checksum, not the payload
         assert not cache.has(key)
     calls = []
     value, status = cache.get_or_compute(key, lambda: calls.append(1) or "fresh")
@@ -760,3 +760,57 @@ def test_key_lines_finds_headers_dotted_and_inline_keys():
     assert lines[("outputs", "render")] == 12 and lines[("outputs", "render", "fps")] == 13
     assert lines[("effects", "perimeter_elasticity", "p0")] == 15
     assert lines[("effects", "area_elasticity", "k")] == 16
+
+
+class _Boom:
+    """Unpickling this would create the marker file (what a malicious entry would do)."""
+
+    def __init__(self, marker):
+        self.marker = marker
+
+    def __reduce__(self):
+        return (open, (self.marker, "w"))
+
+
+@pytest.mark.parametrize("magic", ["current", "v1"])
+def test_a_malicious_pickle_entry_is_recomputed_never_executed(tmp_path, magic):
+    import hashlib
+    import json
+    import pickle
+
+    cache = Cache(tmp_path / "c")
+    key = "ab" * 16
+    marker = tmp_path / "pwned"
+    payload = pickle.dumps(_Boom(str(marker)))
+    head = {"sha256": hashlib.sha256(payload).hexdigest(), "size": len(payload)}
+    header = MAGIC if magic == "current" else b"intercalate-cache/1\n"
+    cache.path(key).parent.mkdir(parents=True, exist_ok=True)
+    cache.path(key).write_bytes(header + json.dumps(head).encode() + b"\n" + payload)
+    value, status = cache.get_or_compute(key, lambda: {"x": np.arange(3)})
+    assert status == "recomputed" and value["x"].tolist() == [0, 1, 2]
+    assert not marker.exists()  # the payload never ran
+    assert cache.load(key).value["x"].tolist() == [0, 1, 2]  # replaced by a plain-data entry
+
+
+def test_plain_data_entries_refuse_objects_and_foreign_classes():
+    import io as _io
+
+    from intercalate.scene import codec
+
+    buf = _io.BytesIO()  # an .npz whose array is an object array (a pickle inside)
+    np.savez(buf, __tree__=np.frombuffer(b'{"$array":0}', np.uint8), a0=np.array([{}], object))
+    with pytest.raises(codec.CodecError):
+        codec.loads(buf.getvalue())
+    tree = b'{"$dataclass":"os:system","fields":{}}'
+    buf = _io.BytesIO()
+    np.savez(buf, __tree__=np.frombuffer(tree, np.uint8))
+    with pytest.raises(codec.CodecError, match="outside intercalate"):
+        codec.loads(buf.getvalue())
+    with pytest.raises(codec.CodecError, match="cannot store"):
+        codec.dumps({"f": open})
+    from intercalate.generate import voronoi_tissue
+
+    t = voronoi_tissue(16, seed=2)
+    back = codec.loads(codec.dumps({"t": t, "n": np.int64(3), "b": b"\x00\x01"}))
+    np.testing.assert_array_equal(back["t"].vertices, t.vertices)
+    assert back["n"] == 3 and back["n"].dtype == np.int64 and back["b"] == b"\x00\x01"

@@ -3,7 +3,7 @@
 Layout under the cache root (default ``$INTERCALATE_CACHE``, else
 ``$XDG_CACHE_HOME/intercalate``, else ``~/.cache/intercalate``)::
 
-    objects/ab/abcdef....pkl     one entry per stage result
+    objects/ab/abcdef....npz     one entry per stage result (plain data, never a pickle)
     locks/abcdef....lock         one lock file per key (fcntl.flock)
     surveys/abcdef....sqlite     the survey store of a survey stage (resumable on its own)
 
@@ -19,9 +19,13 @@ physics modules are otherwise covered by the version number, as for the survey's
 (``task_name``).
 
 **Entries.** A header line, then a JSON line with the payload's SHA-256, its size and some
-metadata (stage, parameters, seconds, time), then the pickled payload. Reading checks all
-three: a truncated, half-written or corrupted entry is detected, counted, removed, and the
-stage recomputed. Entries are pickles: only read caches you wrote yourself.
+metadata (stage, parameters, seconds, time), then the payload: the result as plain data, an
+``.npz`` archive of its arrays and its JSON structure (:mod:`intercalate.scene.codec`), read
+with ``allow_pickle=False``. Reading checks all three and the payload's structure: a truncated,
+half-written, corrupted or foreign entry (an old pickle entry included) is detected, counted,
+removed, and the stage recomputed; reading an entry never runs code from it, so a cache on a
+shared filesystem is safe to share. A result that is not plain data is not cached (computed
+each time). Clear the cache by removing its folder (``intercalate plan`` prints where it is).
 
 **Writes** go to a temporary file in the same folder, are flushed and ``fsync``-ed, and are
 then renamed onto the entry's name (atomic on POSIX), and the folder is ``fsync``-ed: a reader
@@ -40,7 +44,6 @@ import contextlib
 import hashlib
 import json
 import os
-import pickle
 import tempfile
 import time
 from collections.abc import Callable, Iterator, Mapping
@@ -55,10 +58,12 @@ except ImportError:  # pragma: no cover - not POSIX
 
 from .. import __version__
 from ..survey.store import canonical_json
+from . import codec
 
 __all__ = ["Cache", "NullCache", "CacheEntry", "default_cache_dir", "stage_key", "MAGIC"]
 
-MAGIC = b"intercalate-cache/1\n"
+#: Version 2: plain-data payloads (version 1 entries were pickles and are never read).
+MAGIC = b"intercalate-cache/2\n"
 KEY_LENGTH = 32
 
 
@@ -165,7 +170,7 @@ class CacheEntry:
 
 
 class CorruptEntry(Exception):
-    """An entry that fails its checks (bad header, size or checksum, or unpicklable)."""
+    """An entry that fails its checks (bad header, size or checksum, or not plain data)."""
 
 
 class Cache:
@@ -200,7 +205,7 @@ class Cache:
     def path(self, key: str) -> Path:
         """Where the entry of ``key`` lives."""
         _check_key(key)
-        return self.objects / key[:2] / f"{key}.pkl"
+        return self.objects / key[:2] / f"{key}.npz"
 
     def survey_store(self, key: str) -> Path:
         """The SQLite store of the survey stage ``key`` (lets a killed survey resume)."""
@@ -216,7 +221,7 @@ class Cache:
         if not verify:
             return True
         try:
-            _read_entry(p, unpickle=False)
+            _read_entry(p, decode=False)
         except CorruptEntry:
             return False
         return True
@@ -228,7 +233,7 @@ class Cache:
         if not p.is_file():
             return None
         try:
-            meta, value = _read_entry(p, unpickle=True)
+            meta, value = _read_entry(p, decode=True)
         except CorruptEntry:
             self.corrupt.append(key)
             with contextlib.suppress(FileNotFoundError):
@@ -241,7 +246,7 @@ class Cache:
         """Write an entry atomically (temporary file, fsync, rename, fsync of the folder)."""
         p = self.path(key)
         p.parent.mkdir(parents=True, exist_ok=True)
-        payload = pickle.dumps(value, protocol=pickle.HIGHEST_PROTOCOL)
+        payload = codec.dumps(value)  # CodecError for a value that is not plain data
         head = {
             "sha256": hashlib.sha256(payload).hexdigest(),
             "size": len(payload),
@@ -304,7 +309,10 @@ class Cache:
             value = compute()
             m = dict(meta or {})
             m["seconds"] = time.perf_counter() - t0
-            self.store(key, value, m)
+            try:
+                self.store(key, value, m)
+            except codec.CodecError:
+                pass  # not plain data: not cached, computed again next time
         return value, ("recomputed" if len(self.corrupt) > n_corrupt else "computed")
 
     # -- housekeeping ---------------------------------------------------------------------
@@ -321,7 +329,7 @@ class Cache:
 
     def entries(self) -> list[Path]:
         """Every entry file."""
-        return sorted(self.objects.glob("*/*.pkl"))
+        return sorted(self.objects.glob("*/*.npz"))
 
     def size(self) -> int:
         """Bytes used by entries and survey stores."""
@@ -383,7 +391,7 @@ def _plain_meta(meta: Mapping) -> dict:
         return {k: str(v) for k, v in meta.items()}
 
 
-def _read_entry(path: Path, *, unpickle: bool) -> tuple[dict, Any]:
+def _read_entry(path: Path, *, decode: bool) -> tuple[dict, Any]:
     try:
         with open(path, "rb") as fh:
             magic = fh.read(len(MAGIC))
@@ -406,12 +414,12 @@ def _read_entry(path: Path, *, unpickle: bool) -> tuple[dict, Any]:
         )
     if hashlib.sha256(payload).hexdigest() != head.get("sha256"):
         raise CorruptEntry(f"{path}: checksum mismatch")
-    if not unpickle:
+    if not decode:
         return head, None
     try:
-        return head, pickle.loads(payload)
-    except Exception as exc:  # noqa: BLE001 - any unpickling failure is a damaged entry
-        raise CorruptEntry(f"{path}: cannot unpickle ({type(exc).__name__}: {exc})") from None
+        return head, codec.loads(payload)
+    except codec.CodecError as exc:
+        raise CorruptEntry(f"{path}: {exc}") from None
 
 
 def _fsync_dir(d: Path) -> None:
