@@ -814,3 +814,22 @@ def test_plain_data_entries_refuse_objects_and_foreign_classes():
     back = codec.loads(codec.dumps({"t": t, "n": np.int64(3), "b": b"\x00\x01"}))
     np.testing.assert_array_equal(back["t"].vertices, t.vertices)
     assert back["n"] == 3 and back["n"].dtype == np.int64 and back["b"] == b"\x00\x01"
+
+
+def test_heartbeat_reports_a_long_stage():
+    import time as _time
+
+    from intercalate.scene.plan import heartbeat
+
+    lines = []
+    with heartbeat(lines.append, "statistics", every=0.02):
+        for _ in range(500):  # until the first beat (a loaded machine may be slow)
+            if lines:
+                break
+            _time.sleep(0.01)
+    assert lines and all(x.startswith("  statistics: still running, ") for x in lines)
+    n = len(lines)
+    _time.sleep(0.06)
+    assert len(lines) == n  # stopped with the block
+    with heartbeat(None, "quiet"):
+        pass

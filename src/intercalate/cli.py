@@ -232,13 +232,14 @@ def cmd_run(args) -> int:
         scheduler=args.scheduler,
         progress=not args.quiet,
     )
-    print(f"intercalate: scene {scene.name}: {run.stats}")
+    if args.quiet:  # otherwise the run has said it (and its failures) already
+        print(f"intercalate: scene {scene.name}: {run.stats}")
+        for sid, msg in run.failures.items():
+            print(f"intercalate: error: {sid}: {msg}", file=sys.stderr)
     if run.report is not None:
         print(f"report: {run.report} (and {run.out / 'report.md'})")
     elif run.files:
         print(f"outputs: {run.out}")
-    for sid, msg in run.failures.items():
-        print(f"intercalate: error: {sid}: {msg}", file=sys.stderr)
     return run.exit_code
 
 

@@ -36,9 +36,11 @@ ran, stage kind by stage kind.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import sys
+import threading
 import time
 from collections import Counter
 from collections.abc import Callable, Mapping
@@ -746,7 +748,8 @@ def run_scene(
     c = p.counts()
     log(
         f"intercalate: scene {scene.name}: {len(p.stages)} stages, {c['run']} to run, "
-        f"{c['cached']} from the cache"
+        f"{c['cached']} from the cache, {c['unneeded']} unneeded (everything that reads them "
+        "is cached)"
     )
     executor, n_jobs = _executor(scene, jobs, scheduler)
     stats = RunStats()
@@ -793,12 +796,14 @@ def run_scene(
         log(f"  {st.id}: {st.description} ...")
         t0 = time.perf_counter()
         try:
-            if bad:
-                res, status = compute(), "computed"
-            else:
-                res, status = cache.get_or_compute(
-                    st.key, compute, {"stage": st.id, "kind": st.kind, "params": st.params}
-                )
+            beat = progress and st.kind not in OWN_PROGRESS
+            with heartbeat(log if beat else None, st.id):
+                if bad:
+                    res, status = compute(), "computed"
+                else:
+                    res, status = cache.get_or_compute(
+                        st.key, compute, {"stage": st.id, "kind": st.kind, "params": st.params}
+                    )
         except KeyboardInterrupt:
             raise
         except Exception as exc:  # noqa: BLE001 - one failed stage must not stop the others
@@ -860,6 +865,36 @@ def _placeholder(f: _Failed, stages: dict) -> Result:
     return Result(
         None, notes=[f"failed: {f.message}"], kind=st.kind, stage_id=st.id, point=st.point
     )
+
+
+#: Stage kinds that show progress of their own (no heartbeat lines over their bars).
+OWN_PROGRESS = frozenset({"survey", "sweep", "render"})
+
+
+@contextlib.contextmanager
+def heartbeat(log: Callable[[str], None] | None, name: str, every: float = 10.0):
+    """While the block runs, log ``"  NAME: still running, T s"`` every ``every`` seconds.
+
+    Stages without progress bars of their own (statistics, caging times) then still show
+    that they are alive. ``log=None`` does nothing.
+    """
+    if log is None:
+        yield
+        return
+    stop = threading.Event()
+    t0 = time.perf_counter()
+
+    def beat():
+        while not stop.wait(every):
+            log(f"  {name}: still running, {time.perf_counter() - t0:.0f} s")
+
+    th = threading.Thread(target=beat, name=f"heartbeat-{name}", daemon=True)
+    th.start()
+    try:
+        yield
+    finally:
+        stop.set()
+        th.join()
 
 
 def _write_files(folder: Path, files: Mapping[str, bytes]) -> list[Path]:

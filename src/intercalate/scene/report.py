@@ -10,13 +10,22 @@ our number and whether they agree (with the criterion used).
 
 from __future__ import annotations
 
+import base64
 import html
 import json
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
-__all__ = ["build_report", "comparison_rows", "PAPER", "FIGURES"]
+__all__ = [
+    "build_report",
+    "comparison_rows",
+    "aboav_a_error",
+    "data_uri",
+    "scene_summary",
+    "PAPER",
+    "FIGURES",
+]
 
 #: The paper's numbers (``c`` from :data:`intercalate.analysis.paper.PAPER` when available).
 PAPER = {
@@ -35,18 +44,18 @@ except ImportError:  # pragma: no cover - the statistics module is optional here
 FIGURES: list[tuple[str, str, str]] = [
     (
         "figures/fig1_tissue.png",
-        "Fig. 1",
+        "Fig. 1(a)",
         "the relaxed tissue, with the four cells of the "
         "T1 (E1, E2 share the edge; S1, S2 hold its ends)",
     ),
     (
         "figures/fig1_trace.png",
-        "Fig. 1",
+        "Fig. 1(b)",
         "energy along the T1 path against the signed edge length (negative before the flip)",
     ),
-    ("figures/fig1_barrier_frame.png", "Fig. 1", "the path at its barrier, with the trace"),
-    ("figures/fig1_t1_path.gif", "Fig. 1", "the T1 path (movie)"),
-    ("figures/fig1_t1_path.mp4", "Fig. 1", "the T1 path (movie)"),
+    ("figures/fig1_barrier_frame.png", "Fig. 1(c)", "the path at its barrier, with the trace"),
+    ("figures/fig1_t1_path.gif", "Fig. 1(d)", "the T1 path (movie)"),
+    ("figures/fig1_t1_path.mp4", "Fig. 1(d)", "the T1 path (movie)"),
     (
         "figures/fig2a_meanfield.png",
         "Fig. 2(a)",
@@ -67,7 +76,7 @@ FIGURES: list[tuple[str, str, str]] = [
     ),
     (
         "figures/edge_lengths.png",
-        "text",
+        "Edge lengths (the paper's text)",
         "edge lengths (the paper: Gaussian) and du against L (quadratic)",
     ),
     ("figures/figS1_aboav_weaire.png", "Fig. S1", "the Aboav-Weaire law"),
@@ -81,6 +90,20 @@ FIGURES: list[tuple[str, str, str]] = [
     ("figures/figS3_tau_contour.png", "Fig. S3", "log10 tau(x, b) of the SGR-like model"),
     ("figures/sweep.png", "sweep", "the swept parameter against <du> and c"),
 ]
+
+
+def aboav_a_error(aw: Mapping) -> tuple[float | None, str]:
+    """The error of the Aboav-Weaire ``a`` the report quotes, and what it is.
+
+    The standard error over the tissues when there are at least 3 (the honest error, as in
+    the detailed statistics table), else the pooled fit's standard error.
+    """
+    per = [float(x) for x in aw.get("a_per_tissue") or [] if x is not None and math.isfinite(x)]
+    if len(per) >= 3:
+        m = sum(per) / len(per)
+        sd = math.sqrt(sum((x - m) ** 2 for x in per) / (len(per) - 1))
+        return sd / math.sqrt(len(per)), f"s.e. over {len(per)} tissues"
+    return aw.get("a_se"), "fit s.e."
 
 
 def _f(x: Any, fmt: str = ".3g") -> str:
@@ -199,12 +222,13 @@ def comparison_rows(inputs: Sequence) -> list[dict]:
         v = r.value
         if not v:
             continue
+        se, how = aboav_a_error(v)
         add(
             r.point,
             "Aboav-Weaire law n m(n) = (6 - a) n + 6a + mu2",
             "holds",
-            f"a = {_f(v['a'], '.2f')} +- {_f(v['a_se'], '.2f')}, mu2 = {_f(v['mu2_fit'], '.2f')}"
-            f" (measured {_f(v['mu2'], '.2f')}), {v['cells']} cells",
+            f"a = {_f(v['a'], '.2f')} +- {_f(se, '.2f')} ({how}), mu2 = "
+            f"{_f(v['mu2_fit'], '.2f')} (measured {_f(v['mu2'], '.2f')}), {v['cells']} cells",
             "consistent (fitted mu2 within 20% of measured)"
             if v["mu2"] and v["mu2_fit"] and abs(v["mu2_fit"] - v["mu2"]) <= 0.2 * v["mu2"]
             else "see Fig. S1",
@@ -323,6 +347,35 @@ def _figures(inputs: Sequence) -> list[tuple[str, str, str, str]]:
         for rel in r.files:
             path = f"{r.point}/{rel}" if r.point else rel
             have[path] = r.point
+    return _in_paper_order(have)
+
+
+def _file_bytes(inputs: Sequence) -> dict[str, bytes]:
+    out = {}
+    for r in inputs:
+        for rel, data in r.files.items():
+            out[f"{r.point}/{rel}" if r.point else rel] = data
+    return out
+
+
+#: Media types of the figures the HTML report embeds (movies other than GIF stay links).
+EMBED_TYPES = {".png": "image/png", ".gif": "image/gif", ".svg": "image/svg+xml"}
+
+
+def data_uri(path: str, data: bytes) -> str | None:
+    """A ``data:`` URI of an image (None for a file type that is not embedded)."""
+    kind = EMBED_TYPES.get(path[path.rfind(".") :].lower())
+    if kind is None:
+        return None
+    return f"data:{kind};base64,{base64.b64encode(data).decode()}"
+
+
+def scene_summary(sc: Mapping) -> list[str]:
+    """The scene as short lines, one per section (``section: {json}``), for the report."""
+    return [f"{k}: {json.dumps(v, default=str, sort_keys=True)}" for k, v in sc.items()]
+
+
+def _in_paper_order(have: Mapping[str, str]) -> list[tuple[str, str, str, str]]:
     out = []
     points = sorted({p for p in have.values()}, key=lambda p: (p != "", p))
     for point in points:
@@ -385,6 +438,7 @@ def build_report(params: dict, inputs: Sequence) -> tuple[str, str]:
     sc = params["scene"]
     rows = comparison_rows(inputs)
     figs = _figures(inputs)
+    blobs = _file_bytes(inputs)  # the HTML embeds its images: one self-contained file
     notes = _notes(inputs)
     sweep = [r for r in inputs if r.kind == "sweep" and r.value]
     desc = sc["scene"].get("description") or ""
@@ -449,18 +503,12 @@ def build_report(params: dict, inputs: Sequence) -> tuple[str, str]:
             "",
         ]
     stats = [r for r in inputs if r.kind == "statistics" and r.value]
-    for r in stats:
-        md += [
-            f"## Barrier statistics{(' (' + r.point + ')') if r.point else ''}",
-            "",
-            "```",
-            r.value["text"].rstrip(),
-            "```",
-            "",
-        ]
+    if stats:  # the full text repeats the tables above: point to it instead
+        where = ", ".join((f"{r.point}/" if r.point else "") + "data/statistics.txt" for r in stats)
+        md += [f"The statistics as text (fits, bootstrap, tail tests): {where}.", ""]
     if notes:
         md += ["## Notes", ""] + [f"* {n}" for n in notes] + [""]
-    md += ["## Scene", "", "```json", json.dumps(sc, indent=2, default=str), "```", ""]
+    md += ["## Scene", "", "```", *scene_summary(sc), "```", ""]
     markdown = "\n".join(md)
 
     # ---------------------------------------------------------------- HTML
@@ -526,10 +574,15 @@ def build_report(params: dict, inputs: Sequence) -> tuple[str, str]:
             if point != last and point:
                 h.append(f"<h3>{e(point)}</h3>")
             last = point
+            uri = data_uri(path, blobs[path]) if path in blobs else None
             media = (
-                f'<video src="{e(path)}" controls loop></video>'
-                if path.endswith(".mp4")
-                else f'<img src="{e(path)}" alt="{e(label)}">'
+                f'<img src="{uri}" alt="{e(label)}">'
+                if uri
+                else (
+                    f'<video src="{e(path)}" controls loop></video>'
+                    if path.endswith(".mp4")
+                    else f'<img src="{e(path)}" alt="{e(label)}">'
+                )
             )
             h.append(
                 f"<figure>{media}<figcaption><b>{e(label)}</b>: {e(caption)}.</figcaption></figure>"
@@ -541,13 +594,10 @@ def build_report(params: dict, inputs: Sequence) -> tuple[str, str]:
             f"<h2>Mean field against simulation{e(' (' + r.point + ')') if r.point else ''}"
             f"</h2>" + _md_table_html(r.value["markdown"])
         )
-    for r in stats:
-        h.append(
-            f"<h2>Barrier statistics{e(' (' + r.point + ')') if r.point else ''}</h2>"
-            f"<pre>{e(r.value['text'].rstrip())}</pre>"
-        )
+    if stats:
+        h.append(f"<p>The statistics as text (fits, bootstrap, tail tests): {e(where)}.</p>")
     if notes:
         h.append("<h2>Notes</h2><ul>" + "".join(f"<li>{e(n)}</li>" for n in notes) + "</ul>")
-    h.append(f"<h2>Scene</h2><pre>{e(json.dumps(sc, indent=2, default=str))}</pre>")
+    h.append(f"<h2>Scene</h2><pre>{e(chr(10).join(scene_summary(sc)))}</pre>")
     h.append("</body></html>")
     return markdown, "\n".join(h) + "\n"

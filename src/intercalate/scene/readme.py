@@ -1,0 +1,211 @@
+"""The README's numbers, generated from one run of the paper scene (never typed by hand).
+
+One command makes them::
+
+    intercalate run -o out                              # the paper scene (= make run)
+    python -m intercalate.scene.readme out --write      # numbers -> JSON -> the page's block
+
+:func:`collect` reads the run's data files (``data/statistics.json``,
+``data/figS1_aboav_weaire.json``, ``data/fig1_path.json``), the same values the report prints,
+and keeps them in ``docs/guide/paper_results.json``. :func:`render` turns that JSON into the
+Markdown table between the markers ``<!-- generated: paper-results ... -->`` and
+``<!-- end: paper-results -->`` of ``docs/guide/paper.md`` (the README's side-by-side
+page); :func:`update_readme` replaces the block. The test suite checks that the block is
+exactly ``render`` of the committed JSON, and that the report quotes the same numbers, so the
+page cannot drift from the results it cites. Numbers are rounded as the report rounds
+them (:func:`fmt`), so the two agree digit for digit.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+from .report import aboav_a_error
+
+__all__ = ["BEGIN", "END", "collect", "fmt", "main", "render", "update_readme"]
+
+BEGIN = "<!-- generated: paper-results (python -m intercalate.scene.readme OUT --write) -->"
+END = "<!-- end: paper-results -->"
+
+#: The paper's values that the table quotes (Bi, Lopez, Schwarz, Manning, Soft Matter 2014).
+PAPER_C = 1.18
+
+
+def fmt(x: Any, spec: str = ".3g") -> str:
+    """A number as the report prints it (``-`` for a missing or non-finite value).
+
+    Examples
+    --------
+    >>> fmt(1.55512, ".3f"), fmt(None), fmt(0.10254)
+    ('1.555', '-', '0.103')
+    """
+    try:
+        v = float(x)
+    except (TypeError, ValueError):
+        return "-"
+    return format(v, spec) if math.isfinite(v) else "-"
+
+
+def _load(path: Path) -> dict:
+    try:
+        return json.loads(path.read_text())
+    except FileNotFoundError:
+        raise FileNotFoundError(
+            f"{path}: missing; run the paper scene first (intercalate run -o {path.parent.parent})"
+        ) from None
+
+
+def collect(out: str | Path) -> dict:
+    """The README's numbers from the output folder of a paper-scene run.
+
+    Parameters
+    ----------
+    out : path
+        The folder ``intercalate run -o OUT`` wrote.
+
+    Returns
+    -------
+    dict
+        Plain JSON data: ``statistics`` (the statistics stage's summary, as the report
+        reads it), ``aboav_weaire`` (Fig. S1's numbers) and ``path`` (Fig. 1's path).
+    """
+    out = Path(out)
+    stats = _load(out / "data" / "statistics.json")
+    aw = _load(out / "data" / "figS1_aboav_weaire.json")
+    path = _load(out / "data" / "fig1_path.json")
+    keep_path = {k: path[k] for k in ("seed", "edge", "barrier", "protocol_barrier") if k in path}
+    return {
+        "source": "intercalate run (the paper scene); python -m intercalate.scene.readme",
+        "statistics": stats,
+        "aboav_weaire": {
+            k: aw[k] for k in ("a", "a_se", "a_per_tissue", "mu2", "mu2_fit", "cells") if k in aw
+        },
+        "path": keep_path,
+    }
+
+
+def _qs_means(qs: Mapping) -> str:
+    parts = [
+        f"{q:d}: {fmt(m)}"
+        for q, m, n in zip(qs["q"], qs["mean"], qs["count"], strict=True)
+        if n and -3 <= q <= 2
+    ]
+    return ", ".join(parts)
+
+
+def render(numbers: Mapping) -> str:
+    """The Markdown table of the README (without the markers) from :func:`collect` output."""
+    s = numbers["statistics"]
+    aw = numbers["aboav_weaire"]
+    lo, hi = s["c_ci"]
+    n_paths = s.get("n_paths") or 0
+    flagged = s.get("n_flagged")
+    frac = f" ({fmt(100 * flagged / n_paths, '.0f')}%)" if flagged is not None and n_paths else ""
+    tail = s["u_min"] / s["mean_du"] if s.get("mean_du") else None
+    a_se, a_how = aboav_a_error(aw)
+    rows = [
+        "| | paper | ours (the paper scene: 6 tissues of 64 cells) |",
+        "|---|---|---|",
+        f"| fit `rho ~ exp(-c du/<du>)`: c | {PAPER_C} | {fmt(s['c'], '.3f')} "
+        f"[{fmt(lo, '.3f')}, {fmt(hi, '.3f')}] ({s['n_valid']} barriers, {s['n_tail']} in "
+        f"the tail above {fmt(tail, '.2f')} <du>) |",
+        f"| mean saddle barrier `<du>` (kappa = 1, p0 = 3.722) | | {fmt(s['mean_du'], '.4f')} |",
+        "| `<du>` by Q_S | falls, ~0 at Q_S = 2 | "
+        f"{_qs_means(s['qs'])} (Spearman rho = {fmt(s['spearman'], '.2f')}) |",
+        f"| Aboav-Weaire `a`, `mu2` | holds | a = {fmt(aw['a'], '.2f')} +- "
+        f"{fmt(a_se, '.2f')} ({a_how}), mu2 = {fmt(aw['mu2_fit'], '.2f')} (measured "
+        f"{fmt(aw['mu2'], '.2f')}), {aw['cells']} cells |",
+        f"| edge lengths | Gaussian | mean {fmt(s['L_mean'])}, s.d. {fmt(s['L_std'])}, "
+        f"skewness {fmt(s['L_skewness'], '.2f')}; Anderson-Darling p = "
+        f"{fmt(s['L_ad_pvalue'])} |",
+        f"| du against L | quadratic | log-log exponent {fmt(s['length_exponent'], '.2f')} "
+        f"+- {fmt(s['length_exponent_se'], '.2f')} |",
+        f"| paths on which another edge closed (`flagged`) | | {flagged} of {n_paths}{frac} |",
+    ]
+    if s.get("c_clean") is not None:
+        c1, c2 = s["c_clean_ci"]
+        rows.append(
+            f"| c over the clean (unflagged) paths | | {fmt(s['c_clean'], '.3f')} "
+            f"[{fmt(c1, '.3f')}, {fmt(c2, '.3f')}] ({s['n_clean']} paths, `<du>` "
+            f"{fmt(s.get('mean_du_clean'), '.4f')}) |"
+        )
+    return "\n".join(rows) + "\n"
+
+
+def update_readme(readme: str | Path, numbers: Mapping) -> bool:
+    """Replace the generated block of ``readme`` with :func:`render` of ``numbers``.
+
+    Returns
+    -------
+    bool
+        Whether the file changed.
+
+    Raises
+    ------
+    ValueError
+        When the README has no (or a broken) generated block.
+    """
+    readme = Path(readme)
+    text = readme.read_text()
+    new = replace_block(text, render(numbers))
+    if new != text:
+        readme.write_text(new)
+        return True
+    return False
+
+
+def generated_block(text: str) -> str:
+    """The text between the markers of ``text`` (a ValueError if they are missing)."""
+    i, j = text.find(BEGIN), text.find(END)
+    if i < 0 or j < i:
+        raise ValueError(f"no generated block ({BEGIN} ... {END})")
+    return text[i + len(BEGIN) : j].strip("\n") + "\n"
+
+
+def replace_block(text: str, block: str) -> str:
+    """``text`` with its generated block replaced by ``block``."""
+    generated_block(text)  # checks the markers
+    i, j = text.find(BEGIN), text.find(END)
+    return text[: i + len(BEGIN)] + "\n" + block + text[j:]
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m intercalate.scene.readme OUT [--write]``; the exit code."""
+    p = argparse.ArgumentParser(
+        prog="python -m intercalate.scene.readme",
+        description="Print (or write into README.md) the README's table of paper-scene "
+        "numbers, from the output folder of `intercalate run`, and keep them as JSON.",
+    )
+    p.add_argument("out", nargs="?", help="output folder of `intercalate run` (omit: use --json)")
+    p.add_argument("--json", default="docs/guide/paper_results.json", help="the numbers (JSON)")
+    p.add_argument(
+        "--readme", default="docs/guide/paper.md", help="the page with the generated block"
+    )
+    p.add_argument("--write", action="store_true", help="write the JSON and the README block")
+    args = p.parse_args(argv)
+    try:
+        if args.out:
+            numbers = collect(args.out)
+        else:
+            numbers = json.loads(Path(args.json).read_text())
+        if args.write:
+            if args.out:
+                Path(args.json).write_text(json.dumps(numbers, indent=1, sort_keys=True) + "\n")
+            changed = update_readme(args.readme, numbers)
+            print(f"{args.readme}: {'updated' if changed else 'unchanged'}; numbers in {args.json}")
+        else:
+            print(render(numbers), end="")
+    except (OSError, ValueError, KeyError) as exc:
+        print(f"intercalate: error: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,71 @@
+"""The README's side-by-side numbers are generated, and agree with the report's."""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+from types import SimpleNamespace
+
+import pytest
+
+from intercalate.scene import readme
+from intercalate.scene.report import comparison_rows
+
+ROOT = Path(__file__).resolve().parent.parent
+PAGE = ROOT / "docs" / "guide" / "paper.md"
+NUMBERS = ROOT / "docs" / "guide" / "paper_results.json"
+
+
+def numbers() -> dict:
+    return json.loads(NUMBERS.read_text())
+
+
+def test_page_block_is_exactly_the_committed_numbers():
+    assert readme.generated_block(PAGE.read_text()) == readme.render(numbers())
+
+
+def _inputs(n):
+    stat = SimpleNamespace(kind="statistics", point="", value={"summary": n["statistics"]})
+    aw = SimpleNamespace(kind="aboav_weaire", point="", value=n["aboav_weaire"])
+    return [stat, aw]
+
+
+def test_table_and_report_quote_the_same_numbers():
+    n = numbers()
+    table = readme.render(n)
+    rows = {r["quantity"]: r["ours"] for r in comparison_rows(_inputs(n))}
+    c_row = rows["barrier density, tail exp(-c du/<du>)"]
+    c, lo, hi = re.search(r"c = ([\d.]+), 95% interval \[([\d.]+), ([\d.]+)\]", c_row).groups()
+    assert f"| {c} [{lo}, {hi}]" in table
+    exp = re.search(r"log-log exponent ([\d.]+) \+- ([\d.]+)", rows["du against the edge length L"])
+    assert f"log-log exponent {exp[1]} +- {exp[2]}" in table
+    aw = re.search(
+        r"a = ([\d.]+) \+- ([\d.]+) \(([^)]*)\)", rows[next(k for k in rows if "Aboav" in k)]
+    )
+    assert f"a = {aw[1]} +- {aw[2]} ({aw[3]})" in table
+    # flagged: the rows of the survey whose flag is set, as the survey summary counts them
+    s = n["statistics"]
+    assert f"{s['n_flagged']} of {s['n_paths']}" in table
+
+
+def test_collect_reads_a_run_folder(tmp_path):
+    n = numbers()
+    data = tmp_path / "data"
+    data.mkdir()
+    (data / "statistics.json").write_text(json.dumps(n["statistics"]))
+    (data / "figS1_aboav_weaire.json").write_text(json.dumps({**n["aboav_weaire"], "r2": 0.9}))
+    (data / "fig1_path.json").write_text(json.dumps({**n["path"], "E1": 3}))
+    got = readme.collect(tmp_path)
+    assert readme.render(got) == readme.render(n)
+    page = tmp_path / "page.md"
+    page.write_text(f"intro\n{readme.BEGIN}\nold table\n{readme.END}\noutro\n")
+    assert readme.update_readme(page, got) is True
+    assert readme.generated_block(page.read_text()) == readme.render(n)
+    assert page.read_text().startswith("intro\n") and page.read_text().endswith("outro\n")
+    assert readme.update_readme(page, got) is False  # idempotent
+    with pytest.raises(FileNotFoundError, match="run the paper scene first"):
+        readme.collect(tmp_path / "nothing")
+    page.write_text("no markers")
+    with pytest.raises(ValueError, match="no generated block"):
+        readme.update_readme(page, got)
