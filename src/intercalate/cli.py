@@ -202,11 +202,18 @@ def _cache(args):
 
 
 def _list_scenes() -> int:
+    import textwrap
+
     from .scene import builtin_scenes, load_scene
 
     for name in builtin_scenes():
-        desc = load_scene(name).description.replace("\n", " ")
-        print(f"{name:<12} {desc[:86]}")
+        desc = " ".join(load_scene(name).description.split())
+        if name == "paper":
+            desc = "(the default) " + desc
+        lines = textwrap.wrap(desc, 86) or [""]
+        print(f"{name:<12} {lines[0]}")
+        for more in lines[1:]:
+            print(f"{'':<12} {more}")
     return 0
 
 
@@ -347,7 +354,12 @@ def build_parser() -> argparse.ArgumentParser:
         default="median",
         help="edge index, 'i,j' (the cells sharing it), shortest, longest or median",
     )
-    p.add_argument("-o", "--out", default="out", help="output folder (default ./out)")
+    p.add_argument(
+        "-o",
+        "--out",
+        default="out",
+        help="output folder for trace.csv and barrier.json (default ./out)",
+    )
     p.set_defaults(func=cmd_barrier)
 
     from .survey import runner
