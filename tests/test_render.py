@@ -350,3 +350,21 @@ def test_rerender_without_the_simulation(exported, tmp_path):
     assert cp.returncode == 0, cp.stderr
     assert int(cp.stdout.split()[-1]) == len(files.snapshots)
     assert Path(tmp_path / "r.gif").stat().st_size > 1000
+
+
+def test_one_colour_range_for_every_frame_of_a_path(tmp_path):
+    from render_conftest_helpers import t1_path
+
+    from intercalate import io as tio
+    from intercalate.render.movie import global_clim
+
+    model, _, res = t1_path()
+    series = tio.read_path(tio.write_path(tmp_path / "p.pvd", res, model).pvd)
+    lo, hi = global_clim(series, "shape_index")
+    per = [
+        (float(s.cell_values("shape_index").min()), float(s.cell_values("shape_index").max()))
+        for s in series
+    ]
+    assert lo == min(a for a, _ in per) and hi == max(b for _, b in per)
+    assert any(a > lo or b < hi for a, b in per)  # a frame's own range would differ
+    assert global_clim(series, "role") is None

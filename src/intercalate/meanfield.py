@@ -725,11 +725,12 @@ def plot_profiles(
         scale = du if rescaled else 1.0
         x = np.linspace(1.0, 0.0, n)
         u0 = c.energy(c.edge, kappa, p0)
+        style = PROFILE_STYLES[k % len(PROFILE_STYLES)]
         (line,) = ax.plot(
             x,
             (c.energy(x * c.edge, kappa, p0) - u0) / scale,
             label=f"MF $Q_S$={q}",
-            **{"color": f"C{k}", **kwargs},
+            **{"color": f"C{k}", **style, "markevery": max(1, n // 7), "ms": 4, **kwargs},
         )
         if after:
             xa = np.linspace(0.0, -1.0, n)
@@ -739,6 +740,17 @@ def plot_profiles(
     ax.set_xlabel("$l / L$")
     ax.set_ylabel(r"$\Delta u / \Delta u_{\rm barrier}$" if rescaled else r"$u - u(L)$")
     return ax
+
+
+#: Line styles and markers of the mean-field profiles, so that nearly coincident curves can
+#: still be told apart (in colour and in grey print).
+PROFILE_STYLES = (
+    {"ls": "-", "marker": "o"},
+    {"ls": "--", "marker": "s"},
+    {"ls": "-.", "marker": "^"},
+    {"ls": ":", "marker": "D"},
+    {"ls": (0, (5, 1, 1, 1)), "marker": "v"},
+)
 
 
 def plot_collapse(
@@ -765,6 +777,22 @@ def plot_collapse(
     plot_profiles(q_s, ax, kappa, p0, rescaled=True, q_on=q_on, start=start, lw=2)
     ax.axvline(0.0, color="k", lw=0.5)
     ax.legend(frameon=False)
+    # the profiles differ by a few per cent: a zoom of their band where it is widest
+    zoom = ax.inset_axes([0.06, 0.04, 0.36, 0.24])  # below the profiles, left of the flip
+    plot_profiles(q_s, zoom, kappa, p0, rescaled=True, q_on=q_on, start=start, lw=1.2)
+    zoom.set_xlim(0.65, 0.35)
+    lines = [
+        ln.get_ydata()[(ln.get_xdata() <= 0.65) & (ln.get_xdata() >= 0.35)] for ln in zoom.lines
+    ]
+    if lines and all(len(y) for y in lines):
+        lo = min(float(np.min(y)) for y in lines)
+        hi = max(float(np.max(y)) for y in lines)
+        pad = 0.05 * (hi - lo or 1.0)
+        zoom.set_ylim(lo - pad, hi + pad)
+    zoom.set_xlabel("")
+    zoom.set_ylabel("")
+    zoom.tick_params(labelsize=6)
+    zoom.set_title("zoom: the mean-field band", fontsize=7)
     return ax
 
 

@@ -252,9 +252,9 @@ def figure_2c(
     side.set_xlabel(r"$P(\Delta\varepsilon)$")
     side.tick_params(labelleft=False)
     corner.axis("off")
-    fig.colorbar(
-        mesh, ax=corner, location="bottom", fraction=0.5, label=r"$p(Q_S, \Delta\varepsilon)$"
-    )
+    cax = corner.inset_axes([0.08, 0.3, 0.84, 0.14])  # inside the empty corner, not over it
+    fig.colorbar(mesh, cax=cax, orientation="horizontal")
+    cax.set_title(r"$p(Q_S, \Delta\varepsilon)$", fontsize="small")
     return fig
 
 

@@ -22,7 +22,7 @@ from .. import io as tio
 from .tissue import Style, TissueScene, save_png
 from .trace import TracePanel
 
-__all__ = ["render_path", "PathFrames", "frame_layout", "write_movie", "LAYOUTS"]
+__all__ = ["render_path", "PathFrames", "frame_layout", "global_clim", "write_movie", "LAYOUTS"]
 
 LAYOUTS = ("right", "below", "none")
 DEFAULT_SIZES = {"right": (960, 540), "below": (600, 840), "none": (600, 600)}
@@ -67,7 +67,9 @@ def _as_series(source, model=None, export_to=None, time="length"):
     )
 
 
-def _global_clim(series, color_by):
+def global_clim(series, color_by):
+    """The colour range of ``color_by`` over every snapshot of a path (None if constant or
+    categorical): one range for all frames, so that colours compare across them."""
     if not color_by or color_by in ("role", "cell_id"):
         return None
     lo, hi = np.inf, -np.inf
@@ -99,7 +101,7 @@ class PathFrames:
         tsize, psize = frame_layout(self.size, layout)
         st = Style(**style)
         if st.clim is None:
-            st = replace(st, clim=_global_clim(series, st.color_by))
+            st = replace(st, clim=global_clim(series, st.color_by))
         self.style = replace(st, size=tsize)
         self.scene = TissueScene(tsize, backend=backend)
         self.panel = TracePanel(series.energy_trace(), psize) if psize else None

@@ -21,6 +21,7 @@ __all__ = [
     "build_report",
     "comparison_rows",
     "aboav_a_error",
+    "walks_shift",
     "data_uri",
     "scene_summary",
     "PAPER",
@@ -90,6 +91,51 @@ FIGURES: list[tuple[str, str, str]] = [
     ("figures/figS3_tau_contour.png", "Fig. S3", "log10 tau(x, b) of the SGR-like model"),
     ("figures/sweep.png", "sweep", "the swept parameter against <du> and c"),
 ]
+
+
+def walks_shift(walks: Mapping, caging: Mapping | None) -> tuple[str, str] | None:
+    """(ours, verdict) for the shift of the caged walks with x: what the model gives there.
+
+    The walks' curves move with their caging times: the spread ``max tau / min tau`` over
+    the walks' x says whether they can be told apart. When they cannot, the caging-time
+    stage's ``tau_sgr`` at the same b says where in x they would (x = 1.1, 1.5, 2).
+    """
+    w = walks.get("walks") or {}
+    taus = {float(x): d["tau"] for x, d in w.items() if d.get("tau")}
+    if len(taus) < 2:
+        return None
+    lo, hi = min(taus.values()), max(taus.values())
+    spread = hi / lo if lo > 0 else math.inf
+    b = walks.get("b")
+    ours = (
+        f"at b = {_f(b)}: tau = "
+        + ", ".join(f"{_f(t, '.4g')} (x = {x:g})" for x, t in sorted(taus.items()))
+        + f", a spread of {_f(100 * (spread - 1), '.2g')}%"
+    )
+    if spread >= 2:
+        return ours, "consistent (the curves shift with x)"
+    where = ""
+    tab = (caging or {}).get("tau_sgr") or {}
+    key = next((kk for kk in tab if b is not None and math.isclose(float(kk), float(b))), None)
+    if key is not None and caging.get("x_sgr") is not None:
+        xs = [float(x) for x in caging["x_sgr"]]
+        ts = [float(t) for t in tab[key]]
+
+        def at(x0):
+            i = min(range(len(xs)), key=lambda j: abs(xs[j] - x0))
+            return xs[i], ts[i]
+
+        pts = [at(x0) for x0 in (1.1, 1.5, 2.0) if xs[0] <= x0 <= xs[-1]]
+        if len(pts) >= 2:
+            where = (
+                "; at this b the shift appears for x further apart: tau = "
+                + ", ".join(f"{_f(t, '.3g')} (x = {x:.2f})" for x, t in pts)
+                + " (Fig. 4(b)); run them with --set 'outputs.walks.x=[1.1, 1.5, 2.0]'"
+            )
+    return (
+        ours,
+        "no shift at these parameters: directed motion b sets tau, so the curves coincide" + where,
+    )
 
 
 def aboav_a_error(aw: Mapping) -> tuple[float | None, str]:
@@ -263,6 +309,7 @@ def comparison_rows(inputs: Sequence) -> list[dict]:
             ),
             "consistent" if finite else "differs",
         )
+    caging = {r.point: r.value for r in k.get("caging_time", []) if r.value}
     for r in k.get("walks", []):
         v = r.value
         if not v:
@@ -277,8 +324,11 @@ def comparison_rows(inputs: Sequence) -> list[dict]:
             "caged walks: MSD plateau, then diffusion",
             "alpha2 peaks at the caging time",
             "; ".join(parts),
-            "consistent (within a factor 4)" if ok else "differs",
+            "consistent (peak within a factor 4 of tau)" if ok else "differs",
         )
+        shift = walks_shift(v, caging.get(r.point) or caging.get(""))
+        if shift is not None:
+            add(r.point, "caged walks against x", "slower (shifted right) as x -> 1", *shift)
     for r in k.get("meanfield", []):
         v = r.value
         if not v or "table" not in v:

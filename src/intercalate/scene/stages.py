@@ -493,6 +493,13 @@ def stage_render(params, inputs, ctx) -> Result:
             **style,
         )
         files[f"figures/fig1_t1_path.{params['format']}"] = movie.read_bytes()
+        if style["color_by"]:  # the still frames share the movie's colour range
+            from ..io import read_path
+            from ..render.movie import global_clim
+
+            clim = global_clim(read_path(Path(d) / "series" / "t1.pvd"), style["color_by"])
+            if clim is not None:
+                style["clim"] = clim
         if params["frame"]:
             png = Path(d) / "frame.png"
             render_frame(
@@ -705,20 +712,32 @@ def stage_fig2c(params, inputs, ctx) -> Result:
                 notes.append(f"no mean field at Q_S = {q}: {exc}")
         if q_line and mean > 0:
             y = np.asarray(mf) / mean
-            ax.plot(q_line, y, "r:", lw=2.5, label=r"mean field $\Delta u_{\rm mf}(Q_S)$")
             top = ax.get_ylim()[1]
-            for q, yy in zip(q_line, y, strict=True):
-                if yy > top:
+            ax.plot(q_line, y, "r:", lw=2.5, label=r"mean field $\Delta u_{\rm mf}(Q_S)$")
+            ax.set_ylim(top=top)
+            off = [(q, yy) for q, yy in zip(q_line, y, strict=True) if yy > top]
+            if off:  # off-scale values: a marker on the frame, the value just above it
+                ax.plot(
+                    [q for q, _ in off],
+                    [top] * len(off),
+                    "r^",
+                    ms=6,
+                    clip_on=False,
+                    label=r"mean field above the axis (value in $\langle\Delta\varepsilon\rangle$)",
+                )
+                for q, yy in off:
                     ax.annotate(
                         f"{yy:.0f}",
                         (q, top),
-                        xytext=(0, -10),
+                        xytext=(0, 5),
                         textcoords="offset points",
                         ha="center",
+                        va="bottom",
                         color="r",
                         fontsize="x-small",
+                        annotation_clip=False,
                     )
-            ax.legend(loc="upper right", fontsize="small", framealpha=0.8)
+            ax.legend(loc="upper right", fontsize="x-small", framealpha=0.85)
     return Result({}, notes=notes, files={"figures/fig2c_qs_barriers.png": _png(fig)})
 
 
