@@ -51,7 +51,9 @@ def _name(cls: type) -> str:
     return f"{cls.__module__}:{cls.__qualname__}"
 
 
-def _encode(x: Any, arrays: list) -> Any:
+def _encode(x: Any, arrays: list, memo: dict) -> Any:
+    # memo: id -> (index, array) of the arrays written so far; an array shared by several
+    # states is stored once and comes back shared, as pickle would have kept it
     if x is None or isinstance(x, (bool, str)):
         return x
     if isinstance(x, int) and not isinstance(x, bool):
@@ -63,39 +65,44 @@ def _encode(x: Any, arrays: list) -> Any:
         return {"$bytes": len(arrays) - 1}
     if isinstance(x, np.ndarray):
         if x.dtype.kind in "biufcUS" and not x.dtype.hasobject:
+            if id(x) in memo:  # the same array again (shared cells)
+                return {"$array": memo[id(x)][0]}
             arrays.append(np.ascontiguousarray(x))
+            memo[id(x)] = (len(arrays) - 1, x)  # keeps x alive: its id stays its own
             return {"$array": len(arrays) - 1}
-        return {"$objects": list(x.shape), "items": [_encode(v, arrays) for v in x.ravel()]}
+        return {"$objects": list(x.shape), "items": [_encode(v, arrays, memo) for v in x.ravel()]}
     if isinstance(x, np.generic):
-        return {"$scalar": x.dtype.str, "value": _encode(x.item(), arrays)}
+        return {"$scalar": x.dtype.str, "value": _encode(x.item(), arrays, memo)}
     if isinstance(x, list):
-        return [_encode(v, arrays) for v in x]
+        return [_encode(v, arrays, memo) for v in x]
     if isinstance(x, tuple):
-        return {"$tuple": [_encode(v, arrays) for v in x]}
+        return {"$tuple": [_encode(v, arrays, memo) for v in x]}
     if isinstance(x, dict):
-        return {"$dict": [[_encode(k, arrays), _encode(v, arrays)] for k, v in x.items()]}
+        return {
+            "$dict": [[_encode(k, arrays, memo), _encode(v, arrays, memo)] for k, v in x.items()]
+        }
     from ..minimize import State
     from ..tissue import Tissue
 
     if isinstance(x, Tissue):
         return {
             "$tissue": [
-                _encode(x.vertices.copy(), arrays),
-                [_encode(np.asarray(c), arrays) for c in x.cells],
-                _encode(x.box.copy(), arrays),
+                _encode(x.vertices.copy(), arrays, memo),
+                [_encode(np.asarray(c), arrays, memo) for c in x.cells],
+                _encode(x.box.copy(), arrays, memo),
             ]
         }
     if isinstance(x, State):
         return {
             "$state": [
-                _encode(x.x, arrays),
-                [_encode(np.asarray(c), arrays) for c in x.cells],
-                _encode(x.box, arrays),
+                _encode(x.x, arrays, memo),
+                [_encode(np.asarray(c), arrays, memo) for c in x.cells],
+                _encode(x.box, arrays, memo),
             ]
         }
     cls = type(x)
     if dataclasses.is_dataclass(x) and cls.__module__.split(".")[0] == ALLOWED_PACKAGE:
-        fields = {f.name: _encode(getattr(x, f.name), arrays) for f in dataclasses.fields(x)}
+        fields = {f.name: _encode(getattr(x, f.name), arrays, memo) for f in dataclasses.fields(x)}
         return {"$dataclass": _name(cls), "fields": fields}
     raise CodecError(f"cannot store a {cls.__module__}.{cls.__qualname__} as plain data")
 
@@ -176,7 +183,7 @@ def dumps(value: Any) -> bytes:
         For a value that is not plain data.
     """
     arrays: list = []
-    tree = _encode(value, arrays)
+    tree = _encode(value, arrays, {})
     text = json.dumps(tree, separators=(",", ":")).encode()
     buf = io.BytesIO()
     np.savez(
