@@ -133,6 +133,24 @@ def test_plan_prints_run_cached_and_skipped(tmp_path, capsys):
         == 0
     )
     assert "0 computed, 3 from the cache" in capsys.readouterr().out
+    # with progress, the run says what it does once (not again at the end), and adds up
+    assert (
+        main(
+            [
+                "run",
+                "trap_only",
+                "-o",
+                str(tmp_path / "o"),
+                "--cache",
+                str(tmp_path / "c"),
+                *TRAP_SMALL,
+            ]
+        )
+        == 0
+    )
+    out, err = capsys.readouterr()
+    assert (out + err).count("from the cache in") == 1
+    assert "4 stages, 0 to run, 3 from the cache, 1 unneeded" in err
 
 
 def test_an_invalid_scene_exits_2_with_key_and_line(tmp_path, capsys):
