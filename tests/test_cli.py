@@ -16,6 +16,8 @@ def test_barrier_command_writes_trace_and_summary(tmp_path, capsys):
             "16",
             "--seed",
             "3",
+            "--accuracy",
+            "fast",
             "-K",
             "4",
             "--edge",
@@ -30,7 +32,7 @@ def test_barrier_command_writes_trace_and_summary(tmp_path, capsys):
     lengths = np.array([float(r["signed_length"]) for r in rows])
     assert lengths[0] < 0 < lengths[-1] and lengths[4] == 0
     summary = json.loads((tmp_path / "barrier.json").read_text())
-    du = np.array([float(r["energy_minus_UA"]) for r in rows])
+    du = np.array([float(r["delta_energy"]) for r in rows])
     # the saddle barrier is the maximum of the trace up to the saddle step
     assert summary["barrier"] <= du.max() + 1e-12
     assert summary["barrier"] >= du[4] - 1e-12
@@ -184,10 +186,10 @@ SURVEY = ["survey", "--cells", "16", "-q"]
 BAD_INPUTS = [
     (SURVEY + ["--param", "p0=nan"], "p0 must be finite"),
     (SURVEY + ["--param", "kappa=-1"], "kappa must be non-negative"),
-    (SURVEY + ["--param", "bogus=1"], "unknown model parameters ['bogus']"),
-    (SURVEY + ["--setting", "K=0"], "K (path steps) must be at least 1"),
-    (SURVEY + ["--setting", "K=2.5"], "K (path steps) must be a whole number"),
-    (SURVEY + ["--setting", "minimizer=bogus"], "minimizer"),
+    (SURVEY + ["--param", "bogus=1"], "unknown model parameter key 'bogus'"),
+    (SURVEY + ["--setting", "K=0"], "K must be a positive integer, got 0"),
+    (SURVEY + ["--setting", "K=2.5"], "K must be a positive integer, got 2.5"),
+    (SURVEY + ["--setting", "minimizer=bogus"], "got 'bogus'"),
     (SURVEY + ["--setting", "tolerence=1e-3"], "did you mean 'tolerance'"),
     (SURVEY + ["--packing-fraction", "0.9"], "jams at 0.547"),
     (["survey", "--cells", "15", "--method", "honeycomb", "-q"], "no periodic honeycomb"),
@@ -196,8 +198,8 @@ BAD_INPUTS = [
     (["sweep", "--param", "p0=nan", "--cells", "16", "-q"], "p0 must be finite"),
     (["sweep", "--study", "p0", "--only", "nosuch", "-q"], "no sweep nosuch"),
     (["barrier", "--mesh", "missing.vtu"], "missing.vtu: no such file"),
-    (["barrier", "--cells", "16", "--edge", "foo"], "--edge 'foo'"),
-    (["barrier", "--cells", "16", "--edge", "1,2,3"], "--edge '1,2,3'"),
+    (["barrier", "--cells", "16", "--edge", "foo"], "unknown edge 'foo'"),
+    (["barrier", "--cells", "16", "--edge", "1,2,3"], "edge '1,2,3': give one index"),
     (["barrier", "--cells", "100000000"], "100000000 cells is more than"),
     (["export", "t.vtu", "--method", "honeycomb", "--cells", "63"], "no periodic honeycomb"),
 ]

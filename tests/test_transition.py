@@ -261,12 +261,12 @@ def test_passive_t1_option(relaxed64):
 def test_four_fold_vertex_at_a_constrained_end_reopens_without_cycling():
     """Regression: a four-fold vertex at an end of the constrained edge must split with the
     constraint's reaction force on the half that keeps the edge (it used to cycle)."""
-    from intercalate.survey.store import SurveySettings, TissueSpec
-    from intercalate.survey.tasks import _path_for, relaxed_tissue
+    from intercalate.recipe import SurveySettings, TissueSpec, model_for, relax
 
     spec = TissueSpec(16, seed=2)
-    t = relaxed_tissue(spec)
-    path = _path_for(spec, SurveySettings(K=6, extra={"warm_start": "previous", "path_ftol": None}))
+    t = relax(spec).tissue
+    settings = SurveySettings(K=6, warm_start="previous", path_ftol=None, refine_saddle=0)
+    path = settings.path(model_for(spec))
     r = path.run(t, 3)
     assert r.converged, r.reason
     assert any(e.kind == "split" for e in r.events)
@@ -279,7 +279,8 @@ def test_other_edge_closes_into_a_stable_four_fold_vertex_and_reopens():
     it reopens."""
     model = VertexModel()
     t = Minimizer(model).relax(voronoi_tissue(64, seed=3)).tissue
-    r = T1Path(model, K=10).run(t, 6)
+    # the reference protocol (the default preset's warm starts reach another, equal, path)
+    r = T1Path(model, K=10, warm_start="previous", path_ftol=None, refine_saddle=0).run(t, 6)
     assert r.converged, r.reason
     merges = [ev for ev in r.events if ev.kind == "merge" and ev.cells == (14, 26)]
     assert merges and r.flagged
@@ -321,3 +322,34 @@ def test_floppy_tissue_reports_noise_barriers_as_zero_and_says_floppy():
     assert 0.0 in seen
     rigid = Minimizer(VertexModel(kappa=1.0, p0=3.6)).relax(voronoi_tissue(16, seed=1)).tissue
     assert not T1Path(VertexModel(kappa=1.0, p0=3.6), K=4).run(rigid, 0).floppy
+
+
+@pytest.fixture(scope="module")
+def relaxed16():
+    m = VertexModel()
+    return Minimizer(m, topology="fixed").relax(voronoi_tissue(16, seed=1)).tissue
+
+
+@pytest.mark.parametrize("edge", [0, 7])
+def test_loose_tolerance_barrier_is_within_ten_percent_of_the_tight_one(relaxed16, edge):
+    # at ftol 1e-3 the released states miss C by more than the comparison tolerances; the
+    # saddle test relaxes them (and C) on by a tight certified Newton before comparing, so
+    # the saddle side is found and the barrier is not the maximum of the whole forced path
+    m = VertexModel()
+    out = {}
+    for tol in (1e-3, 1e-10):
+        r = T1Path(m, minimizer=Minimizer(m, ftol=tol, topology="fixed")).run(relaxed16, edge)
+        assert r.converged
+        out[tol] = r
+    tight, loose = out[1e-10], out[1e-3]
+    assert abs(loose.barrier - tight.barrier) <= 0.1 * tight.barrier
+    assert loose.saddle_step == tight.saddle_step
+    # the forced path goes higher than the barrier: the loose test would have reported that
+    assert loose.protocol_barrier > 1.5 * tight.barrier
+
+
+def test_barrier_state_index_or_kink_note(relaxed16):
+    m = VertexModel()
+    r = T1Path(m, minimizer=Minimizer(m, "newton", topology="fixed")).run(relaxed16, 0)
+    assert r.barrier_length == 0.0 and r.barrier_index is None
+    assert "kink" in r.barrier_note

@@ -19,8 +19,8 @@ Layout of an exported tissue (what every writer puts in the file)
   z = 0, so ParaView's glyphs take it as it is).
 * **field data**: ``box`` (one 2-component tuple Lx, Ly); for a re-centred frame
   ``frame_origin`` (drawn point + origin = periodic position) and the exact periodic
-  coordinates as ``periodic_position`` point data; with a model ``kappa`` and ``p0`` when they are numbers
-  and ``energy_total``; for a snapshot of a T1 path also ``t1_roles`` (E1, E2, S1, S2),
+  coordinates as ``periodic_position`` point data; with a model ``kappa`` and ``p0`` when
+  they are numbers and ``energy_total``; for a snapshot of a T1 path also ``t1_roles`` (E1, E2, S1, S2),
   ``step``, ``signed_length``, ``TimeValue`` (ParaView's time), ``flip_index``, ``u_a``,
   ``barrier``, ``barrier_length``, ``protocol_barrier``.
 
