@@ -127,9 +127,10 @@ def test_well_above_the_transition_barriers_are_zero_and_tissues_floppy(tmp_path
         assert np.all(t.kinds[v] == "floppy_zero") and np.all(t.du[v] == 0.0)
         assert np.all(np.abs(t.raw[v]) <= p.zero_tol)
     assert p.mean_du == 0.0 and p.frac_zero == 1.0 and p.n_floppy_zero == p.n_valid
-    # the raw values were solver noise, not exact zeros: the floppy layer did zero them
+    # the path itself reports floppy noise as exactly 0 (T1Result.floppy), so the stored
+    # barriers of a floppy tissue are zeros, not 1e-17 values, outside a sweep too
     raw = np.concatenate([t.raw[t.valid] for t in p.tissues])
-    assert np.any(raw != 0.0)
+    assert np.all(raw == 0.0)
 
 
 def test_at_p0_4_tissues_are_floppy_and_only_pentagon_barriers_survive(tmp_path):
