@@ -213,7 +213,7 @@ def centred_points(tissue: Tissue, centre) -> tuple[np.ndarray, np.ndarray, np.n
     Returns
     -------
     points : ndarray (C, 2), corner_vertex : ndarray (C,), offsets : ndarray (F+1,)
-        As :func:`_placed_points`; the points are the drawn ones (``frame_origin`` added to
+        As ``_placed_points``; the points are the drawn ones (``frame_origin`` added to
         them gives a periodic image of each vertex).
     """
     box = tissue.box
