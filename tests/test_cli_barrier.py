@@ -41,5 +41,5 @@ def test_barrier_command_writes_trace_and_summary(tmp_path, capsys):
 
 def test_bad_edge_is_a_clear_error(tmp_path, capsys):
     rc = main(["barrier", "--cells", "16", "--edge", "9999", "-o", str(tmp_path)])
-    assert rc == 1
+    assert rc == 2
     assert "not in the tissue" in capsys.readouterr().err

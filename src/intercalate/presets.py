@@ -59,7 +59,7 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 
-__all__ = ["Accuracy", "PRESETS", "DEFAULT_PRESET", "resolve_accuracy"]
+__all__ = ["Accuracy", "PRESETS", "DEFAULT_PRESET", "FLOPPY_ENERGY_TOL", "resolve_accuracy"]
 
 
 @dataclass(frozen=True)
@@ -146,6 +146,11 @@ PRESETS: dict[str, Accuracy] = {
 
 #: The preset used when a scene names none.
 DEFAULT_PRESET = "default"
+
+#: A relaxed tissue with energy per cell at or below this is floppy (a zero-energy ground
+#: state): its barriers are zero, not converged noise. One tolerance for the T1 path, the
+#: sweeps and the rigidity analysis.
+FLOPPY_ENERGY_TOL = 1e-10
 
 
 def resolve_accuracy(spec: str | Mapping | Accuracy | None = None) -> Accuracy:

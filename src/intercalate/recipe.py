@@ -65,6 +65,7 @@ __all__ = [
     "model_for",
     "relax",
     "resolve_accuracy",
+    "check_spec",
     "select_edges",
     "with_accuracy_options",
 ]
@@ -426,18 +427,14 @@ def initial_tissue(spec: TissueSpec) -> Tissue:
     -------
     Tissue
     """
-    from .generate import honeycomb, voronoi_tissue
+    from .generate import honeycomb, honeycomb_shape, voronoi_tissue
 
     if spec.mesh is not None:
         from . import io as tio
 
         return tio.read(spec.mesh, **({"box": tuple(spec.box)} if spec.box else {}))
     if spec.method == "honeycomb":
-        nx = int(round(np.sqrt(spec.n_cells)))
-        ny = spec.n_cells // nx
-        if nx * ny != spec.n_cells or ny % 2:
-            raise ValueError(f"a honeycomb of {spec.n_cells} cells needs nx * ny with ny even")
-        return honeycomb(nx, ny)
+        return honeycomb(*honeycomb_shape(spec.n_cells))  # exactly n_cells, or a clear error
     kw = {}
     if spec.packing_fraction is not None:
         kw["packing_fraction"] = spec.packing_fraction
@@ -779,7 +776,7 @@ def failed_row(edge_id: int, reason: str, **fields: Any) -> dict:
 _SUMMARY_FIELDS = (
     "E1", "E2", "S1", "S2", "Z_E1", "Z_E2", "Z_S1", "Z_S2", "Q_S", "L", "barrier", "U_A",
     "U_C", "converged", "iterations", "protocol_barrier", "protocol_length", "c_stable",
-    "flagged", "n_collapsed", "passive_t1", "evaluations",
+    "flagged", "floppy", "n_collapsed", "passive_t1", "evaluations",
 )  # fmt: skip
 
 
@@ -852,12 +849,44 @@ def barrier_task(
         yield barrier_row(tissue, path, e, settings.trace)
 
 
+def check_spec(spec: TissueSpec, settings: SurveySettings | None = None) -> None:
+    """Refuse a spec the barrier task cannot build, cheaply (nothing is generated).
+
+    Raises
+    ------
+    ValueError
+        Invalid model parameters, a cell count out of range, a honeycomb that does not
+        exist, or an RSA packing fraction at or above jamming.
+    """
+    from .generate import RSA_JAMMING, check_cell_count, honeycomb_shape
+
+    model = spec.model_spec.model(spec.n_cells, spec.seed)  # the terms check their values
+    if settings is not None:
+        try:
+            settings.path(model)  # the minimiser checks its method and tolerances
+        except ValueError as exc:
+            raise ValueError(f"survey settings: {exc}") from None
+    if spec.mesh is not None:
+        return
+    if spec.method == "honeycomb":
+        honeycomb_shape(spec.n_cells)
+        return
+    check_cell_count(spec.n_cells, minimum=2)
+    pf = spec.packing_fraction
+    if spec.method == "rsa" and pf is not None and not 0 <= pf < RSA_JAMMING:
+        raise ValueError(
+            f"packing fraction {pf} is out of range: random sequential addition jams at "
+            f"{RSA_JAMMING}"
+        )
+
+
 def enumerate_edges(spec: TissueSpec, settings: SurveySettings) -> range:
     """The edge ids of the spec's relaxed tissue (the survey splits them into chunks)."""
     return range(relax(spec, settings.accuracy).tissue.n_edges)
 
 
 barrier_task.enumerate_edges = enumerate_edges
+barrier_task.check_spec = check_spec  # the survey refuses a bad spec before storing anything
 # The one versioned name of the barrier task, in stores and (through the stage keys) caches.
 # v3: one recipe for surveys and scenes (the default preset; relaxation at the accuracy's
 # tolerance; every path option reaches the path). v2: the saddle test recognises C when

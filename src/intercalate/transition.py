@@ -41,10 +41,10 @@ from . import topology as topo
 from .energy import VertexModel
 from .geometry import minimum_image
 from .minimize import EdgeLength, Minimizer, State, _cells_at
-from .presets import DEFAULT_PRESET, PRESETS, Accuracy, resolve_accuracy
+from .presets import DEFAULT_PRESET, FLOPPY_ENERGY_TOL, PRESETS, Accuracy, resolve_accuracy
 from .tissue import Tissue
 
-__all__ = ["T1Path", "T1Result"]
+__all__ = ["FLOPPY_ENERGY_TOL", "T1Path", "T1Result", "check_relaxed", "floppy_zero"]
 
 
 @dataclass
@@ -102,6 +102,10 @@ class T1Result:
         simple saddle); None at the four-fold state, a kink (``barrier_note`` says what is
         certified there), or when the saddle was not searched.
     barrier_note : str
+    floppy : bool
+        Whether A is a zero-energy state (``U_A`` per cell <= :data:`FLOPPY_ENERGY_TOL`): a
+        floppy tissue. Its barriers below ``10 * ftol`` are noise of the zero-energy
+        manifold and are reported as exactly 0 (as sweeps report them).
     """
 
     lengths: np.ndarray
@@ -130,6 +134,7 @@ class T1Result:
     edge_start_length: float = 0.0
     barrier_index: int | None = None
     barrier_note: str = ""
+    floppy: bool = False
 
     @property
     def flagged(self) -> bool:
@@ -177,6 +182,7 @@ class T1Result:
             "c_stable": self.c_stable,
             "converged": self.converged,
             "flagged": self.flagged,
+            "floppy": self.floppy,
             "passive_t1": self.passive_t1,
             "n_collapsed": len(self.collapsed),
             "iterations": self.iterations,
@@ -503,6 +509,7 @@ class T1Path:
                 closed_at_start = True
         else:
             res = _evaluate(mini, state)
+            check_relaxed(mini, state, 1e3 * mini.ftol)
         if closed_at_start:
             # the edge closed while relaxing A: A is the four-fold state itself
             v = _merged_vertex(state, e1, e2, s1, s2)
@@ -716,6 +723,8 @@ class T1Path:
             b_note = f"smooth barrier state, Morse index {b_index} (1: a simple saddle)"
         energies_a = np.asarray(energies)
         lengths_a = np.asarray(lengths)
+        floppy = bool(u_a <= FLOPPY_ENERGY_TOL * len(states[0].cells))
+        zero_tol = 10.0 * mini.ftol
         return T1Result(
             lengths=lengths_a,
             energies=energies_a,
@@ -726,9 +735,9 @@ class T1Path:
             L=float(grow_to),
             u_a=float(u_a),
             u_c=float(u_c),
-            barrier=float(max(energies_a[i_b] - u_a, 0.0)),
+            barrier=floppy_zero(energies_a[i_b] - u_a, floppy, zero_tol),
             barrier_length=float(lengths_a[i_b]),
-            protocol_barrier=float(max(energies_a[i_p] - u_a, 0.0)),
+            protocol_barrier=floppy_zero(energies_a[i_p] - u_a, floppy, zero_tol),
             protocol_length=float(lengths_a[i_p]),
             saddle_step=saddle_step,
             c_stable=c_stable,
@@ -743,10 +752,36 @@ class T1Path:
             edge_start_length=L_in,
             barrier_index=b_index,
             barrier_note=b_note,
+            floppy=floppy,
         )
 
 
 # --------------------------------------------------------------------------- helpers
+
+
+def floppy_zero(du: float, floppy: bool, zero_tol: float) -> float:
+    """A barrier as reported: ``max(du, 0)``, and exactly 0 for noise in a floppy tissue."""
+    du = float(max(du, 0.0))
+    return 0.0 if floppy and du <= zero_tol else du
+
+
+def check_relaxed(mini: Minimizer, state: State, fmax_tol: float) -> None:
+    """Refuse a start that is not relaxed (``relax_start=False`` needs a minimum as A).
+
+    Raises
+    ------
+    ValueError
+        When the largest force component exceeds ``fmax_tol``.
+    """
+    fmax = float(np.max(np.abs(mini._eval(state.x, state)[1])))
+    if not fmax <= fmax_tol:
+        raise ValueError(
+            f"relax_start=False needs a relaxed tissue, but its largest force is {fmax:.3g} "
+            f"(> {fmax_tol:.3g}): the path would fall below U_A; relax it first or use "
+            "relax_start=True"
+        )
+
+
 def _judge_minimizer(mini: Minimizer) -> Minimizer | None:
     """Tight certified Newton for the saddle test of a loose minimiser (None if not loose)."""
     if mini.ftol <= 1e-7:

@@ -54,6 +54,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ..presets import FLOPPY_ENERGY_TOL
+
 if TYPE_CHECKING:  # only for annotations: the fits read a SweepResult's attributes
     from ..survey.sweep import SweepResult
 
@@ -74,9 +76,6 @@ __all__ = [
     "regular_polygon_shape_index",
     "tail_by_point",
 ]
-
-#: A relaxed tissue with energy per cell at or below this is floppy (zero-energy ground state).
-FLOPPY_ENERGY_TOL = 1e-10
 
 
 def regular_polygon_shape_index(n: int | np.ndarray) -> float | np.ndarray:

@@ -7,9 +7,10 @@ Subcommands: ``run`` and ``plan`` (:mod:`.scene`; ``run`` without a scene is the
 each. Every entry point without options runs the recipe's default preset
 (:mod:`intercalate.recipe`). Nothing in the package imports this package.
 
-Exit codes: 0 success, 1 a run that failed (non-convergence, bad input, a scene output that
-could not be made), 2 usage errors (including an invalid scene file: nothing ran),
-130 interrupted.
+Exit codes: 0 success, 1 a run that failed (non-convergence, a store that cannot be used, a
+scene output that could not be made), 2 bad input (usage errors, invalid values, missing or
+damaged files, an invalid scene file: nothing ran or was stored), 130 interrupted. Errors
+are one line on stderr, never a traceback.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from collections.abc import Sequence
 
 from .. import __version__
 
-__all__ = ["SUBCOMMANDS", "build_parser", "main"]
+__all__ = ["SUBCOMMANDS", "build_parser", "main", "report_error"]
 
 #: The subcommand modules, in the order ``--help`` lists them.
 SUBCOMMANDS = (
@@ -53,9 +54,35 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
-    except (ValueError, RuntimeError) as exc:
-        print(f"intercalate: error: {exc}", file=sys.stderr)
-        return 1
+    except (ValueError, OSError, RuntimeError) as exc:
+        return report_error(exc)
+
+
+def report_error(exc: BaseException) -> int:
+    """Print one line naming the problem of ``exc``; the exit code (2 bad input, 1 a failure).
+
+    Bad input is a ValueError (invalid values, a tissue that is not a tiling, a damaged
+    file) or an OSError (a missing or unreadable file); anything else that reaches here is a
+    run that failed (a RuntimeError: a relaxation that did not converge, a store that cannot
+    be used).
+
+    Parameters
+    ----------
+    exc : BaseException
+
+    Returns
+    -------
+    int
+        The exit code.
+    """
+    if isinstance(exc, OSError) and exc.strerror:
+        where = f"{exc.filename}: " if exc.filename else ""
+        msg = f"{where}{exc.strerror}"
+    else:
+        lines = str(exc).strip().splitlines()
+        msg = lines[0] if lines else type(exc).__name__
+    print(f"intercalate: error: {msg}", file=sys.stderr)
+    return 2 if isinstance(exc, (ValueError, OSError)) else 1
 
 
 if __name__ == "__main__":  # pragma: no cover

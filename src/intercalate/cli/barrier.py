@@ -28,7 +28,12 @@ def register(sub) -> None:
         default="median",
         help="edge index, 'i,j' (the cells sharing it), shortest, longest or median",
     )
-    p.add_argument("-o", "--out", default="out", help="output folder (default ./out)")
+    p.add_argument(
+        "-o",
+        "--out",
+        default="out",
+        help="output folder for trace.csv and barrier.json (default ./out)",
+    )
     p.set_defaults(func=run)
 
 
@@ -69,6 +74,8 @@ def run(args: argparse.Namespace) -> int:
         f"L = {res.L:.6f}, Q_S = {res.q_s}"
     )
     print(f"barrier (saddle)    du = {res.barrier:.10f}  at l = {res.barrier_length:+.4f}")
+    if res.floppy:
+        print("floppy tissue (U_A = 0 to tolerance): barriers below 10 * ftol are reported as 0")
     print(
         f"forced protocol max du = {res.protocol_barrier:.10f}  at l = {res.protocol_length:+.4f}"
     )
@@ -80,5 +87,5 @@ def run(args: argparse.Namespace) -> int:
         f"converged: {res.converged} ({res.reason}); {res.evaluations} energy evaluations, "
         f"{res.seconds:.2f} s"
     )
-    print(f"energy trace written to {out / 'trace.csv'}")
+    print(f"wrote {out / 'trace.csv'} (energy trace) and {out / 'barrier.json'} (summary)")
     return 0 if res.converged else 1

@@ -58,14 +58,11 @@ def default_tissue(
     relax: bool = True,
 ):
     """The relaxed periodic Voronoi tissue the examples use (64 cells, seed 1)."""
-    from ..generate import honeycomb, voronoi_tissue
+    from ..generate import honeycomb, honeycomb_shape, voronoi_tissue
     from ..minimize import Minimizer
 
     if method == "honeycomb":
-        import math
-
-        side = int(round(math.sqrt(n_cells)))
-        t = honeycomb(side, side)
+        t = honeycomb(*honeycomb_shape(n_cells))  # exactly n_cells, or a clear error
     else:
         t = voronoi_tissue(n_cells, seed=seed, method=method)
     if relax:
@@ -74,10 +71,15 @@ def default_tissue(
 
 
 def _edge(text: str):
-    if "," in text:
-        i, j = text.split(",", 1)
-        return (int(i), int(j))
-    return int(text)
+    try:
+        parts = [int(x) for x in text.split(",")]
+    except ValueError:
+        parts = []
+    if len(parts) not in (1, 2):
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not an edge: give its index (12) or the two cells sharing it (3,7)"
+        )
+    return parts[0] if len(parts) == 1 else tuple(parts)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
@@ -132,7 +134,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
         default="length",
         help="ParaView time: signed edge length (default) or step index",
     )
-    p.add_argument("-q", "--quiet", action="store_true")
+    path.add_argument(
+        "--frame",
+        choices=("centred", "box", "tiled"),
+        default="centred",
+        help="placement of the cells: centred on the T1 edge (default), as the periodic "
+        "coordinates put them (box), or centred with ghost cells around the box (tiled)",
+    )
+    p.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
     return p
 
 
@@ -162,7 +171,7 @@ def run_from_args(args: argparse.Namespace) -> int:
             if args.K is not None:
                 acc = with_accuracy_options(acc, {"K": args.K})
             result = T1Path.from_accuracy(model, acc).run(tissue, args.edge)
-            files = io.write_path(out, result, model, time=args.time)
+            files = io.write_path(out, result, model, time=args.time, frame=args.frame)
             if not args.quiet:
                 print(
                     f"wrote {files.pvd}: {len(files.snapshots)} snapshots "
@@ -173,8 +182,9 @@ def run_from_args(args: argparse.Namespace) -> int:
             io.write(out, tissue, model=model)
             if not args.quiet:
                 print(f"wrote {out}: {tissue!r}")
-    except (ValueError, TopologyError, FileNotFoundError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
+    except (ValueError, TopologyError, OSError) as exc:
+        lines = str(exc).strip().splitlines()
+        print(f"intercalate: error: {lines[0] if lines else exc!r}", file=sys.stderr)
         return 1
     return 0
 
@@ -182,13 +192,17 @@ def run_from_args(args: argparse.Namespace) -> int:
 _TISSUE_EXTS = (".vtu", ".vtk", ".obj", ".ply", ".xdmf", ".xmf", ".off", ".stl", ".msh")
 
 
+#: What ``intercalate export --help`` says first.
+DESCRIPTION = (
+    "Write a tissue (.vtu) or a whole T1 path (.pvd time series of .vtu snapshots, an energy "
+    "CSV and a JSON summary) for ParaView. The path is drawn centred on the T1 edge; the "
+    "collection's time is the signed edge length (or the step, --time step)."
+)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """``intercalate export``; returns the exit code."""
-    parser = argparse.ArgumentParser(
-        prog="intercalate export",
-        description="Write a tissue (.vtu) or a whole T1 path (.pvd time series + energy CSV) "
-        "for ParaView.",
-    )
+    parser = argparse.ArgumentParser(prog="intercalate export", description=DESCRIPTION)
     add_arguments(parser)
     return run_from_args(parser.parse_args(argv))
 

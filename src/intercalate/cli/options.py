@@ -84,24 +84,38 @@ def spec_of(args: argparse.Namespace) -> TissueSpec:
     return TissueSpec(args.cells, seed=args.seed, method=args.method, params=params)
 
 
-def int_list(text: str) -> list[int]:
-    """``"1-6"``, ``"0,3,5-9"`` -> list of ints.
+def int_list(text: str, what: str = "value") -> list[int]:
+    """``"1-6"``, ``"0,3,5-9"`` -> list of ints; a ValueError naming ``what`` otherwise.
 
     Examples
     --------
     >>> int_list("0,3,5-7")
     [0, 3, 5, 6, 7]
+    >>> int_list("5-1", "--seeds")
+    Traceback (most recent call last):
+    ...
+    ValueError: --seeds: the range '5-1' is empty (write it low-high, e.g. '1-5')
     """
     out: list[int] = []
-    for part in text.split(","):
+    for part in str(text).split(","):
         part = part.strip()
         if not part:
             continue
-        if "-" in part:
-            a, b = part.split("-", 1)
-            out.extend(range(int(a), int(b) + 1))
-        else:
-            out.append(int(part))
+        a, sep, b = part.partition("-")
+        try:
+            lo = int(a)
+            hi = int(b) if sep else lo
+        except ValueError:
+            raise ValueError(
+                f"{what}: {part!r} is not a whole number or a range like 1-6"
+            ) from None
+        if hi < lo:
+            raise ValueError(
+                f"{what}: the range {part!r} is empty (write it low-high, e.g. '{hi}-{lo}')"
+            )
+        out.extend(range(lo, hi + 1))
+    if not out:
+        raise ValueError(f"{what}: no values in {text!r}")
     return out
 
 

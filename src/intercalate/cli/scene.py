@@ -91,11 +91,18 @@ def _cache(args):
 
 
 def _list_scenes() -> int:
+    import textwrap
+
     from ..scene import builtin_scenes, load_scene
 
     for name in builtin_scenes():
-        desc = load_scene(name).description.replace("\n", " ")
-        print(f"{name:<12} {desc[:86]}")
+        desc = " ".join(load_scene(name).description.split())
+        if name == "paper":
+            desc = "(the default) " + desc
+        lines = textwrap.wrap(desc, 86) or [""]
+        print(f"{name:<12} {lines[0]}")
+        for more in lines[1:]:
+            print(f"{'':<12} {more}")
     return 0
 
 
@@ -121,13 +128,14 @@ def run(args: argparse.Namespace) -> int:
         scheduler=args.scheduler,
         progress=not args.quiet,
     )
-    print(f"intercalate: scene {scene.name}: {run.stats}")
+    if args.quiet:  # otherwise the run has said it (and its failures) already
+        print(f"intercalate: scene {scene.name}: {run.stats}")
+        for sid, msg in run.failures.items():
+            print(f"intercalate: error: {sid}: {msg}", file=sys.stderr)
     if run.report is not None:
         print(f"report: {run.report} (and {run.out / 'report.md'})")
     elif run.files:
         print(f"outputs: {run.out}")
-    for sid, msg in run.failures.items():
-        print(f"intercalate: error: {sid}: {msg}", file=sys.stderr)
     return run.exit_code
 
 

@@ -81,13 +81,16 @@ def specs_from_args(args: argparse.Namespace) -> tuple[list[TissueSpec], dict, l
             settings = dict(data.get("settings", {}))
             edges = data.get("edges")
             data = data.get("specs", [])
-        specs = [TissueSpec.from_dict(d) for d in data]
+        try:
+            specs = [TissueSpec.from_dict(d) for d in data]
+        except (TypeError, AttributeError) as exc:
+            raise ValueError(f"{args.spec_file}: not a list of tissue specs ({exc})") from None
     if args.cells:
         grid = key_values(args.param)
         names = sorted(grid)
         for n, seed, values in itertools.product(
-            int_list(args.cells),
-            int_list(args.seeds),
+            int_list(args.cells, "--cells"),
+            int_list(args.seeds, "--seeds"),
             itertools.product(*(grid[k] for k in names)),
         ):
             specs.append(
@@ -108,7 +111,7 @@ def specs_from_args(args: argparse.Namespace) -> tuple[list[TissueSpec], dict, l
         else:
             settings[k] = value
     if args.edges is not None:
-        edges = int_list(args.edges)
+        edges = int_list(args.edges, "--edges")
     return specs, settings, edges
 
 
@@ -137,7 +140,7 @@ def run_from_args(args: argparse.Namespace) -> int:
         )
         return 130
     except (RuntimeError, ValueError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        print(f"intercalate: error: {exc}", file=sys.stderr)
         return 1
     if args.csv:
         table.to_csv(args.csv)
@@ -145,7 +148,7 @@ def run_from_args(args: argparse.Namespace) -> int:
         try:
             table.to_parquet(args.parquet)
         except ImportError as exc:
-            print(f"error: {exc}", file=sys.stderr)
+            print(f"intercalate: error: {exc}", file=sys.stderr)
             return 1
     return 0
 

@@ -103,6 +103,35 @@ def _kv(items: Sequence[str] | None) -> dict[str, list]:
     return out
 
 
+def select_sweeps(study: Mapping[str, Sweep], only: str | None) -> dict[str, Sweep]:
+    """The sweeps of a study named in ``only`` (comma-separated; ``None``: all of them).
+
+    Parameters
+    ----------
+    study : mapping of str to Sweep
+    only : str or None
+
+    Returns
+    -------
+    dict of str to Sweep
+
+    Raises
+    ------
+    ValueError
+        For a name the study does not have (the known names are listed).
+    """
+    if not only:
+        return dict(study)
+    names = [n.strip() for n in only.split(",") if n.strip()]
+    unknown = [n for n in names if n not in study]
+    if unknown or not names:
+        raise ValueError(
+            f"--only {only!r}: the study has no sweep {', '.join(unknown) or '(none given)'}; "
+            f"its sweeps are {', '.join(study)}"
+        )
+    return {k: v for k, v in study.items() if k in names}
+
+
 def run_from_args(args: argparse.Namespace) -> int:
     """Run the sweep (or study) described by :func:`add_arguments` options; the exit code."""
     executor = args.executor if args.executor is not None else args.jobs
@@ -122,8 +151,7 @@ def run_from_args(args: argparse.Namespace) -> int:
                     else {"edges_per_tissue": args.edges_per_tissue}
                 ),
             )
-            if args.only:
-                study = {k: v for k, v in study.items() if k in args.only.split(",")}
+            study = select_sweeps(study, args.only)
             done = {k: s.run(args.store, **kw) for k, s in study.items()}
             results = list(done.values())
             _print_p0_report(done, args.n_boot)
@@ -136,8 +164,7 @@ def run_from_args(args: argparse.Namespace) -> int:
                     else {"edges_per_tissue": args.edges_per_tissue}
                 )
             )
-            if args.only:
-                study = {k: v for k, v in study.items() if k in args.only.split(",")}
+            study = select_sweeps(study, args.only)
             for name, s in study.items():
                 r = s.run(args.store, **kw)
                 results.append(r)

@@ -10,13 +10,15 @@ A task function computes the transitions of some edges of one tissue::
             yield {"edge_id": e, "E1": ..., "barrier": ..., "converged": True, ...}
 
 It returns (or yields) one dict per edge, keyed by the names of
-:data:`~intercalate.survey.store.RESULT_FIELDS`, plus optionally ``status``
-(``"ok"``, ``"failed"`` or ``"flagged"``), ``reason``, ``seconds``, and anything else (kept in
-the row's JSON ``extra``). A transition that does not converge or whose flip is refused is a
-row with ``status="failed"`` and its ``reason`` (see :func:`failed_row`), not an exception.
-An exception anyway becomes a failed row with reason ``"ExcType: message"``: when a chunk
-raises, its edges that have no row yet are retried one by one, so that only the edge that
-raises fails.
+:data:`~intercalate.survey.store.RESULT_FIELDS`, plus optionally ``status`` (``"ok"`` or
+``"failed"``), ``reason``, ``seconds``, and anything else (kept in the row's JSON ``extra``).
+A result that is usable but suspect sets ``flagged=True`` (the barrier task flags a path on
+which another edge closed); the survey summary counts those rows as ``flagged``, whatever
+their status. (A legacy ``status="flagged"`` is stored as ``"ok"`` with ``flagged=True``.)
+A transition that does not converge or whose flip is refused is a row with ``status="failed"``
+and its ``reason`` (see :func:`failed_row`), not an exception. An exception anyway becomes a
+failed row with reason ``"ExcType: message"``: when a chunk raises, its edges that have no row
+yet are retried one by one, so that only the edge that raises fails.
 
 It may have an attribute ``enumerate_edges(spec, settings) -> list[int]`` listing the edge
 ids of the relaxed tissue; with it, a survey of all edges is split into chunks of
@@ -50,6 +52,7 @@ import importlib
 import os
 import signal
 import socket
+import sqlite3
 import threading
 import time
 from collections import deque
@@ -59,11 +62,13 @@ from dataclasses import dataclass
 from ..recipe import SurveySettings, TissueSpec, failed_row
 from .executors import Executor, WorkerCrashed, make_executor
 from .progress import Progress, format_duration
-from .store import STATUSES, SurveyStore, Table
+from .store import STATUSES, StoreError, SurveyStore, Table
 
 __all__ = [
     "DEFAULT_TASK",
     "SurveySummary",
+    "check_inputs",
+    "count_flagged",
     "failed_row",
     "resolve_task",
     "survey",
@@ -104,6 +109,31 @@ def _default_task() -> Callable:
     from ..recipe import barrier_task
 
     return barrier_task
+
+
+def check_inputs(task_fn: Callable, specs: Sequence[TissueSpec], settings: SurveySettings) -> None:
+    """Refuse specs and settings the task cannot use, before anything is stored.
+
+    A task may have ``task_fn.check_settings(settings)`` and
+    ``task_fn.check_spec(spec, settings)``, each raising a ValueError naming what is wrong
+    (a tissue that cannot be generated, say). Unknown settings are refused by
+    :class:`~intercalate.recipe.SurveySettings` itself.
+
+    Raises
+    ------
+    ValueError
+        Naming the first problem.
+    """
+    check_settings = getattr(task_fn, "check_settings", None)
+    if check_settings is not None:
+        check_settings(settings)
+    check_spec = getattr(task_fn, "check_spec", None)
+    if check_spec is not None:
+        for spec in specs:
+            try:
+                check_spec(spec, settings)
+            except ValueError as exc:
+                raise ValueError(f"tissue {spec.label}: {exc}") from exc
 
 
 # --------------------------------------------------------------------------------------------
@@ -155,7 +185,9 @@ def _call(task_fn, spec, edge_ids, settings) -> tuple[dict[int, dict], BaseExcep
             t = now
             row["edge_id"] = int(row["edge_id"])
             status = row.get("status", "ok")
-            if status not in STATUSES:
+            if status == "flagged":  # one meaning of flagged: the row's flag, not a status
+                row["status"], row["flagged"] = "ok", True
+            elif status not in STATUSES:
                 row = failed_row(row["edge_id"], f"the task returned status {status!r}")
             rows[row["edge_id"]] = row
         if eager and rows:
@@ -208,6 +240,17 @@ def execute(item: WorkItem) -> dict:
 # --------------------------------------------------------------------------------------------
 
 
+def count_flagged(table: Mapping) -> int:
+    """Rows whose ``flagged`` column is set (another edge closed on the path), any status."""
+    col = table.get("flagged") if isinstance(table, Mapping) else None
+    if col is None or len(col) == 0:
+        return 0
+    import numpy as np
+
+    vals = np.asarray(col, dtype=object)
+    return int(sum(bool(v) and v == v for v in vals))  # None and NaN are not set
+
+
 @dataclass
 class SurveySummary:
     """What a survey did."""
@@ -217,6 +260,7 @@ class SurveySummary:
     reused: int = 0  #: rows found in the store
     ok: int = 0  #: status counts of the returned table
     failed: int = 0
+    #: rows with the ``flagged`` column set (another edge closed on the path), of any status
     flagged: int = 0
     tissues: int = 0
     seconds: float = 0.0
@@ -365,6 +409,7 @@ def survey(
     if task_fn is _default_task():
         for s in specs:  # the model's parameters fail here, not in every worker
             s.model_spec  # noqa: B018
+    check_inputs(task_fn, specs, settings)  # bad input fails here, before the store
     if isinstance(store, SurveyStore):
         st, own_store = store, False
     else:
@@ -440,7 +485,7 @@ def survey(
             bar.update(
                 len(rows),
                 failed=sum(r.get("status") == "failed" for r in rows),
-                flagged=sum(r.get("status") == "flagged" for r in rows),
+                flagged=sum(bool(r.get("flagged")) for r in rows),
             )
 
         outcomes = ex.run(execute, queue)
@@ -488,6 +533,8 @@ def survey(
                 interrupted = True
             finally:
                 outcomes.close()  # cancels what is pending, stops the workers if unfinished
+    except sqlite3.DatabaseError as exc:
+        raise StoreError(f"{st.path}: the survey store is damaged or unreadable ({exc})") from exc
     finally:
         if bar is not None:
             bar.close()
@@ -496,12 +543,15 @@ def survey(
 
     try:
         table = _collect(st, task, specs, settings, edges)
+    except sqlite3.DatabaseError as exc:
+        raise StoreError(f"{st.path}: the survey store is damaged or unreadable ({exc})") from exc
     finally:
         if own_store:
             st.close()
     summary.rows = table.n_rows
     for s in STATUSES:
         setattr(summary, s, int((table["status"] == s).sum()) if table.n_rows else 0)
+    summary.flagged = count_flagged(table)
     summary.seconds = time.monotonic() - t_start
     summary.interrupted = interrupted
     table.summary = summary

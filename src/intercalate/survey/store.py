@@ -33,6 +33,7 @@ import socket
 import sqlite3
 import time
 from collections.abc import Iterable, Mapping, Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -45,6 +46,7 @@ __all__ = [
     "NONDETERMINISTIC_FIELDS",
     "RESULT_FIELDS",
     "STATUSES",
+    "StoreError",
     "SurveySettings",
     "SurveyStore",
     "Table",
@@ -56,8 +58,8 @@ __all__ = [
 
 SCHEMA_VERSION = 1
 
-#: Values of the ``status`` column.
-STATUSES = ("ok", "failed", "flagged")
+#: Values of the ``status`` column. A usable but suspect row is ``ok`` with ``flagged`` set.
+STATUSES = ("ok", "failed")
 
 # --------------------------------------------------------------------------------------------
 # row schema
@@ -263,6 +265,81 @@ def _write_csv(path, columns, records) -> None:
 # --------------------------------------------------------------------------------------------
 
 
+class StoreError(RuntimeError):
+    """A store file that cannot be used: missing folder, not SQLite, damaged, or foreign."""
+
+
+#: The tables a survey store holds; a file with any other table belongs to something else.
+STORE_TABLES = ("meta", "transitions", "tissues", "settings", "edge_sets")
+
+_SQLITE_MAGIC = b"SQLite format 3\x00"
+
+
+def check_store_file(path: str | os.PathLike) -> None:
+    """Refuse a store path that cannot be a survey store, before anything is written to it.
+
+    A missing file is fine (it will be created) if its folder exists. An existing file must
+    be empty, or an SQLite database that passes ``PRAGMA quick_check`` and holds only the
+    tables of a survey store, with its ``schema_version``.
+
+    Raises
+    ------
+    StoreError
+        Naming the file and the problem.
+    """
+    path = os.fspath(path)
+    folder = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(folder):
+        raise StoreError(f"{path}: the folder {folder} does not exist; create it first")
+    if not os.path.exists(path):
+        return
+    if os.path.isdir(path):
+        raise StoreError(f"{path}: is a folder, not a survey store file")
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(len(_SQLITE_MAGIC))
+    except OSError as exc:
+        raise StoreError(f"{path}: cannot be read ({exc.strerror or exc})") from exc
+    if not head:
+        return  # an empty file: SQLite makes a database in it
+    if head != _SQLITE_MAGIC:
+        raise StoreError(f"{path}: not an SQLite file (is it a survey store?)")
+    try:
+        # immutable: reading must not create -wal / -shm files next to a file we may refuse
+        immutable = "" if os.path.exists(path + "-wal") else "&immutable=1"
+        uri = Path(path).resolve().as_uri()
+        conn = sqlite3.connect(f"{uri}?mode=ro{immutable}", uri=True)
+        try:
+            check = conn.execute("PRAGMA quick_check").fetchone()[0]
+            if check != "ok":
+                found = [x for x in str(check).splitlines() if x and not x.startswith("***")]
+                more = f" and {len(found) - 1} more problems" if len(found) > 1 else ""
+                raise StoreError(
+                    f"{path}: the SQLite file is damaged ({found[0] if found else check}{more})"
+                )
+            tables = {
+                r[0]
+                for r in conn.execute("SELECT name FROM sqlite_master WHERE type = 'table'")
+                if not r[0].startswith("sqlite_")
+            }
+            foreign = sorted(tables - set(STORE_TABLES))
+            if foreign:
+                raise StoreError(
+                    f"{path}: an SQLite file of something else (tables {foreign}), not a "
+                    "survey store; choose another --store"
+                )
+            if tables and "meta" not in tables:
+                raise StoreError(f"{path}: an SQLite file without a survey store's meta table")
+            if "meta" in tables:
+                row = conn.execute("SELECT value FROM meta WHERE key = 'schema_version'")
+                if row.fetchone() is None:
+                    raise StoreError(f"{path}: an SQLite file without a schema version")
+        finally:
+            conn.close()
+    except sqlite3.DatabaseError as exc:
+        raise StoreError(f"{path}: the SQLite file is damaged or unreadable ({exc})") from exc
+
+
 class SurveyStore:
     """Persistent store of survey rows in one SQLite file.
 
@@ -298,6 +375,9 @@ class SurveyStore:
 
     def __init__(self, path: str | os.PathLike = ":memory:", timeout: float = 30.0):
         self.path = os.fspath(path)
+        self._conn = None
+        if self.path != ":memory:":
+            check_store_file(self.path)
         self._conn = sqlite3.connect(self.path, timeout=timeout, isolation_level=None)
         self._conn.row_factory = sqlite3.Row
         self._conn.execute(f"PRAGMA busy_timeout = {int(timeout * 1000)}")
@@ -337,7 +417,7 @@ class SurveyStore:
             if row is None:
                 c.execute("INSERT INTO meta VALUES ('schema_version', ?)", (str(SCHEMA_VERSION),))
             elif int(row[0]) != SCHEMA_VERSION:
-                raise RuntimeError(
+                raise StoreError(
                     f"{self.path}: survey store schema {row[0]}, this code reads "
                     f"{SCHEMA_VERSION}; export it with an older intercalate or start a new store"
                 )
@@ -462,6 +542,8 @@ class SurveyStore:
                 else:
                     extra[k] = v
             rec.setdefault("status", "ok")
+            if rec["status"] == "flagged":  # legacy: flagged is the row's flag, not a status
+                rec["status"], rec["flagged"] = "ok", True
             if rec["status"] not in STATUSES:
                 raise ValueError(f"status must be one of {STATUSES}, got {rec['status']!r}")
             rec["extra"] = extra or None
@@ -564,13 +646,18 @@ class SurveyStore:
         return self._conn.execute(f"SELECT COUNT(*) FROM transitions{where}", args).fetchone()[0]
 
     def counts(self, **filters) -> dict[str, int]:
-        """Number of stored rows of each status."""
+        """Number of stored rows of each status, and ``flagged``: rows with the flag set
+        (another edge closed on the path), of any status."""
         where, args = self._where(**filters)
         cur = self._conn.execute(
             f"SELECT status, COUNT(*) FROM transitions{where} GROUP BY status", args
         )
         out = dict.fromkeys(STATUSES, 0)
         out.update({s: n for s, n in cur.fetchall()})
+        flag = " AND flagged = 1" if where else " WHERE flagged = 1"
+        out["flagged"] = self._conn.execute(
+            f"SELECT COUNT(*) FROM transitions{where}{flag}", args
+        ).fetchone()[0]
         return out
 
     def table(self, **filters) -> Table:

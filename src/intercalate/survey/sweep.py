@@ -65,7 +65,7 @@ from ..recipe import (
     with_accuracy_options,
 )
 from .executors import Executor, make_executor
-from .runner import resolve_task, survey
+from .runner import check_inputs, resolve_task, survey
 from .store import SurveyStore
 
 __all__ = [
@@ -475,6 +475,10 @@ class Sweep:
         floppy_tol : float
             Energy per cell at or below which a relaxed tissue is floppy.
         """
+        if compute:  # bad parameters or settings fail here, before the store is touched
+            task = resolve_task(self.task_fn or BARRIER_TASK)[0]
+            for settings, specs in self._groups().items():
+                check_inputs(task, specs, settings)
         own_store = not isinstance(store, SurveyStore)
         st = SurveyStore(":memory:" if store is None else store) if own_store else store
         ex, own_ex = (None, False)

@@ -78,11 +78,12 @@ def plot_profiles(
         scale = du if rescaled else 1.0
         x = np.linspace(1.0, 0.0, n)
         u0 = c.energy(c.edge, kappa, p0)
+        style = PROFILE_STYLES[k % len(PROFILE_STYLES)]
         (line,) = ax.plot(
             x,
             (c.energy(x * c.edge, kappa, p0) - u0) / scale,
             label=f"MF $Q_S$={q}",
-            **{"color": f"C{k}", **kwargs},
+            **{"color": f"C{k}", **style, "markevery": max(1, n // 7), "ms": 4, **kwargs},
         )
         if after:
             xa = np.linspace(0.0, -1.0, n)
@@ -92,6 +93,17 @@ def plot_profiles(
     ax.set_xlabel("$l / L$")
     ax.set_ylabel(r"$\Delta u / \Delta u_{\rm barrier}$" if rescaled else r"$u - u(L)$")
     return ax
+
+
+#: Line styles and markers of the mean-field profiles, so that nearly coincident curves can
+#: still be told apart (in colour and in grey print).
+PROFILE_STYLES = (
+    {"ls": "-", "marker": "o"},
+    {"ls": "--", "marker": "s"},
+    {"ls": "-.", "marker": "^"},
+    {"ls": ":", "marker": "D"},
+    {"ls": (0, (5, 1, 1, 1)), "marker": "v"},
+)
 
 
 def plot_collapse(
@@ -118,6 +130,22 @@ def plot_collapse(
     plot_profiles(q_s, ax, kappa, p0, rescaled=True, q_on=q_on, start=start, lw=2)
     ax.axvline(0.0, color="k", lw=0.5)
     ax.legend(frameon=False)
+    # the profiles differ by a few per cent: a zoom of their band where it is widest
+    zoom = ax.inset_axes([0.06, 0.04, 0.36, 0.24])  # below the profiles, left of the flip
+    plot_profiles(q_s, zoom, kappa, p0, rescaled=True, q_on=q_on, start=start, lw=1.2)
+    zoom.set_xlim(0.65, 0.35)
+    lines = [
+        ln.get_ydata()[(ln.get_xdata() <= 0.65) & (ln.get_xdata() >= 0.35)] for ln in zoom.lines
+    ]
+    if lines and all(len(y) for y in lines):
+        lo = min(float(np.min(y)) for y in lines)
+        hi = max(float(np.max(y)) for y in lines)
+        pad = 0.05 * (hi - lo or 1.0)
+        zoom.set_ylim(lo - pad, hi + pad)
+    zoom.set_xlabel("")
+    zoom.set_ylabel("")
+    zoom.tick_params(labelsize=6)
+    zoom.set_title("zoom: the mean-field band", fontsize=7)
     return ax
 
 
@@ -247,17 +275,29 @@ def draw_meanfield_line(ax, q_line: Sequence[int], y: np.ndarray) -> None:
     y : ndarray
         ``du_mf / <du>`` at each ``Q_S``.
     """
-    ax.plot(q_line, y, "r:", lw=2.5, label=r"mean field $\Delta u_{\rm mf}(Q_S)$")
     top = ax.get_ylim()[1]
-    for q, yy in zip(q_line, y, strict=True):
-        if yy > top:
+    ax.plot(q_line, y, "r:", lw=2.5, label=r"mean field $\Delta u_{\rm mf}(Q_S)$")
+    ax.set_ylim(top=top)
+    off = [(q, yy) for q, yy in zip(q_line, y, strict=True) if yy > top]
+    if off:  # off-scale values: a marker on the frame, the value just above it
+        ax.plot(
+            [q for q, _ in off],
+            [top] * len(off),
+            "r^",
+            ms=6,
+            clip_on=False,
+            label=r"mean field above the axis (value in $\langle\Delta\varepsilon\rangle$)",
+        )
+        for q, yy in off:
             ax.annotate(
                 f"{yy:.0f}",
                 (q, top),
-                xytext=(0, -10),
+                xytext=(0, 5),
                 textcoords="offset points",
                 ha="center",
+                va="bottom",
                 color="r",
                 fontsize="x-small",
+                annotation_clip=False,
             )
-    ax.legend(loc="upper right", fontsize="small", framealpha=0.8)
+    ax.legend(loc="upper right", fontsize="x-small", framealpha=0.85)

@@ -105,13 +105,6 @@ def stage_report(params: dict, inputs: list[Result], ctx: Context) -> Result:
     )
 
 
-def stage_dynamics(params: dict, inputs: list[Result], ctx: Context) -> Result:
-    """Brownian / active dynamics of a relaxed tissue (:mod:`intercalate.dynamics`)."""
-    from ..dynamics_stage import run_dynamics_stage
-
-    return run_dynamics_stage(params, inputs, ctx)
-
-
 #: Stage kinds: function, code version (part of the cache key: bump it when results change
 #: meaning), and a one-line description.
 STAGES: dict[str, tuple[Callable, int, str]] = {

@@ -118,6 +118,13 @@ def stage_render(params: dict, inputs: list[Result], ctx: Context) -> Result:
             **style,
         )
         files[f"figures/fig1_t1_path.{params['format']}"] = movie.read_bytes()
+        if style["color_by"]:  # the still frames share the movie's colour range
+            from ...io import read_path
+            from ...render.movie import global_clim
+
+            clim = global_clim(read_path(Path(d) / "series" / "t1.pvd"), style["color_by"])
+            if clim is not None:
+                style["clim"] = clim
         if params["frame"]:
             png = Path(d) / "frame.png"
             render_frame(

@@ -53,7 +53,8 @@ def stage_survey(params: dict, inputs: list[Result], ctx: Context) -> Result:
     )
     cols = {k: np.asarray(v) for k, v in table.items()}
     status = cols.get("status", np.array([], dtype=str)).astype(str)
-    counts = {s: int(np.sum(status == s)) for s in ("ok", "failed", "flagged")}
+    counts = {s: int(np.sum(status == s)) for s in ("ok", "failed")}
+    counts["flagged"] = table.summary.flagged  # rows with the flag set, as the summary says
     notes = []
     if counts["failed"]:
         notes.append(
