@@ -63,7 +63,7 @@ html_css_files = ["intercalate.css"]
 autosummary_generate = True
 autosummary_imported_members = False
 autosummary_ignore_module_all = True  # every public name, in the module that defines it
-autodoc_default_options = {"members": True, "show-inheritance": True}
+autodoc_default_options = {"members": True}  # no "Bases: object" lines
 autodoc_typehints = "none"  # numpydoc prints the types from the docstrings
 autodoc_member_order = "bysource"
 autoclass_content = "class"
@@ -176,14 +176,8 @@ def resolve_short_names(app, env, node, contnode):
     return found
 
 
-def drop_object_base(app, name, obj, options, bases):
-    """``Bases: object`` says nothing: show a class's bases only when it has real ones."""
-    bases[:] = [b for b in bases if b is not object]
-
-
 def setup(app):
     app.connect("missing-reference", resolve_short_names)
-    app.connect("autodoc-process-bases", drop_object_base)
 
 
 # --- HTML ----------------------------------------------------------------------------------

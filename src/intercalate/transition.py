@@ -189,6 +189,11 @@ class T1Result:
 class T1Path:
     """Compute T1 energy barriers by the shrink-flip-grow protocol.
 
+    Every option left out (``None``) takes the value of the ``default`` accuracy preset
+    (:data:`intercalate.presets.PRESETS`): ``T1Path(model)`` is
+    ``T1Path.from_accuracy(model)``. The reference protocol of the paper is ``K=20,
+    warm_start="previous", path_ftol=None, refine_saddle=0``.
+
     Parameters
     ----------
     model : VertexModel
@@ -196,11 +201,6 @@ class T1Path:
         Number of steps from ``L`` to 0 (and from 0 back to ``L``).
     minimizer : Minimizer, optional
         Default: the default preset's (L-BFGS with ``ftol=1e-9``) at fixed topology.
-
-    Every option left out (``None``) takes the value of the ``default`` accuracy preset
-    (:data:`intercalate.presets.PRESETS`): ``T1Path(model)`` is
-    ``T1Path.from_accuracy(model)``. The reference protocol of the paper is ``K=20,
-    warm_start="previous", path_ftol=None, refine_saddle=0``.
     passive_t1 : bool, default False
         Allow other edges that close on the way to reopen the other way (passive T1s).
         By default they may only reopen as they were (they stay merged while their tension
