@@ -54,7 +54,11 @@ def parse(page: Path) -> LinkParser:
 
 def broken_internal_links(html_root: Path) -> list[str]:
     """Every relative link of every page whose file, or whose ``#anchor``, does not exist."""
-    pages = {p.resolve(): parse(p) for p in html_root.rglob("*.html")}
+    pages = {
+        p.resolve(): parse(p)
+        for p in html_root.rglob("*.html")
+        if p.relative_to(html_root).parts[0] not in ("_static", "_sources")  # theme templates
+    }
     broken = []
     for page, parsed in pages.items():
         for link in parsed.links:
