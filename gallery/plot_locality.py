@@ -1,6 +1,6 @@
 """
 How local is a T1 barrier? Energy shares by rings of cells, and restricted relaxations
-=====================================================================================
+======================================================================================
 
 The four-cell mean field rests on "most of the change in energy is localized to the four
 cells". On the paper's six tissues (64 cells, seeds 1-6, ``kappa = 1``, ``p0 = 3.722``,

@@ -419,7 +419,7 @@ def test_collapse_profiles_are_distinguishable():
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from intercalate.meanfield import plot_collapse
+    from intercalate.render.figures.meanfield import plot_collapse
 
     fig, ax = plt.subplots()
     plot_collapse((), ax, q_s=range(-4, 1))

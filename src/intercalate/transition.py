@@ -24,6 +24,9 @@ landscape. So two numbers are reported:
   a free relaxation falls into C (the saddle side of the path), minus ``U_A``;
 * ``protocol_barrier``: the highest energy over the whole forced path, minus ``U_A``.
 
+In a floppy tissue (zero-energy ground states) C is not one state but a manifold: a release
+that reaches zero energy with the new neighbours S1, S2 counts as having fallen into C.
+
 Other edges that close on the way are handled exactly by the minimiser (merged while their
 tension holds them shut, split along the force when it does not) and recorded in
 ``T1Result.events``; a path with any is ``flagged``.
@@ -598,7 +601,14 @@ class T1Path:
         judge = _judge_minimizer(mini)
         c_tight = None  # C relaxed by the judge (tight Newton, certified), when needed
 
+        zero_energy = FLOPPY_ENERGY_TOL * len(state.cells)
+
         def same_as(trial, e_trial, target, u_target):
+            # A floppy tissue's minima form a zero-energy manifold, not one state C: a release
+            # that reaches zero energy with S1 and S2 neighbours has completed the T1 (it is a
+            # global minimum of the new topology), wherever on that manifold it lands.
+            if u_target <= zero_energy and e_trial <= zero_energy:
+                return _has_pair(trial.cells, s1, s2)
             return (
                 _has_pair(trial.cells, s1, s2)
                 and abs(e_trial - u_target) <= 1e-7 * max(1.0, abs(u_target))

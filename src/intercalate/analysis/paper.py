@@ -2,7 +2,7 @@
 
 Bi, Lopez, Schwarz & Manning (Soft Matter 2014) measured every T1 barrier of six relaxed
 64-cell tissues (``kappa = 1``, ``p0 = 3.722``). This module ties the survey
-(:mod:`intercalate.survey`) to the statistics (:mod:`.barriers`,
+(:mod:`intercalate.survey`) to the statistics (:mod:`intercalate.analysis.barriers`,
 :mod:`intercalate.analysis.topology`):
 
 * :func:`paper_specs`, :func:`survey_table`: the paper's tissues, and their survey table read

@@ -20,7 +20,7 @@ points (after wrapping into the box) are merged into one vertex. A mesh that is 
 periodic tiling raises :class:`TilingError` (a ``ValueError``) naming the file.
 
 The file layout is described in :mod:`intercalate.io.core`. The command line
-(``intercalate export``) is :func:`main`.
+(``intercalate export``) is :mod:`intercalate.cli.export`.
 """
 
 from __future__ import annotations
