@@ -567,6 +567,21 @@ class Minimizer:
             return self.kernel(self._coeffs[2], x, state.corners, state.box)
         return self.kernel(self.model, x, state.corners, state.box)
 
+    def trial(self, z: np.ndarray, coords, x0: np.ndarray, state: State):
+        """Evaluate the minimiser's coordinates ``z`` (the step test of every stretch).
+
+        Returns
+        -------
+        energy, gradient, x, d, length
+            ``gradient`` is None (and ``energy`` inf) when the state is not admissible: an
+            inverted cell, a zero-length edge or a non-finite energy.
+        """
+        xx = coords.unpack(z, x0)
+        e, g, d, length, area, _ = self._full(xx, state)
+        if area.min() <= 0 or length.min() == 0 or not np.isfinite(e):
+            return np.inf, None, xx, d, length
+        return e, g, xx, d, length
+
     def _eval(self, x: np.ndarray, state: State):
         r = self._full(x, state)
         return r[0], r[1]
@@ -645,11 +660,7 @@ class Minimizer:
         def fg(zz):
             nonlocal nev
             nev += 1
-            xx = coords.unpack(zz, x0)
-            e, g, d, length, area, _ = self._full(xx, state)
-            if area.min() <= 0 or length.min() == 0 or not np.isfinite(e):
-                return np.inf, None, xx, d, length
-            return e, g, xx, d, length
+            return self.trial(zz, coords, x0, state)
 
         f, g, x, d, length = fg(z)
         if g is None:

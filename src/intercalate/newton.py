@@ -154,11 +154,7 @@ def newton_stretch(mini, state, coords, protect):
     def fg(zz):
         nonlocal nev
         nev += 1
-        xx = coords.unpack(zz, x0)
-        e, g, d, length, area, _ = mini.full_evaluation(xx, state)
-        if area.min() <= 0 or length.min() == 0 or not np.isfinite(e):
-            return np.inf, None, xx, d, length
-        return e, g, xx, d, length
+        return mini.trial(zz, coords, x0, state)
 
     f, g, x, d, length = fg(z)
     if g is None:
