@@ -8,7 +8,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: run test lint bench clean system docs docs-fast
+.PHONY: run test lint bench clean system docs docs-fast check-paraview
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -46,6 +46,14 @@ lint: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_core.py
+
+# The exported T1 path read by ParaView itself (pvpython under a virtual X server); installs
+# Debian's paraview and xvfb through .ci/paraview-deps.sh when run as root.
+PV_OUT ?= /tmp/intercalate-pv
+check-paraview: $(STAMP)
+	@bash .ci/paraview-deps.sh
+	$(BIN)/intercalate export $(PV_OUT)/t1.pvd --cells 64 --seed 1 --edge 0 -K 6
+	xvfb-run -a pvpython benchmarks/check_paraview.py $(PV_OUT)/t1.pvd
 
 clean:
 	rm -rf $(VENV) build *.egg-info docs/_build docs/api docs/gallery
