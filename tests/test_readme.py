@@ -69,3 +69,61 @@ def test_collect_reads_a_run_folder(tmp_path):
     page.write_text("no markers")
     with pytest.raises(ValueError, match="no generated block"):
         readme.update_readme(page, got)
+
+
+DYNAMICS = ROOT / "docs" / "guide" / "dynamics_data"
+
+
+def test_readme_dynamics_sentence_is_generated_from_the_committed_runs():
+    text = (ROOT / "README.md").read_text()
+    block = readme.generated_block(text, readme.DYNAMICS_BEGIN, readme.DYNAMICS_END)
+    assert block == readme.render_dynamics(readme.load_dynamics(DYNAMICS))
+
+
+def _kramers(arr, se, nt, pref, du):
+    per = {"barrier": arr, "barrier_se": se, "n_temperatures": nt, "prefactor": pref}
+    return {"n_cells": 16, "barriers": du, "per_edge": per}
+
+
+def test_dynamics_numbers_count_edges_within_two_standard_errors():
+    nan = float("nan")
+    k = _kramers(
+        arr=[0.10, 0.30, nan, 0.2, 0.5],
+        se=[0.01, 0.01, nan, 0.1, 0.3],
+        nt=[2, 4, 0, 1, 3],  # the fourth has one temperature: not measurable
+        pref=[0.02, 0.5, nan, 9.0, 0.1],
+        du=[0.115, 0.2, 0.3, 0.2, 0.1],
+    )
+    t = {
+        "thermal": [
+            {
+                "T": 0.01,
+                "tau_cage": 100.0,
+                "tau_cage_reached": False,
+                "trap_edge": 1e8,
+                "trap_cell": 1e6,
+            },
+            {
+                "T": 0.02,
+                "tau_cage": 50.0,
+                "tau_cage_reached": True,
+                "trap_edge": 500.0,
+                "trap_cell": 10.0,
+            },
+        ]
+    }
+    d = readme.dynamics_numbers(k, t)
+    # edge 0: |0.10 - 0.115| = 1.5 se (in); edge 1: 10 se (out); edge 4: 1.33 se (in)
+    assert (d["n_measurable"], d["n_within"]) == (3, 2)
+    assert d["prefactor_ratio"] == pytest.approx(0.5 / 0.02)  # the one-temperature edge is out
+    assert d["edge_trap_orders"] == pytest.approx([1.0, 6.0])
+    # only the reached row counts for the cell trap: 50 against 10
+    assert d["cell_trap_factor"] == pytest.approx(5.0)
+    assert d["cell_trap_T"] == [0.02, 0.02]
+    assert "2 of 3 measurable edges of a 16-cell tissue" in readme.render_dynamics(d)
+
+
+def test_dynamics_command_prints_the_sentence(capsys):
+    assert readme.main(["--dynamics", str(DYNAMICS)]) == 0
+    assert "measurable edges" in capsys.readouterr().out
+    assert readme.main(["--dynamics", "/nonexistent/folder"]) == 2

@@ -26,12 +26,31 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from .report import aboav_a_error
 
-__all__ = ["BEGIN", "END", "collect", "fmt", "main", "render", "update_readme"]
+__all__ = [
+    "BEGIN",
+    "DYNAMICS_BEGIN",
+    "DYNAMICS_END",
+    "END",
+    "collect",
+    "dynamics_numbers",
+    "fmt",
+    "main",
+    "render",
+    "render_dynamics",
+    "update_readme",
+]
 
 BEGIN = "<!-- generated: paper-results (python -m intercalate.scene.readme OUT --write) -->"
 END = "<!-- end: paper-results -->"
+DYNAMICS_BEGIN = (
+    "<!-- generated: dynamics-results (python -m intercalate.scene.readme --dynamics "
+    "docs/guide/dynamics_data --write) -->"
+)
+DYNAMICS_END = "<!-- end: dynamics-results -->"
 
 #: The paper's values that the table quotes (Bi, Lopez, Schwarz, Manning, Soft Matter 2014).
 PAPER_C = 1.18
@@ -138,6 +157,83 @@ def render(numbers: Mapping) -> str:
     return "\n".join(rows) + "\n"
 
 
+def dynamics_numbers(kramers: Mapping, trap: Mapping) -> dict:
+    """The README's dynamics numbers from ``benchmarks/check_dynamics.py``'s JSON files.
+
+    Parameters
+    ----------
+    kramers : mapping
+        ``kramers.json``: the T1Path barriers (``barriers``) and, per edge (``per_edge``), the
+        Arrhenius barrier, its standard error, the Kramers prefactor and the number of
+        temperatures it was fitted from.
+    trap : mapping
+        ``trap.json``: per temperature (``thermal``) the measured caging time ``tau_cage``
+        (and whether the run reached it) against the edge-trap and cell-trap predictions.
+
+    Returns
+    -------
+    dict
+        ``n_cells``; ``n_measurable`` (edges with an Arrhenius barrier from at least two
+        temperatures) and ``n_within`` (of those, within 2 standard errors of the T1Path
+        barrier); ``prefactor_ratio`` (largest over smallest fitted prefactor);
+        ``edge_trap_orders`` (the smallest and largest ``log10(trap / tau_cage)`` of the edge
+        traps over every temperature); ``cell_trap_factor`` (the largest factor between the
+        cell-trap prediction and a reached ``tau_cage``) and ``cell_trap_T`` (the
+        temperatures of those rows).
+
+    Examples
+    --------
+    >>> k = {"n_cells": 4, "barriers": [0.1, 0.2], "per_edge": {"barrier": [0.11, 0.5],
+    ...      "barrier_se": [0.01, 0.1], "prefactor": [0.1, 0.4], "n_temperatures": [2, 3]}}
+    >>> t = {"thermal": [{"T": 0.02, "tau_cage": 10.0, "tau_cage_reached": True,
+    ...      "trap_edge": 1e4, "trap_cell": 30.0}]}
+    >>> d = dynamics_numbers(k, t)
+    >>> d["n_within"], d["n_measurable"], d["prefactor_ratio"], d["edge_trap_orders"]
+    (1, 2, 4.0, [3.0, 3.0])
+    """
+    per = kramers["per_edge"]
+    du = np.asarray(kramers["barriers"], dtype=float)
+    arr = np.asarray(per["barrier"], dtype=float)
+    se = np.asarray(per["barrier_se"], dtype=float)
+    nt = np.asarray(per["n_temperatures"])
+    ok = (nt >= 2) & np.isfinite(arr) & np.isfinite(se)
+    within = ok & (np.abs(arr - du) <= 2 * se)
+    pref = np.asarray(per["prefactor"], dtype=float)
+    pref = pref[ok & np.isfinite(pref) & (pref > 0)]
+    rows = trap["thermal"]
+    orders = [math.log10(r["trap_edge"] / r["tau_cage"]) for r in rows]
+    reached = [r for r in rows if r.get("tau_cage_reached")]
+    factors = [max(r["trap_cell"] / r["tau_cage"], r["tau_cage"] / r["trap_cell"]) for r in reached]
+    return {
+        "n_cells": kramers.get("n_cells"),
+        "n_measurable": int(ok.sum()),
+        "n_within": int(within.sum()),
+        "prefactor_ratio": float(pref.max() / pref.min()) if pref.size else None,
+        "edge_trap_orders": [min(orders), max(orders)] if orders else None,
+        "cell_trap_factor": max(factors) if factors else None,
+        "cell_trap_T": [min(r["T"] for r in reached), max(r["T"] for r in reached)]
+        if reached
+        else None,
+    }
+
+
+def render_dynamics(d: Mapping) -> str:
+    """The README's dynamics sentence (without the markers) from :func:`dynamics_numbers`."""
+    lo, hi = d["edge_trap_orders"]
+    t_lo, t_hi = d["cell_trap_T"]
+    return (
+        "each edge's spontaneous T1 rate follows its own T1Path barrier\n"
+        f"({d['n_within']} of {d['n_measurable']} measurable edges of a {d['n_cells']}-cell "
+        "tissue within 2 standard errors),\n"
+        f"but the Kramers prefactors differ {fmt(d['prefactor_ratio'], '.0f')}-fold between "
+        "edges, and the paper's trap model\n"
+        f"built from the tissue's barriers overestimates the caging time by {fmt(lo, '.0f')} "
+        f"to {fmt(hi, '.0f')} orders of magnitude;\n"
+        f"a cell-level trap model is within a factor of {math.ceil(d['cell_trap_factor'])} "
+        f"at T = {fmt(t_lo)}-{fmt(t_hi)}\n"
+    )
+
+
 def update_readme(readme: str | Path, numbers: Mapping) -> bool:
     """Replace the generated block of ``readme`` with :func:`render` of ``numbers``.
 
@@ -160,19 +256,26 @@ def update_readme(readme: str | Path, numbers: Mapping) -> bool:
     return False
 
 
-def generated_block(text: str) -> str:
+def generated_block(text: str, begin: str = BEGIN, end: str = END) -> str:
     """The text between the markers of ``text`` (a ValueError if they are missing)."""
-    i, j = text.find(BEGIN), text.find(END)
+    i, j = text.find(begin), text.find(end)
     if i < 0 or j < i:
-        raise ValueError(f"no generated block ({BEGIN} ... {END})")
-    return text[i + len(BEGIN) : j].strip("\n") + "\n"
+        raise ValueError(f"no generated block ({begin} ... {end})")
+    return text[i + len(begin) : j].strip("\n") + "\n"
 
 
-def replace_block(text: str, block: str) -> str:
+def replace_block(text: str, block: str, begin: str = BEGIN, end: str = END) -> str:
     """``text`` with its generated block replaced by ``block``."""
-    generated_block(text)  # checks the markers
-    i, j = text.find(BEGIN), text.find(END)
-    return text[: i + len(BEGIN)] + "\n" + block + text[j:]
+    generated_block(text, begin, end)  # checks the markers
+    i, j = text.find(begin), text.find(end)
+    return text[: i + len(begin)] + "\n" + block + text[j:]
+
+
+def load_dynamics(folder: str | Path) -> dict:
+    """:func:`dynamics_numbers` of the ``kramers.json`` and ``trap.json`` in ``folder``."""
+    folder = Path(folder)
+    k, t = (_load(folder / f"{name}.json") for name in ("kramers", "trap"))
+    return dynamics_numbers(k, t)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -188,8 +291,25 @@ def main(argv: Sequence[str] | None = None) -> int:
         "--readme", default="docs/guide/paper.md", help="the page with the generated block"
     )
     p.add_argument("--write", action="store_true", help="write the JSON and the README block")
+    p.add_argument(
+        "--dynamics",
+        metavar="DIR",
+        help="instead: the dynamics sentence of README.md from DIR/kramers.json and "
+        "DIR/trap.json (benchmarks/check_dynamics.py's output)",
+    )
     args = p.parse_args(argv)
     try:
+        if args.dynamics:
+            block = render_dynamics(load_dynamics(args.dynamics))
+            if args.write:
+                readme = Path("README.md")
+                text = readme.read_text()
+                new = replace_block(text, block, DYNAMICS_BEGIN, DYNAMICS_END)
+                readme.write_text(new)
+                print(f"README.md: {'updated' if new != text else 'unchanged'}")
+            else:
+                print(block, end="")
+            return 0
         if args.out:
             numbers = collect(args.out)
         else:
