@@ -26,7 +26,7 @@ import scipy.sparse as sp
 from intercalate.energy import VertexModel, energy_and_gradient
 from intercalate.generate import voronoi_tissue
 from intercalate.hessian import HessianAssembler
-from intercalate.minimize import Minimizer, _select_kernel
+from intercalate.minimize import Minimizer, select_kernel
 from intercalate.newton import factor_with_inertia
 from intercalate.presets import PRESETS
 from intercalate.transition import T1Path
@@ -59,7 +59,7 @@ def main(argv=None):
     for n in (64, 1024):
         t = voronoi_tissue(n, seed=1)
         ev_np = evals_per_second(energy_and_gradient, (model, t.vertices, t._corners, t.box))
-        name, kern = _select_kernel("auto")
+        name, kern = select_kernel("auto")
         qf = tuple(np.asarray(q, float) * np.ones(n) for q in model.quadratic_form(n))
         kern(qf, t.vertices, t._corners, t.box)  # compile
         ev_nb = evals_per_second(kern, (qf, t.vertices, t._corners, t.box))

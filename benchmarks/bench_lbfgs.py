@@ -22,7 +22,7 @@ from intercalate import topology as topo
 from intercalate._lbfgs_numba import numba_lbfgs
 from intercalate.energy import VertexModel
 from intercalate.generate import voronoi_tissue
-from intercalate.minimize import Minimizer, State, _Coords
+from intercalate.minimize import Coordinates, Minimizer, State
 from intercalate.transition import T1Path
 
 PYTHON_LOOP = Minimizer._lbfgs
@@ -88,7 +88,7 @@ def main(argv=None):
     # load (or compile) the compiled loop once, outside the timings
     t0 = time.perf_counter()
     st = State.from_tissue(tissue)
-    numba_lbfgs(Minimizer(model), st, _Coords(st, None), set())
+    numba_lbfgs(Minimizer(model), st, Coordinates(st, None), set())
     t_load = time.perf_counter() - t0
 
     rows = {"python": [], "numba": []}

@@ -10,7 +10,7 @@ from intercalate.energy import (
 )
 from intercalate.generate import honeycomb, voronoi_tissue
 from intercalate.geometry import HEXAGON_SHAPE_INDEX
-from intercalate.minimize import _select_kernel
+from intercalate.minimize import select_kernel
 from intercalate.tissue import Tissue
 
 
@@ -126,7 +126,7 @@ def test_terms_are_separate_and_sum():
 
 
 def test_compiled_kernel_agrees_with_numpy():
-    name, kern = _select_kernel("auto")
+    name, kern = select_kernel("auto")
     if name != "numba":
         pytest.fail("numba is part of the default install ([fast] extra) but did not import")
     t = voronoi_tissue(64, seed=5)

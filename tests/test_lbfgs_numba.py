@@ -10,7 +10,7 @@ pytest.importorskip("numba")
 from intercalate._lbfgs_numba import numba_lbfgs  # noqa: E402
 from intercalate.energy import VertexModel  # noqa: E402
 from intercalate.generate import voronoi_tissue  # noqa: E402
-from intercalate.minimize import EdgeLength, Minimizer, State, _Coords  # noqa: E402
+from intercalate.minimize import Coordinates, EdgeLength, Minimizer, State  # noqa: E402
 from intercalate.transition import T1Path, _set_length  # noqa: E402
 
 MODEL = VertexModel()
@@ -50,8 +50,8 @@ def _compare(mini, state, constraint=None, protect=()):
     """Run both loops on copies of ``state``; assert they agree; return the Python result."""
     prot = _protect(constraint, protect)
     s_py, s_nb = state.copy(), state.copy()
-    r_py = mini._lbfgs_python(s_py, _Coords(s_py, constraint), prot)
-    r_nb = numba_lbfgs(mini, s_nb, _Coords(s_nb, constraint), prot)
+    r_py = mini._lbfgs_python(s_py, Coordinates(s_py, constraint), prot)
+    r_nb = numba_lbfgs(mini, s_nb, Coordinates(s_nb, constraint), prot)
     status, e, fmax, it, nev, closing = r_nb
     assert status == r_py[0]
     assert e == pytest.approx(r_py[1], rel=1e-10, abs=0)
@@ -98,7 +98,7 @@ def test_several_edges_closing_at_once_come_shortest_first():
     r = _compare(mini, state)
     assert r[0] == "event" and len(r[5]) >= 2
     after = state.copy()
-    numba_lbfgs(mini, after, _Coords(after, None), set())
+    numba_lbfgs(mini, after, Coordinates(after, None), set())
     lengths = [np.linalg.norm(after.edge_vector(a, b)) for a, b in r[5]]
     assert lengths == sorted(lengths)
 
@@ -131,10 +131,10 @@ def test_protected_edge_pulled_shut(raw):
     state = State.from_tissue(raw)
     first = _compare(mini, state)[5]
     try:
-        mini._lbfgs_python(state.copy(), _Coords(state, None), set(first))
+        mini._lbfgs_python(state.copy(), Coordinates(state, None), set(first))
     except ZeroDivisionError:
         with pytest.raises(ZeroDivisionError):
-            numba_lbfgs(mini, state.copy(), _Coords(state, None), set(first))
+            numba_lbfgs(mini, state.copy(), Coordinates(state, None), set(first))
     else:
         _compare(mini, state, protect=first)
 
@@ -165,8 +165,8 @@ def test_inverted_start_stalls_and_leaves_state_alone(relaxed):
     c = state.cells[0]
     state.x[c] = state.x[c][::-1].copy()  # turn cell 0 inside out
     x = state.x.copy()
-    r_py = Minimizer(MODEL)._lbfgs_python(state.copy(), _Coords(state, None), set())
-    r = numba_lbfgs(Minimizer(MODEL), state, _Coords(state, None), set())
+    r_py = Minimizer(MODEL)._lbfgs_python(state.copy(), Coordinates(state, None), set())
+    r = numba_lbfgs(Minimizer(MODEL), state, Coordinates(state, None), set())
     assert r == r_py == ("stalled", np.inf, np.inf, 0, 1, [])
     assert np.array_equal(state.x, x)
 
@@ -218,8 +218,8 @@ def test_loop_built_against_an_older_kernel_is_rebuilt(relaxed, monkeypatch):
             self.stale = False
 
     state, con = _constrained(relaxed, 0, 0.5)
-    ref = numba_lbfgs(Minimizer(MODEL), state.copy(), _Coords(state, con), _protect(con))
+    ref = numba_lbfgs(Minimizer(MODEL), state.copy(), Coordinates(state, con), _protect(con))
     monkeypatch.setattr(mod, "_lbfgs_loop", StaleLoop())
-    r = numba_lbfgs(Minimizer(MODEL), state.copy(), _Coords(state, con), _protect(con))
+    r = numba_lbfgs(Minimizer(MODEL), state.copy(), Coordinates(state, con), _protect(con))
     assert calls == ["call", "recompile", "call"]
     assert r == ref

@@ -4,7 +4,7 @@ import pytest
 from intercalate import topology as topo
 from intercalate.energy import VertexModel
 from intercalate.generate import honeycomb, voronoi_tissue
-from intercalate.minimize import Minimizer, State, _Coords
+from intercalate.minimize import Coordinates, Minimizer, State
 from intercalate.stability import certify, escape_saddle, reduced_hessian_of
 
 
@@ -20,7 +20,7 @@ def test_symmetric_honeycomb_saddle_is_never_reported_as_a_minimum(method):
     assert plain.converged and plain.energy > 0.38 and plain.certificate is None
     mini = Minimizer(model, method)
     st = State.from_tissue(t)
-    cert = certify(mini, st, _Coords(st, None), model.energy(t))
+    cert = certify(mini, st, Coordinates(st, None), model.energy(t))
     assert cert.kind == "saddle" and not cert.certified
     assert cert.index > 0 and cert.min_eigenvalue < -1.0
     # relaxed with certification it leaves the saddle and reaches the floppy ground state
@@ -35,7 +35,7 @@ def test_lowest_eigenvalue_matches_a_dense_independent_computation():
     res = Minimizer(model).relax(voronoi_tissue(16, seed=3))
     assert res.certificate.kind == "minimum"
     st = res.state
-    hz, z, _ = reduced_hessian_of(Minimizer(model), st, _Coords(st, None))
+    hz, z, _ = reduced_hessian_of(Minimizer(model), st, Coordinates(st, None))
     w = np.linalg.eigvalsh(hz.toarray())
     # two translations at zero, then the certified lowest eigenvalue
     assert np.abs(w[:2]).max() < 1e-9
@@ -72,14 +72,14 @@ def test_escape_saddle_lowers_the_energy_and_refuses_at_a_minimum():
     mini = Minimizer(model)
     st = State.from_tissue(t)
     e0 = model.energy(t)
-    assert escape_saddle(mini, st, _Coords(st, None))
+    assert escape_saddle(mini, st, Coordinates(st, None))
     assert model.energy(st.to_tissue()[0]) < e0
     mini = Minimizer(VertexModel(p0=3.7))
     res = mini.relax(voronoi_tissue(16, seed=2))
     assert res.certificate.kind == "minimum"
     st = res.state
     x = st.x.copy()
-    assert not escape_saddle(mini, st, _Coords(st, None))
+    assert not escape_saddle(mini, st, Coordinates(st, None))
     assert np.array_equal(st.x, x)
 
 
@@ -89,7 +89,7 @@ def test_hessian_index_counts_negative_eigenvalues_of_the_free_energy():
     model = VertexModel(p0=3.8)
     mini = Minimizer(model)
     st = State.from_tissue(honeycomb(4, 4))
-    hz, _, _ = reduced_hessian_of(mini, st, _Coords(st, None))
+    hz, _, _ = reduced_hessian_of(mini, st, Coordinates(st, None))
     w = np.linalg.eigvalsh(hz.toarray())
     assert hessian_index(mini, st) == np.count_nonzero(w < -1e-6) > 0
     res = Minimizer(VertexModel(p0=3.7)).relax(voronoi_tissue(16, seed=2))
@@ -112,8 +112,8 @@ def test_inertia_only_certificate_gives_the_same_kind():
     for model, st in cases:
         mini = Minimizer(model)
         e = mini.full_evaluation(st.x, st)[0]
-        full = certify(mini, st, _Coords(st, None), e)
-        fast = certify(mini, st, _Coords(st, None), e, eigenvalue=False)
+        full = certify(mini, st, Coordinates(st, None), e)
+        fast = certify(mini, st, Coordinates(st, None), e, eigenvalue=False)
         assert full.kind == fast.kind
         assert np.isnan(fast.min_eigenvalue)
         kinds.append(full.kind)

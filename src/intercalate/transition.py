@@ -43,9 +43,10 @@ import numpy as np
 from . import topology as topo
 from .energy import VertexModel
 from .geometry import minimum_image
-from .minimize import EdgeLength, Minimizer, State, _cells_at
+from .minimize import EdgeLength, Minimizer, State
 from .presets import DEFAULT_PRESET, FLOPPY_ENERGY_TOL, PRESETS, Accuracy, resolve_accuracy
 from .tissue import Tissue
+from .workstate import cells_at
 
 __all__ = ["FLOPPY_ENERGY_TOL", "T1Path", "T1Result", "check_relaxed", "floppy_zero"]
 
@@ -934,7 +935,7 @@ def _split_for(mini: Minimizer, state: State, v: int, pair, delta: float, cells_
         np.array([0.0, -1.0]),
     ]
     p_order = None
-    for c, _, _ in topo.ring(state.cells, v, _cells_at(state, v)):
+    for c, _, _ in topo.ring(state.cells, v, cells_at(state, v)):
         if c in pair:
             p_order = c if p_order is None else p_order
     for u in tried:

@@ -43,9 +43,9 @@ def run(args: argparse.Namespace) -> int:
             print(f"{mod} {getattr(m, '__version__', '?')}")
         except ImportError:
             print(f"{mod}: not installed")
-    from ..minimize import _select_kernel
+    from ..minimize import select_kernel
 
-    print(f"energy kernel: {_select_kernel('auto')[0]}")
+    print(f"energy kernel: {select_kernel('auto')[0]}")
     print(f"cores: {os.cpu_count()}")
     try:
         from ..render.backend import ensure_offscreen
