@@ -41,7 +41,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 import bench_accuracy as acc  # noqa: E402
 
 from intercalate import _lbfgs_numba  # noqa: E402
-from intercalate import transition as tr  # noqa: E402
+from intercalate import pathsteps as steps  # noqa: E402
 from intercalate._kernels import _kernel  # noqa: E402
 from intercalate.minimize import Minimizer, State  # noqa: E402
 from intercalate.presets import PRESETS  # noqa: E402
@@ -230,8 +230,8 @@ class Profiler:
         self._orig = (
             Minimizer.minimize,
             _lbfgs_numba.numba_lbfgs,
-            tr._split_for,
-            tr._extrapolate,
+            steps.split_for,
+            steps.extrapolate,
             Minimizer._full,
         )
         orig_min, orig_loop, orig_split, orig_ex, orig_full = self._orig
@@ -275,16 +275,16 @@ class Profiler:
 
         Minimizer.minimize = minimize
         _lbfgs_numba.numba_lbfgs = loop
-        tr._split_for = split
-        tr._extrapolate = extrap
+        steps.split_for = split
+        steps.extrapolate = extrap
         Minimizer._full = full
 
     def uninstall(self):
         (
             Minimizer.minimize,
             _lbfgs_numba.numba_lbfgs,
-            tr._split_for,
-            tr._extrapolate,
+            steps.split_for,
+            steps.extrapolate,
             Minimizer._full,
         ) = self._orig
 

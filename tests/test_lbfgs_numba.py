@@ -11,7 +11,8 @@ from intercalate._lbfgs_numba import numba_lbfgs  # noqa: E402
 from intercalate.energy import VertexModel  # noqa: E402
 from intercalate.generate import voronoi_tissue  # noqa: E402
 from intercalate.minimize import Coordinates, EdgeLength, Minimizer, State  # noqa: E402
-from intercalate.transition import T1Path, _set_length  # noqa: E402
+from intercalate.pathsteps import set_length  # noqa: E402
+from intercalate.transition import T1Path  # noqa: E402
 
 MODEL = VertexModel()
 
@@ -34,7 +35,7 @@ def _constrained(tissue, edge, factor):
     state = State.from_tissue(tissue)
     a, b = (int(v) for v in tissue.edges[edge])
     length = factor * float(np.linalg.norm(state.edge_vector(a, b)))
-    _set_length(state, a, b, length)
+    set_length(state, a, b, length)
     return state, EdgeLength(a, b, length)
 
 
@@ -116,7 +117,7 @@ def test_short_edge_pushed_open_is_not_closing(relaxed):
     """An edge below ``merge_length`` that its tension opens is not reported (pull test)."""
     state = State.from_tissue(relaxed)
     a, b = (int(v) for v in relaxed.edges[0])
-    _set_length(state, a, b, 0.005)
+    set_length(state, a, b, 0.005)
     r = _compare(Minimizer(MODEL, merge_length=0.05, max_step=0.002), state)
     assert r[0] == "converged"
 

@@ -5,7 +5,7 @@ from intercalate import topology as topo
 from intercalate.energy import VertexModel
 from intercalate.generate import honeycomb, voronoi_tissue
 from intercalate.minimize import EdgeLength, Minimizer, State
-from intercalate.transition import _set_length
+from intercalate.pathsteps import set_length
 
 
 def max_component(model, tissue):
@@ -86,7 +86,7 @@ def test_edge_length_constraint_is_exact():
     a, b = (int(v) for v in t.edges[5])
     state = State.from_tissue(t)
     for length in (0.3, 1e-3, 1e-8):
-        _set_length(state, a, b, length)
+        set_length(state, a, b, length)
         res = Minimizer(m, topology="fixed").minimize(state, constraint=EdgeLength(a, b, length))
         assert res.converged, res.reason
         got = np.linalg.norm(state.edge_vector(a, b))
@@ -98,7 +98,7 @@ def test_constrained_minimum_is_stationary_except_along_the_edge():
     t = Minimizer(m).relax(voronoi_tissue(32, seed=2)).tissue
     a, b = (int(v) for v in t.edges[3])
     state = State.from_tissue(t)
-    _set_length(state, a, b, 0.2)
+    set_length(state, a, b, 0.2)
     Minimizer(m, topology="fixed", ftol=1e-10).minimize(state, constraint=EdgeLength(a, b, 0.2))
     tt, keep = state.to_tissue()
     g = m.gradient(tt)

@@ -5,8 +5,9 @@ from intercalate import topology as topo
 from intercalate.energy import VertexModel
 from intercalate.generate import honeycomb, voronoi_tissue
 from intercalate.minimize import Minimizer
+from intercalate.pathsteps import set_length
 from intercalate.tissue import Tissue
-from intercalate.transition import T1Path, _set_length
+from intercalate.transition import T1Path
 
 
 def edge_classes(t):
@@ -164,7 +165,7 @@ def test_tiny_starting_edge(relaxed64):
     from intercalate.minimize import State
 
     st = State.from_tissue(t)
-    _set_length(st, a, b, 5e-7)
+    set_length(st, a, b, 5e-7)
     t_short = Tissue(st.x, st.cells, st.box)
     assert t_short.edge_lengths()[e] < 1e-6
     r = T1Path(model, K=6, relax_start=True).run(t_short, e)

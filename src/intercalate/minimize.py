@@ -455,7 +455,13 @@ class Minimizer:
         """Edges shorter than ``merge_length`` that their tension pulls shut, shortest first."""
         return descent.closing_edges(state, d_new, length_new, g, mask, self.merge_length)
 
-    full_evaluation = _full
+    def full_evaluation(self, x: np.ndarray, state: State):
+        """Energy, gradient, edge vectors, lengths, areas, perimeters of positions ``x``.
+
+        Shapes: scalar, (V, 2), (corners, 2), (corners,), (cells,), (cells,).
+        """
+        return self._full(x, state)
+
     evaluate = _eval
     protect_mask = _protect_mask
     reverses = _reverses

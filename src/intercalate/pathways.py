@@ -42,10 +42,9 @@ import numpy as np
 
 from . import topology as topo
 from .energy import VertexModel
-from .minimize import EdgeLength, Minimizer, State
+from .minimize import Minimizer, State
+from .pathsteps import EdgeStepper, close_edge, shares_edge, shrink_edge
 from .tissue import Tissue
-from .transition import _set_length
-from .transition import _shares as _joined
 
 __all__ = [
     "RosettePath",
@@ -238,46 +237,39 @@ class RosettePath:
             energies.append(res.energy)
             stages.append(stage)
 
-        # --- stage 1: as T1Path up to its four-fold state ------------------------------------
+        # --- stage 1: as T1Path up to its four-fold state (the same steps) ------------------
         res = mini.minimize(state, allowed_pairs=allowed, reference_pairs=ref)
-        if not _joined(state.cells, a, b) or not _joined(state.cells, p, q):
+        if not shares_edge(state.cells, a, b) or not shares_edge(state.cells, p, q):
             raise topo.TopologyError("an edge of the rosette closed while relaxing the start")
         L1 = float(np.linalg.norm(state.edge_vector(a, b)))
         record(res, -L1, 1, 0)
-        for k in range(1, self.K):
-            lk = L1 * (1.0 - k / self.K)
-            _set_length(state, a, b, lk)
-            res = mini.minimize(
-                state, constraint=EdgeLength(a, b, lk), allowed_pairs=allowed, reference_pairs=ref
-            )
-            record(res, -lk, 1, k)
-        state.x[a] = state.x[a] + 0.5 * state.edge_vector(a, b)
-        state.set_cells(topo.merge_edge(state.cells, a, b))
+        stepper = EdgeStepper(mini, state)
+        shrink_edge(
+            stepper, a, b, L1, self.K, allowed, ref, lambda k, lk, r, _: record(r, -lk, 1, k)
+        )
         v = a
-        res = mini.minimize(state, allowed_pairs=allowed, reference_pairs=ref, pinned={v})
+        res = close_edge(stepper, a, b, allowed, ref)
         record(res, 0.0, 1, self.K)
         u_four = res.energy
         n1 = len(energies)
         # --- stage 2: the second edge into the four-fold vertex --------------------------------
-        if not _joined(state.cells, v, w):
+        if not shares_edge(state.cells, v, w):
             raise topo.TopologyError(
                 f"edge {i2} closed or changed on the way to the four-fold state"
             )
         L2 = float(np.linalg.norm(state.edge_vector(v, w)))
-        for k in range(1, self.K):
-            lk = L2 * (1.0 - k / self.K)
-            _set_length(state, v, w, lk)
-            res = mini.minimize(
-                state,
-                constraint=EdgeLength(v, w, lk),
-                allowed_pairs=allowed,
-                reference_pairs=ref,
-                pinned={v},
-            )
-            record(res, L2 - lk, 2, k)
-        state.x[v] = state.x[v] + 0.5 * state.edge_vector(v, w)
-        state.set_cells(topo.merge_edge(state.cells, v, w))
-        res = mini.minimize(state, allowed_pairs=allowed, reference_pairs=ref, pinned={v})
+        shrink_edge(
+            stepper,
+            v,
+            w,
+            L2,
+            self.K,
+            allowed,
+            ref,
+            lambda k, lk, r, _: record(r, L2 - lk, 2, k),
+            pinned={v},
+        )
+        res = close_edge(stepper, v, w, allowed, ref, pinned={v})
         record(res, L2, 2, self.K)
         ring = tuple(int(c) for c, _, _ in topo.ring(state.cells, v))
         e = np.asarray(energies)

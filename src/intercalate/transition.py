@@ -40,13 +40,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import pathsteps as steps
 from . import topology as topo
 from .energy import VertexModel
-from .geometry import minimum_image
-from .minimize import EdgeLength, Minimizer, State
+from .minimize import EdgeLength, Minimizer, MinimizeResult, State
 from .presets import DEFAULT_PRESET, FLOPPY_ENERGY_TOL, PRESETS, Accuracy, resolve_accuracy
 from .tissue import Tissue
-from .workstate import cells_at
 
 __all__ = ["FLOPPY_ENERGY_TOL", "T1Path", "T1Result", "check_relaxed", "floppy_zero"]
 
@@ -442,325 +441,378 @@ class T1Path:
         return out
 
     def _run(self, tissue: Tissue, edge, linear: bool, path_ftol) -> T1Result:
-        t_start = time.perf_counter()
-        self.model.check_cells(tissue.n_cells)
-        e = tissue.resolve_edge(edge)
-        a, b = (int(v) for v in tissue.edges[e])
-        cells = tissue.cells
-        roles = topo.t1_allowed(cells, a, b)
-        e1, e2, s1, s2 = roles["E1"], roles["E2"], roles["S1"], roles["S2"]
-        z = {k: len(cells[v]) for k, v in roles.items()}
-        q_s = (6 - z["S1"]) + (6 - z["S2"])
-        mini = self.minimizer
-        pair_e, pair_s = (min(e1, e2), max(e1, e2)), (min(s1, s2), max(s1, s2))
-        ref = topo.adjacency_pairs(cells)
-        ref_after = (ref - {pair_e}) | {pair_s}
-        allowed = None if self.passive_t1 else ref
-        allowed_after = None if self.passive_t1 else ref_after
-        state = State.from_tissue(tissue)
-        L_in = float(np.linalg.norm(state.edge_vector(a, b)))
+        """One attempt of the protocol, step by step (:class:`T1Run`)."""
+        run = T1Run(self, tissue, edge, linear, path_ftol)
+        run.relax_start()
+        run.flip()
+        run.grow()
+        run.release()
+        upto = run.saddle_side()
+        return run.result(upto)
 
-        lengths, energies, states = [], [], []
+
+class T1Run:
+    """One run of a :class:`T1Path` on one edge: its named steps and the trace they record.
+
+    ``_run`` calls, in order, :meth:`relax_start` (A, then the shrink to the four-fold state,
+    :func:`~intercalate.pathsteps.shrink_edge` and :func:`~intercalate.pathsteps.close_edge`,
+    the steps :class:`~intercalate.pathways.RosettePath` shares), :meth:`flip`, :meth:`grow`,
+    :meth:`release` (into C), :meth:`saddle_side` (with :meth:`refine_saddle`) and
+    :meth:`result` (the barriers).
+
+    Parameters
+    ----------
+    path : T1Path
+    tissue : Tissue
+    edge : int or (int, int)
+    linear : bool
+        Linear warm starts.
+    path_ftol : float or None
+        Tolerance of the constrained steps, if looser than the minimiser's.
+    """
+
+    def __init__(self, path: T1Path, tissue: Tissue, edge, linear: bool, path_ftol):
+        self.t_start = time.perf_counter()
+        self.path = path
+        path.model.check_cells(tissue.n_cells)
+        e = tissue.resolve_edge(edge)
+        self.a, self.b = (int(v) for v in tissue.edges[e])
+        cells = tissue.cells
+        self.roles = roles = topo.t1_allowed(cells, self.a, self.b)
+        self.e1, self.e2, self.s1, self.s2 = roles["E1"], roles["E2"], roles["S1"], roles["S2"]
+        self.z = {k: len(cells[v]) for k, v in roles.items()}
+        self.q_s = (6 - self.z["S1"]) + (6 - self.z["S2"])
+        self.mini = mini = path.minimizer
+        e1, e2, s1, s2 = self.e1, self.e2, self.s1, self.s2
+        self.pair_e, self.pair_s = (min(e1, e2), max(e1, e2)), (min(s1, s2), max(s1, s2))
+        self.ref = topo.adjacency_pairs(cells)
+        self.ref_after = (self.ref - {self.pair_e}) | {self.pair_s}
+        self.allowed = None if path.passive_t1 else self.ref
+        self.allowed_after = None if path.passive_t1 else self.ref_after
+        self.state = State.from_tissue(tissue)
+        self.L_in = float(np.linalg.norm(self.state.edge_vector(self.a, self.b)))
+        self.lengths, self.energies, self.states = [], [], []
         # how each recorded state was relaxed (constraint, pinned vertex, topology), and
         # whether with the looser path tolerance, so that it can be polished later
-        how: list = []
-        events: list[PathEvent] = []
-        iters = evals = 0
-        ok = True
-        reason = "ok"
-        step_mini = (None if path_ftol is None else self._step_minimizer(path_ftol)) or mini
-        loose = step_mini is not mini
+        self.how: list = []
+        self.events: list[PathEvent] = []
+        self.iters = self.evals = 0
+        self.ok = True
+        self.reason = "ok"
+        self.step_mini = (None if path_ftol is None else path._step_minimizer(path_ftol)) or mini
+        self.loose = self.step_mini is not mini
+        self.stepper = steps.EdgeStepper(
+            mini, self.state, step_minimizer=self.step_mini, linear=linear
+        )
 
-        def record(res, signed, step, relax=None, is_loose=False):
-            nonlocal iters, evals, ok, reason
-            iters += res.iterations
-            evals += res.evaluations
-            for ev in res.events:
-                events.append(PathEvent(step, signed, ev.kind, ev.cells, ev.passive_t1))
-            if not res.converged and ok:
-                ok = False
-                reason = f"step {step} (l = {signed:+.4g}): {res.reason}"
-            lengths.append(signed)
-            energies.append(res.energy)
-            states.append(_snapshot(res.state))
-            how.append((relax, is_loose))
+    # ----------------------------------------------------------------- the trace
+    def count(self, res) -> None:
+        """Add a minimisation's iterations and evaluations to the run's."""
+        self.iters += res.iterations
+        self.evals += res.evaluations
 
-        last = None  # (positions, cells) of the relaxed state before the current one
+    def fail(self, where: str, res) -> None:
+        """Note the first minimisation that did not converge."""
+        if not res.converged and self.ok:
+            self.ok = False
+            self.reason = f"{where}: {res.reason}"
 
-        def path_step(p, q, lk, allow, refp):
-            """One constrained path step, |p - q| = lk: (result, constraint, loose)."""
-            nonlocal last
-            before = (state.x.copy(), state.cells)
-            if linear and last is not None and last[1] is state.cells:
-                _extrapolate(mini, state, last[0], (p, q))
-            _set_length(state, p, q, lk)
-            con = EdgeLength(p, q, lk)
-            res = step_mini.minimize(
-                state, constraint=con, allowed_pairs=allow, reference_pairs=refp
-            )
-            last = before
-            return res, con, loose
+    def record(self, res, signed: float, step: int, relax=None, is_loose: bool = False) -> None:
+        """Append a relaxed state to the trace at signed length ``signed``."""
+        self.count(res)
+        for ev in res.events:
+            self.events.append(PathEvent(step, signed, ev.kind, ev.cells, ev.passive_t1))
+        self.fail(f"step {step} (l = {signed:+.4g})", res)
+        self.lengths.append(signed)
+        self.energies.append(res.energy)
+        self.states.append(steps.snapshot(res.state))
+        self.how.append((relax, is_loose))
 
-        # --- A -----------------------------------------------------------------------
+    def polish(self, i: int) -> None:
+        """Relax state ``i`` again at the minimiser's own (tighter) tolerance."""
+        con, pinned, allow, refp = self.how[i][0]
+        st = self.states[i].copy()
+        r = self.mini.minimize(
+            st, constraint=con, allowed_pairs=allow, reference_pairs=refp, pinned=pinned
+        )
+        self.count(r)
+        for ev in r.events:
+            self.events.append(PathEvent(i, self.lengths[i], ev.kind, ev.cells, ev.passive_t1))
+        self.fail(f"polish (l = {self.lengths[i]:+.4g})", r)
+        self.states[i] = steps.snapshot(st)
+        self.energies[i] = r.energy
+        self.how[i] = (self.how[i][0], False)
+
+    # ----------------------------------------------------------------- the steps
+    def relax_start(self) -> None:
+        """A, then the shrink of the edge to the four-fold state (or A is that state)."""
+        path, mini, state = self.path, self.mini, self.state
+        a, b = self.a, self.b
+        allowed, ref = self.allowed, self.ref
         closed_at_start = False
-        if self.relax_start:
+        if path.relax_start:
             res = mini.minimize(
-                state, allowed_pairs=allowed, reference_pairs=ref, certify=self._cert
+                state, allowed_pairs=allowed, reference_pairs=ref, certify=path._cert
             )
-            if any(ev.kind == "merge" and tuple(sorted(ev.cells)) == pair_e for ev in res.events):
+            if any(
+                ev.kind == "merge" and tuple(sorted(ev.cells)) == self.pair_e for ev in res.events
+            ):
                 closed_at_start = True
-            elif not _shares(state.cells, a, b):
+            elif not steps.shares_edge(state.cells, a, b):
                 closed_at_start = True
         else:
             res = _evaluate(mini, state)
             check_relaxed(mini, state, 1e3 * mini.ftol)
         if closed_at_start:
             # the edge closed while relaxing A: A is the four-fold state itself
-            v = _merged_vertex(state, e1, e2, s1, s2)
-            L = 0.0
+            v = steps.merged_vertex(state, self.e1, self.e2, self.s1, self.s2)
+            self.L = 0.0
             res = mini.minimize(state, allowed_pairs=allowed, reference_pairs=ref, pinned={v})
-            record(res, 0.0, 0)
-            a = v
+            self.record(res, 0.0, 0)
+            self.a = v
         else:
-            L = float(np.linalg.norm(state.edge_vector(a, b)))
-            record(res, -L, 0)
-            # --- shrink --------------------------------------------------------------
-            for k in range(1, self.K):
-                lk = L * (1.0 - k / self.K)
-                res, con, was_loose = path_step(a, b, lk, allowed, ref)
-                record(res, -lk, k, (con, (), allowed, ref), was_loose)
-            # --- the four-fold vertex --------------------------------------------------
-            if linear and last is not None and last[1] is state.cells:
-                _extrapolate(mini, state, last[0], (a, b))
-            state.x[a] = state.x[a] + 0.5 * state.edge_vector(a, b)
-            state.set_cells(topo.merge_edge(state.cells, a, b))
-            res = mini.minimize(state, allowed_pairs=allowed, reference_pairs=ref, pinned={a})
-            record(res, 0.0, self.K)
-        u_a = energies[0]
-        flip_index = len(energies) - 1
-        v = a
-        grow_to = L if L > 0 else L_in
-        # the four-fold state opened the new way by a hair, for the saddle test below
+            self.L = L = float(np.linalg.norm(state.edge_vector(a, b)))
+            self.record(res, -L, 0)
+
+            def on_step(k, lk, res, con):
+                self.record(res, -lk, k, (con, (), allowed, ref), self.loose)
+
+            steps.shrink_edge(self.stepper, a, b, L, path.K, allowed, ref, on_step)
+            res = steps.close_edge(self.stepper, a, b, allowed, ref)
+            self.record(res, 0.0, path.K)
+        self.u_a = self.energies[0]
+        self.flip_index = len(self.energies) - 1
+
+    def flip(self) -> None:
+        """Split the four-fold vertex so that S1 and S2 share the new edge.
+
+        Also keeps the four-fold state opened the new way by a hair (``1e-4 L``), the first
+        candidate of the saddle test.
+        """
+        mini, state = self.mini, self.state
+        self.v = v = self.a
+        self.grow_to = self.L if self.L > 0 else self.L_in
         hair = state.copy()
-        hair_length = 1e-4 * max(grow_to, 1e-3)
+        self.hair_length = 1e-4 * max(self.grow_to, 1e-3)
         try:
-            _split_for(mini, hair, v, pair_s, hair_length, (s1, s2))
+            steps.split_for(mini, hair, v, self.pair_s, self.hair_length, (self.s1, self.s2))
         except topo.TopologyError:
             hair = None
-        # --- flip: split the four-fold vertex so that S1 and S2 share the new edge ---------
-        step0 = grow_to / self.K
+        self.hair = hair
+        step0 = self.grow_to / self.path.K
         x_four = state.x.copy()
-        b = _split_for(mini, state, v, pair_s, step0, (s1, s2))
+        self.b = steps.split_for(mini, state, v, self.pair_s, step0, (self.s1, self.s2))
         # the four-fold state in the split state's vertex ids (both ends at the merged point)
-        four = (np.vstack([x_four, x_four[v]]), state.cells)
-        # --- grow -----------------------------------------------------------------------
-        last = None
-        for k in range(1, self.K + 1):
-            lk = grow_to * k / self.K
-            res, con, was_loose = path_step(v, b, lk, allowed_after, ref_after)
-            record(res, lk, flip_index + k, (con, (), allowed_after, ref_after), was_loose)
+        self.four = (np.vstack([x_four, x_four[v]]), state.cells)
+
+    def grow(self) -> None:
+        """Grow the new edge from the flip to ``L`` in ``K`` constrained steps."""
+        K = self.path.K
+        allowed_after, ref_after = self.allowed_after, self.ref_after
+        self.stepper.last = None
+        for k in range(1, K + 1):
+            lk = self.grow_to * k / K
+            res, con = self.stepper.step(self.v, self.b, lk, allowed_after, ref_after)
+            relax = (con, (), allowed_after, ref_after)
+            self.record(res, lk, self.flip_index + k, relax, self.loose)
             if k == 1:
-                last = four
+                self.stepper.last = self.four
 
-        def polish(i):
-            """Relax state ``i`` again at the minimiser's own (tighter) tolerance."""
-            nonlocal iters, evals, ok, reason
-            con, pinned, allow, refp = how[i][0]
-            st = states[i].copy()
-            r = mini.minimize(
-                st, constraint=con, allowed_pairs=allow, reference_pairs=refp, pinned=pinned
-            )
-            iters += r.iterations
-            evals += r.evaluations
-            for ev in r.events:
-                events.append(PathEvent(i, lengths[i], ev.kind, ev.cells, ev.passive_t1))
-            if not r.converged and ok:
-                ok = False
-                reason = f"polish (l = {lengths[i]:+.4g}): {r.reason}"
-            states[i] = _snapshot(st)
-            energies[i] = r.energy
-            how[i] = (how[i][0], False)
-
-        # --- release into C --------------------------------------------------------------
-        release_allowed = None if allowed_after is None else allowed_after | {pair_e}
-        if how[-1][1]:
-            # release from the fully relaxed end of the path, as the reference protocol does
-            polish(len(states) - 1)
-            state = states[-1]
-        cstate = state.copy()
-        res_c = mini.minimize(
-            cstate, allowed_pairs=release_allowed, reference_pairs=ref_after, certify=self._cert
+    def release(self) -> None:
+        """Release the constraint at the end of the path: the tissue relaxes into C."""
+        self.release_allowed = (
+            None if self.allowed_after is None else self.allowed_after | {self.pair_e}
         )
-        iters += res_c.iterations
-        evals += res_c.evaluations
-        if not res_c.converged and ok:
-            ok = False
-            reason = f"release: {res_c.reason}"
-        u_c = res_c.energy
-        c_stable = _has_pair(cstate.cells, s1, s2)
+        state = self.state
+        if self.how[-1][1]:
+            # release from the fully relaxed end of the path, as the reference protocol does
+            self.polish(len(self.states) - 1)
+            state = self.states[-1]
+        self.cstate = cstate = state.copy()
+        res_c = self.mini.minimize(
+            cstate,
+            allowed_pairs=self.release_allowed,
+            reference_pairs=self.ref_after,
+            certify=self.path._cert,
+        )
+        self.count(res_c)
+        self.fail("release", res_c)
+        self.u_c = res_c.energy
+        self.c_stable = steps.has_pair(cstate.cells, self.s1, self.s2)
+        self.judge = _judge_minimizer(self.mini)
+        self.c_tight = None  # C relaxed by the judge (tight Newton, certified), when needed
+        self.zero_energy = FLOPPY_ENERGY_TOL * len(state.cells)
 
-        judge = _judge_minimizer(mini)
-        c_tight = None  # C relaxed by the judge (tight Newton, certified), when needed
-
-        zero_energy = FLOPPY_ENERGY_TOL * len(state.cells)
-
-        def same_as(trial, e_trial, target, u_target):
-            # A floppy tissue's minima form a zero-energy manifold, not one state C: a release
-            # that reaches zero energy with S1 and S2 neighbours has completed the T1 (it is a
-            # global minimum of the new topology), wherever on that manifold it lands.
-            if u_target <= zero_energy and e_trial <= zero_energy:
-                return _has_pair(trial.cells, s1, s2)
-            return (
-                _has_pair(trial.cells, s1, s2)
-                and abs(e_trial - u_target) <= 1e-7 * max(1.0, abs(u_target))
-                and (
-                    _same_positions(trial, target, target.x)
-                    or (self.match_by_cells and _same_by_cells(trial, target))
-                )
+    def same_as(self, trial: State, e_trial: float, target: State, u_target: float) -> bool:
+        """Whether a released state is the minimum ``target`` (C)."""
+        s1, s2 = self.s1, self.s2
+        # A floppy tissue's minima form a zero-energy manifold, not one state C: a release
+        # that reaches zero energy with S1 and S2 neighbours has completed the T1 (it is a
+        # global minimum of the new topology), wherever on that manifold it lands.
+        if u_target <= self.zero_energy and e_trial <= self.zero_energy:
+            return steps.has_pair(trial.cells, s1, s2)
+        return (
+            steps.has_pair(trial.cells, s1, s2)
+            and abs(e_trial - u_target) <= 1e-7 * max(1.0, abs(u_target))
+            and (
+                steps.same_positions(trial, target, target.x)
+                or (self.path.match_by_cells and steps.same_by_cells(trial, target))
             )
+        )
 
-        def falls_into_c(trial):
-            """Relax ``trial`` freely (in place); whether it lands in C.
+    def falls_into_c(self, trial: State) -> bool:
+        """Relax ``trial`` freely (in place); whether it lands in C.
 
-            A loosely converged release (the minimiser's ``ftol`` above 1e-7) can miss C by
-            more than the comparison's tolerances; such a release, and C, are then relaxed on
-            by a tight, certified Newton minimisation before they are compared, so a state is
-            never taken for another minimum only because both are loosely converged.
-            """
-            nonlocal iters, evals, c_tight
-            r = mini.minimize(trial, allowed_pairs=release_allowed, reference_pairs=ref_after)
-            iters += r.iterations
-            evals += r.evaluations
-            if not r.converged:
-                return False
-            if same_as(trial, r.energy, cstate, u_c):
-                return True
-            if judge is None:
-                return False
-            if c_tight is None:
-                c_tight = cstate.copy()
-                rc = judge.minimize(
-                    c_tight, allowed_pairs=release_allowed, reference_pairs=ref_after, certify=True
-                )
-                iters += rc.iterations
-                evals += rc.evaluations
-                c_tight = (c_tight, rc.energy if rc.converged else np.nan)
-            r = judge.minimize(
-                trial, allowed_pairs=release_allowed, reference_pairs=ref_after, certify=True
-            )
-            iters += r.iterations
-            evals += r.evaluations
-            return r.converged and same_as(trial, r.energy, c_tight[0], c_tight[1])
+        A loosely converged release (the minimiser's ``ftol`` above 1e-7) can miss C by
+        more than the comparison's tolerances; such a release, and C, are then relaxed on
+        by a tight, certified Newton minimisation before they are compared, so a state is
+        never taken for another minimum only because both are loosely converged.
+        """
+        allow, refp = self.release_allowed, self.ref_after
+        r = self.mini.minimize(trial, allowed_pairs=allow, reference_pairs=refp)
+        self.count(r)
+        if not r.converged:
+            return False
+        if self.same_as(trial, r.energy, self.cstate, self.u_c):
+            return True
+        judge = self.judge
+        if judge is None:
+            return False
+        if self.c_tight is None:
+            c_tight = self.cstate.copy()
+            rc = judge.minimize(c_tight, allowed_pairs=allow, reference_pairs=refp, certify=True)
+            self.count(rc)
+            self.c_tight = (c_tight, rc.energy if rc.converged else np.nan)
+        r = judge.minimize(trial, allowed_pairs=allow, reference_pairs=refp, certify=True)
+        self.count(r)
+        return r.converged and self.same_as(trial, r.energy, self.c_tight[0], self.c_tight[1])
 
-        # --- the saddle side --------------------------------------------------------------
-        saddle_step = None
-        if c_stable and self.find_saddle:
-            candidates = [(flip_index, hair)] if hair is not None else []
-            candidates += [(k, None) for k in range(flip_index + 1, len(states))]
-            for k, trial in candidates:
-                if trial is None and how[k][1]:
-                    polish(k)  # test the fully relaxed state, as the reference protocol does
-                trial = states[k].copy() if trial is None else trial
-                if falls_into_c(trial):
-                    saddle_step = k
-                    break
-            if saddle_step is None:
-                saddle_step = len(states) - 1
-            elif self.refine_saddle and saddle_step > flip_index:
-                # bisect the length at which a release starts to fall into C, between the
-                # last state that does not (the hair-opened four-fold state just after the
-                # flip) and the first that does; the refined states join the trace
-                lo = hair_length if saddle_step == flip_index + 1 else lengths[saddle_step - 1]
-                hi = lengths[saddle_step]
-                upper = saddle_step
-                relax = how[saddle_step][0]
-                for _ in range(self.refine_saddle):
-                    mid = 0.5 * (lo + hi)
-                    trial = states[upper].copy()
-                    _set_length(trial, v, b, mid)
-                    con = EdgeLength(v, b, mid)
-                    res = step_mini.minimize(
-                        trial, constraint=con, allowed_pairs=relax[2], reference_pairs=relax[3]
-                    )
-                    # insert before the current upper state, keeping the trace in order
-                    i = upper
-                    lengths.insert(i, mid)
-                    energies.insert(i, res.energy)
-                    states.insert(i, _snapshot(trial))
-                    how.insert(i, ((con, (), relax[2], relax[3]), loose))
-                    iters += res.iterations
-                    evals += res.evaluations
-                    for ev in res.events:
-                        events.append(PathEvent(i, mid, ev.kind, ev.cells, ev.passive_t1))
-                    if not res.converged and ok:
-                        ok = False
-                        reason = f"refined step (l = {mid:+.4g}): {res.reason}"
-                    if falls_into_c(trial):
-                        hi = mid
-                        upper = i
-                    else:
-                        lo = mid
-                        upper = i + 1
-                saddle_step = upper
-            upto = saddle_step
-        else:
+    def saddle_side(self) -> int:
+        """Find the first state whose release falls into C; the last index of the saddle side.
+
+        Sets ``saddle_step`` (None without a saddle search or a stable C).
+        """
+        self.saddle_step = None
+        flip_index, states, how = self.flip_index, self.states, self.how
+        if not (self.c_stable and self.path.find_saddle):
             # no saddle search (or no new stable state): up to and including the T1 point
-            upto = flip_index
+            return flip_index
+        candidates = [(flip_index, self.hair)] if self.hair is not None else []
+        candidates += [(k, None) for k in range(flip_index + 1, len(states))]
+        saddle_step = None
+        for k, trial in candidates:
+            if trial is None and how[k][1]:
+                self.polish(k)  # test the fully relaxed state, as the reference protocol does
+            trial = states[k].copy() if trial is None else trial
+            if self.falls_into_c(trial):
+                saddle_step = k
+                break
+        if saddle_step is None:
+            saddle_step = len(states) - 1
+        elif self.path.refine_saddle and saddle_step > flip_index:
+            saddle_step = self.refine_saddle(saddle_step)
+        self.saddle_step = saddle_step
+        return saddle_step
 
-        def argmax_polished(n):
-            """Index of the highest of the first ``n`` states, polishing loose ones first.
+    def refine_saddle(self, saddle_step: int) -> int:
+        """Bisect the length at which a release starts to fall into C.
 
-            A loosely converged state lies above its own constrained minimum, so once the
-            highest state is a polished one, no loose state can be higher after polishing.
-            """
-            while True:
-                i = int(np.argmax(energies[:n]))
-                if not how[i][1]:
-                    return i
-                polish(i)
+        Between the last state that does not (the hair-opened four-fold state just after the
+        flip) and the first that does; the refined states join the trace. Returns the index
+        of the first state (refined) that falls into C.
+        """
+        lengths, energies, states, how = self.lengths, self.energies, self.states, self.how
+        v, b = self.v, self.b
+        first = saddle_step == self.flip_index + 1
+        lo = self.hair_length if first else lengths[saddle_step - 1]
+        hi = lengths[saddle_step]
+        upper = saddle_step
+        relax = how[saddle_step][0]
+        for _ in range(self.path.refine_saddle):
+            mid = 0.5 * (lo + hi)
+            trial = states[upper].copy()
+            steps.set_length(trial, v, b, mid)
+            con = EdgeLength(v, b, mid)
+            res = self.step_mini.minimize(
+                trial, constraint=con, allowed_pairs=relax[2], reference_pairs=relax[3]
+            )
+            # insert before the current upper state, keeping the trace in order
+            i = upper
+            lengths.insert(i, mid)
+            energies.insert(i, res.energy)
+            states.insert(i, steps.snapshot(trial))
+            how.insert(i, ((con, (), relax[2], relax[3]), self.loose))
+            self.count(res)
+            for ev in res.events:
+                self.events.append(PathEvent(i, mid, ev.kind, ev.cells, ev.passive_t1))
+            self.fail(f"refined step (l = {mid:+.4g})", res)
+            if self.falls_into_c(trial):
+                hi = mid
+                upper = i
+            else:
+                lo = mid
+                upper = i + 1
+        return upper
 
-        i_b = argmax_polished(upto + 1)
-        i_p = argmax_polished(len(energies))
+    def argmax_polished(self, n: int) -> int:
+        """Index of the highest of the first ``n`` states, polishing loose ones first.
+
+        A loosely converged state lies above its own constrained minimum, so once the
+        highest state is a polished one, no loose state can be higher after polishing.
+        """
+        while True:
+            i = int(np.argmax(self.energies[:n]))
+            if not self.how[i][1]:
+                return i
+            self.polish(i)
+
+    def result(self, upto: int) -> T1Result:
+        """The barriers (highest state up to ``upto``, and of the whole path) and the trace."""
+        mini, flip_index = self.mini, self.flip_index
+        i_b = self.argmax_polished(upto + 1)
+        i_p = self.argmax_polished(len(self.energies))
         b_index, b_note = None, ""
         if i_b == flip_index:
             b_note = (
                 "barrier at the four-fold vertex (a kink): a minimum on the manifold where it "
                 "stays merged; the energy is not smooth there, so it has no Morse index"
             )
-        elif i_b > flip_index and self.find_saddle:
+        elif i_b > flip_index and self.path.find_saddle:
             from .stability import hessian_index
 
-            b_index = hessian_index(mini, states[i_b])
+            b_index = hessian_index(mini, self.states[i_b])
             b_note = f"smooth barrier state, Morse index {b_index} (1: a simple saddle)"
-        energies_a = np.asarray(energies)
-        lengths_a = np.asarray(lengths)
-        floppy = bool(u_a <= FLOPPY_ENERGY_TOL * len(states[0].cells))
+        energies_a = np.asarray(self.energies)
+        lengths_a = np.asarray(self.lengths)
+        u_a = self.u_a
+        floppy = bool(u_a <= FLOPPY_ENERGY_TOL * len(self.states[0].cells))
         zero_tol = 10.0 * mini.ftol
+        ok, reason = self.ok, self.reason
         return T1Result(
             lengths=lengths_a,
             energies=energies_a,
-            states=states,
-            roles=roles,
-            z=z,
-            q_s=q_s,
-            L=float(grow_to),
+            states=self.states,
+            roles=self.roles,
+            z=self.z,
+            q_s=self.q_s,
+            L=float(self.grow_to),
             u_a=float(u_a),
-            u_c=float(u_c),
+            u_c=float(self.u_c),
             barrier=floppy_zero(energies_a[i_b] - u_a, floppy, zero_tol),
             barrier_length=float(lengths_a[i_b]),
             protocol_barrier=floppy_zero(energies_a[i_p] - u_a, floppy, zero_tol),
             protocol_length=float(lengths_a[i_p]),
-            saddle_step=saddle_step,
-            c_stable=c_stable,
+            saddle_step=self.saddle_step,
+            c_stable=self.c_stable,
             converged=ok,
             reason=reason if ok or reason != "ok" else "ok",
-            events=events,
-            iterations=iters,
-            evaluations=evals,
-            seconds=time.perf_counter() - t_start,
+            events=self.events,
+            iterations=self.iters,
+            evaluations=self.evals,
+            seconds=time.perf_counter() - self.t_start,
             flip_index=flip_index,
-            final_state=cstate,
-            edge_start_length=L_in,
+            final_state=self.cstate,
+            edge_start_length=self.L_in,
             barrier_index=b_index,
             barrier_note=b_note,
             floppy=floppy,
@@ -784,7 +836,7 @@ def check_relaxed(mini: Minimizer, state: State, fmax_tol: float) -> None:
     ValueError
         When the largest force component exceeds ``fmax_tol``.
     """
-    fmax = float(np.max(np.abs(mini._eval(state.x, state)[1])))
+    fmax = float(np.max(np.abs(mini.evaluate(state.x, state)[1])))
     if not fmax <= fmax_tol:
         raise ValueError(
             f"relax_start=False needs a relaxed tissue, but its largest force is {fmax:.3g} "
@@ -804,144 +856,12 @@ def _judge_minimizer(mini: Minimizer) -> Minimizer | None:
 
 
 def _evaluate(mini: Minimizer, state: State):
-    from .minimize import MinimizeResult
-
-    e, _ = mini._eval(state.x, state)
+    e, _ = mini.evaluate(state.x, state)
     return MinimizeResult(state, float(e), np.nan, 0, 1, True, "not relaxed")
 
 
-def _snapshot(state: State) -> State:
-    """A recorded copy of a state: its own positions, the same (never modified) cell arrays."""
-    out = State(state.x.copy(), list(state.cells), state.box)
-    out._corners, out._live = state._corners, state._live
-    return out
-
-
-def _shares(cells, a, b) -> bool:
-    n = 0
-    for verts in cells:
-        if a in verts and b in verts:
-            n += 1
-    return n == 2
-
-
-def _has_pair(cells, c1, c2) -> bool:
-    return topo.cells_share_edge(cells, c1, c2)
-
-
-def _same_positions(s1: State, s2: State, x2, tol: float = 1e-4) -> bool:
-    live1, live2 = s1.live(), s2.live()
-    if len(live1) != len(live2) or np.any(live1 != live2):
-        return False
-    d = s1.x[live1] - x2[live2]
-    d -= s1.box * np.round(d / s1.box)
-    # allow a rigid translation (the energy's zero mode)
-    d -= d.mean(axis=0)
-    return bool(np.max(np.abs(d)) < tol)
-
-
-def _vertex_keys(state: State) -> dict | None:
-    """Each live vertex by the cells around it (sorted tuple); None if two share a key."""
-    cv, cc, _, _, _ = state.corners
-    order = np.lexsort((cc, cv))
-    v, c = cv[order], cc[order]
-    starts = np.flatnonzero(np.r_[True, v[1:] != v[:-1]])
-    keys = {}
-    for s0, s1 in zip(starts, np.r_[starts[1:], len(v)], strict=True):
-        k = tuple(c[s0:s1].tolist())
-        if k in keys:
-            return None
-        keys[k] = int(v[s0])
-    return keys
-
-
-def _same_by_cells(s1: State, s2: State, tol: float = 1e-4) -> bool:
-    """``_same_positions`` with vertices matched by the cells around them, not by id.
-
-    Merges and splits on the way renumber vertices, so the same configuration can carry other
-    vertex ids (a state released from another point of the path, say). Same cells around
-    every vertex, and the same positions up to a rigid translation, within ``tol``.
-    """
-    k1, k2 = _vertex_keys(s1), _vertex_keys(s2)
-    if k1 is None or k2 is None or k1.keys() != k2.keys():
-        return False
-    keys = list(k1)
-    d = s1.x[[k1[k] for k in keys]] - s2.x[[k2[k] for k in keys]]
-    d -= s1.box * np.round(d / s1.box)
-    d -= d.mean(axis=0)
-    return bool(np.max(np.abs(d)) < tol)
-
-
-def _extrapolate(mini: Minimizer, state: State, x_prev: np.ndarray, pair) -> bool:
-    """Move ``state`` on by its last step, ``x + (x - x_prev)``: a linear warm start.
-
-    Refused (``state`` left as it is, returns False) if the vertex sets differ or if the
-    extrapolated state inverts a cell, turns an edge round or halves an edge's length (the
-    edge between the two vertices of ``pair``, whose length is set next, excepted).
-    """
-    x = state.x
-    if x_prev.shape != x.shape:
-        return False
-    xn = x + minimum_image(x - x_prev, state.box)
-    d0, l0 = mini._full(x, state)[2:4]
-    d1, l1, a1 = mini._full(xn, state)[2:5]
-    if np.any(a1 <= 0):
-        return False
-    bad = (np.einsum("ij,ij->i", d0, d1) <= 0) | (l1 < 0.5 * l0)
-    if np.any(bad):
-        cv, _, cn, _, _ = state.corners
-        ends = np.minimum(cv, cv[cn]), np.maximum(cv, cv[cn])
-        lo, hi = min(pair), max(pair)
-        if np.any(bad & ~((ends[0] == lo) & (ends[1] == hi))):
-            return False
-    state.x = xn
-    return True
-
-
-def _set_length(state: State, a: int, b: int, length: float) -> None:
-    """Move ``a`` and ``b`` symmetrically about their midpoint to the given separation."""
-    d = state.edge_vector(a, b)
-    n = np.linalg.norm(d)
-    m = state.x[a] + 0.5 * d
-    u = d / n
-    state.x[a] = m - 0.5 * length * u
-    state.x[b] = m + 0.5 * length * u
-
-
-def _merged_vertex(state: State, e1, e2, s1, s2) -> int:
-    """The vertex shared by all four cells (the four-fold point)."""
-    common = set(state.cells[e1].tolist()) & set(state.cells[e2].tolist())
-    common &= set(state.cells[s1].tolist()) & set(state.cells[s2].tolist())
-    if len(common) != 1:
-        raise topo.TopologyError("the edge closed but its four cells do not meet at one vertex")
-    return int(common.pop())
-
-
-def _split_for(mini: Minimizer, state: State, v: int, pair, delta: float, cells_s) -> int:
-    """Split the four-fold vertex so that ``pair`` share a new edge of length ``delta``."""
-    options = mini._split_rates(state, v)
-    tried = []
-    for _rate, p, u in options:
-        if (min(p), max(p)) == pair and u is not None:
-            tried.append(u)
-    # fall back to the two directions perpendicular to the line joining the S-cells' centres
-    for sign in (1.0, -1.0):
-        for base in tried[:1]:
-            tried.append(sign * np.array([-base[1], base[0]]))
-    tried += [
-        np.array([1.0, 0.0]),
-        np.array([0.0, 1.0]),
-        np.array([-1.0, 0.0]),
-        np.array([0.0, -1.0]),
-    ]
-    p_order = None
-    for c, _, _ in topo.ring(state.cells, v, cells_at(state, v)):
-        if c in pair:
-            p_order = c if p_order is None else p_order
-    for u in tried:
-        for d in (delta, delta * 1e-2, delta * 1e-4):
-            try:
-                return mini.split(state, v, (p_order, pair[0] + pair[1] - p_order), u, d)
-            except topo.TopologyError:
-                continue
-    raise topo.TopologyError(f"could not split the four-fold vertex {v} towards cells {cells_s}")
+# the historical private names (importers outside the package may use them)
+_set_length = steps.set_length
+_same_positions = steps.same_positions
+_same_by_cells = steps.same_by_cells
+_shares = steps.shares_edge

@@ -106,6 +106,12 @@ class State:
         out.frozen = self.frozen
         return out
 
+    def snapshot(self) -> State:
+        """A recorded copy: its own positions, the same (never modified) cell arrays."""
+        out = State(self.x.copy(), list(self.cells), self.box)
+        out._corners, out._live = self._corners, self._live
+        return out
+
     @property
     def corners(self):
         if self._corners is None:
