@@ -10,7 +10,8 @@ the outputs wanted (see :mod:`.schema` and ``docs/guide/scenes.md``)::
     run = run_scene(scene, out="out/talk")              # writes figures, data, report
     run.stats.ran("survey"), run.stats.hits()           # counted by stage kind
 
-The pieces: :mod:`.schema` (loading and validation, with line numbers), :mod:`.plan` (the
+The pieces: :mod:`.schema` (the schema table), :mod:`.validators` (value checks),
+:mod:`.reading` (loading and validation, with line numbers), :mod:`.plan` (the
 stage graph, the plan and the runner), :mod:`.stages` (the stage functions), :mod:`.cache`
 (the content-addressed cache) and :mod:`.report` (Markdown and HTML).
 """
@@ -19,17 +20,14 @@ from __future__ import annotations
 
 from .cache import Cache, NullCache, default_cache_dir, stage_key
 from .plan import Plan, RunStats, SceneRun, Stage, build_stages, plan, run_scene
-from .schema import (
-    SCHEMA,
-    Scene,
-    SceneError,
+from .reading import (
     builtin_scene_path,
     builtin_scenes,
     load_scene,
     parse_override,
     parse_scene,
-    schema_markdown,
 )
+from .schema import SCHEMA, Scene, SceneError, schema_markdown
 
 __all__ = [
     "SCHEMA",

@@ -37,7 +37,7 @@ def cached_results(
     cache : Cache, path or None
         ``None``: the default cache folder.
     overrides : mapping, optional
-        As :func:`intercalate.scene.schema.load_scene`.
+        As :func:`intercalate.scene.reading.load_scene`.
 
     Returns
     -------

@@ -52,7 +52,8 @@ from .. import __version__
 from ..recipe import barrier_task, file_sha256
 from ..survey.store import SurveySettings, TissueSpec
 from .cache import Cache, NullCache, stage_key
-from .schema import SCHEMA, Scene, SceneError, load_scene
+from .reading import load_scene
+from .schema import SCHEMA, Scene, SceneError
 from .stages import STAGES, Context, Result, model_params
 
 __all__ = [
