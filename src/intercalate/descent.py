@@ -221,7 +221,7 @@ def fire_stretch(mini, state, coords, protect):
     alpha, n_pos = 0.1, 0
     nev = 0
     xx = coords.unpack(z, x0)
-    f, g, d, length, _, _ = mini._full(xx, state)
+    f, g, d, _, _, _ = mini.full_evaluation(xx, state)
     nev += 1
     gz = coords.pull(g, z)
     fmax = float(np.max(np.abs(gz), initial=0.0))
@@ -251,10 +251,9 @@ def fire_stretch(mini, state, coords, protect):
         if dmax > mini.max_step:
             dz *= mini.max_step / dmax
         zn = z + dz
-        xn = coords.unpack(zn, x0)
-        fn_, gn, dn, ln, area, _ = mini._full(xn, state)
+        fn_, gn, xn, dn, ln = mini.trial(zn, coords, x0, state)
         nev += 1
-        if area.min() <= 0 or ln.min() == 0 or not np.isfinite(fn_) or reverses(d, dn, mask):
+        if gn is None or reverses(d, dn, mask):
             v[:] = 0
             dt *= 0.5
             if dt < 1e-12:

@@ -2,7 +2,7 @@
 :class:`~intercalate.pathways.RosettePath`.
 
 * :class:`EdgeStepper` and :func:`shrink_edge`: the constrained relaxations of an edge at
-  prescribed lengths (``|a - b| = l`` exactly, :class:`~intercalate.workstate.EdgeLength``),
+  prescribed lengths (``|a - b| = l`` exactly, :class:`~intercalate.workstate.EdgeLength`),
   each starting from the previous relaxed state with the edge set to the new length
   (:func:`set_length`), or from the linear extrapolation of the two previous states
   (:func:`extrapolate`);

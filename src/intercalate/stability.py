@@ -189,12 +189,9 @@ def escape_saddle(mini, state, coords, protect=(), vector=None) -> bool:
     while step > 1e-9 * mini.max_step:
         best = None
         for sign in (1.0, -1.0):
-            xn = coords.unpack(z + sign * step * v, x0)
-            en, _, dn, ln, area, _ = mini.full_evaluation(xn, state)
+            en, gn, xn, dn, _ = mini.trial(z + sign * step * v, coords, x0, state)
             if (
-                np.isfinite(en)
-                and area.min() > 0
-                and ln.min() > 0
+                gn is not None
                 and not mini.reverses(d0, dn, mask)
                 and en < e0
                 and (best is None or en < best[0])
