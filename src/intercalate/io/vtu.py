@@ -5,6 +5,12 @@ field data (the box above all) is added to the file as a ``<FieldData>`` block o
 arrays, written with 17 significant digits so that every float reads back bit for bit.
 ParaView, pyvista and meshio all read that block.
 
+Why not pyvista's writer (``UnstructuredGrid.save``), which keeps field data and string arrays
+itself: the files VTK writes are not readable by meshio's VTU reader (a ``ReadError``), which
+:func:`read` uses; reading with pyvista instead loses the field data on the way to meshio
+(``pyvista.to_meshio``) and, on a damaged file, logs VTK errors and returns an empty grid
+where meshio raises (the clear one-line error of :func:`read`).
+
 Functions: ``write(path, tissue, **arrays)`` writes a tissue to ``.vtu`` (layout:
 :mod:`intercalate.io.core`); ``read(path, **options)`` gives the :class:`~intercalate.tissue.Tissue`
 back, ``read_snapshot(path, **options)`` the tissue and every array stored with it.

@@ -8,6 +8,11 @@ Elsewhere (a log file, CI, a batch job) it prints a plain line every ``interval`
 (default 30) and at the end, so logs stay short. The total may still grow while the bar runs
 (``open_total``): tissues whose edges are not yet listed; it then shows ``312/1152+`` and no
 time left.
+
+Why not a library: ``rich.progress`` (installed with meshio) writes nothing to a stream that
+is not a terminal until the run ends, so a batch job's log would stay silent for hours; it
+also costs more to import and per update than this bar (``benchmarks/bench_progress.py``).
+tqdm would be a new dependency for the same bar.
 """
 
 from __future__ import annotations
