@@ -104,7 +104,7 @@ def closing_edges(
     return [k for _, k in out]
 
 
-def lbfgs_stretch(mini, state, coords, protect):
+def lbfgs_stretch(mini, state, coords, protect) -> tuple:
     """The reference L-BFGS stretch (numpy kernel) of minimiser ``mini``.
 
     Parameters
@@ -211,7 +211,7 @@ def lbfgs_stretch(mini, state, coords, protect):
             return "event", f, fmax, it, nev, closing
 
 
-def fire_stretch(mini, state, coords, protect):
+def fire_stretch(mini, state, coords, protect) -> tuple:
     """The FIRE stretch of minimiser ``mini`` (parameters and returns as :func:`lbfgs_stretch`)."""
     x0 = state.x
     mask = protect_mask(state, protect)

@@ -144,6 +144,7 @@ class MinimizeResult:
 
     @property
     def multifold_vertices(self) -> int:
+        """Number of vertices of the final state shared by more than three cells."""
         deg = topo.vertex_degrees(self.state.cells, len(self.state.x))
         return int(np.count_nonzero(deg > 3))
 
@@ -153,6 +154,7 @@ class MinimizeResult:
         return self.state.to_tissue()[0]
 
     def raise_if_failed(self) -> MinimizeResult:
+        """This result, or :class:`ConvergenceError` (with ``reason``) if it did not converge."""
         if not self.converged:
             raise ConvergenceError(self.reason)
         return self
@@ -422,7 +424,7 @@ class Minimizer:
             return self.kernel(self._coeffs[2], x, state.corners, state.box)
         return self.kernel(self.model, x, state.corners, state.box)
 
-    def trial(self, z: np.ndarray, coords, x0: np.ndarray, state: State):
+    def trial(self, z: np.ndarray, coords, x0: np.ndarray, state: State) -> tuple:
         """Evaluate the minimiser's coordinates ``z`` (the step test of every stretch).
 
         Returns

@@ -15,11 +15,16 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from . import topology as topo
 from .geometry import minimum_image
 from .workstate import EdgeLength, State, cells_at
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .minimize import MinimizeResult
 
 __all__ = [
     "EdgeStepper",
@@ -73,7 +78,7 @@ class EdgeStepper:
         if self.linear and self.last is not None and self.last[1] is self.state.cells:
             extrapolate(self.minimizer, self.state, self.last[0], pair)
 
-    def step(self, p: int, q: int, length: float, allowed, reference, pinned=()):
+    def step(self, p: int, q: int, length: float, allowed, reference, pinned=()) -> tuple:
         """Relax the state with ``|p - q| = length`` (length units).
 
         Parameters
@@ -128,7 +133,9 @@ def shrink_edge(
         on_step(k, lk, res, con)
 
 
-def close_edge(stepper: EdgeStepper, a: int, b: int, allowed, reference, pinned=()):
+def close_edge(
+    stepper: EdgeStepper, a: int, b: int, allowed, reference, pinned=()
+) -> MinimizeResult:
     """Merge edge ``a-b`` at its midpoint into vertex ``a`` and relax with ``a`` pinned.
 
     Parameters
@@ -235,6 +242,7 @@ def snapshot(state: State) -> State:
 
 
 def shares_edge(cells, a, b) -> bool:
+    """Whether vertices ``a`` and ``b`` are both in exactly two cells (the edge between them)."""
     n = 0
     for verts in cells:
         if a in verts and b in verts:
@@ -243,10 +251,14 @@ def shares_edge(cells, a, b) -> bool:
 
 
 def has_pair(cells, c1, c2) -> bool:
+    """Whether cells ``c1`` and ``c2`` share an edge."""
     return topo.cells_share_edge(cells, c1, c2)
 
 
 def same_positions(s1: State, s2: State, x2, tol: float = 1e-4) -> bool:
+    """Whether ``s1`` has the live vertices of ``s2`` at positions ``x2`` (shape (V, 2)) to ``tol``,
+    up to a rigid translation.
+    """
     live1, live2 = s1.live(), s2.live()
     if len(live1) != len(live2) or np.any(live1 != live2):
         return False

@@ -120,6 +120,7 @@ class RosetteResult:
         return self.final_state.to_tissue(validate=False)[0]
 
     def summary(self) -> dict:
+        """The scalar results (barriers, energies, lengths, convergence) as a dict."""
         return {
             "e1": self.e1,
             "e2": self.e2,

@@ -146,6 +146,7 @@ class T1Result:
 
     @property
     def passive_t1(self) -> int:
+        """Number of splits on the way that made two cells neighbours that were not before."""
         return sum(1 for e in self.events if e.passive_t1)
 
     @property
@@ -366,6 +367,9 @@ class T1Path:
         )
 
     def settings(self) -> dict:
+        """The options that change results (for cache keys and reports); speed options only when not
+        the reference behaviour.
+        """
         out = {
             "K": self.K,
             "passive_t1": self.passive_t1,

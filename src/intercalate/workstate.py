@@ -97,9 +97,11 @@ class State:
 
     @classmethod
     def from_tissue(cls, tissue: Tissue) -> State:
+        """A working state of ``tissue`` (its vertices, cells and box, copied)."""
         return cls(tissue.vertices, tissue.cells, tissue.box)
 
     def copy(self) -> State:
+        """An independent copy (positions and cells), sharing the corner arrays."""
         out = State(self.x.copy(), [c.copy() for c in self.cells], self.box.copy())
         # the same cells: share the (never modified) corner arrays and live vertices
         out._corners, out._live = self._corners, self._live
@@ -114,11 +116,13 @@ class State:
 
     @property
     def corners(self):
+        """The corner arrays of the cells (:func:`intercalate.topology.corner_arrays`), cached."""
         if self._corners is None:
             self._corners = topo.corner_arrays(self.cells)
         return self._corners
 
     def set_cells(self, cells) -> None:
+        """Replace the cells (after a merge or split); the cached corner arrays are dropped."""
         self.cells = cells
         self._corners = None
         self._live = None
@@ -139,6 +143,7 @@ class State:
         return Tissue(self.x[keep], cells, self.box, validate=validate), keep
 
     def edge_vector(self, a: int, b: int) -> np.ndarray:
+        """Minimum-image vector from vertex ``a`` to vertex ``b``, shape (2,)."""
         return minimum_image(self.x[b] - self.x[a], self.box)
 
 
@@ -173,6 +178,7 @@ class Coordinates:
         self.nfree = len(self.free)
 
     def pack(self, state: State) -> np.ndarray:
+        """The minimiser's coordinates ``z`` of ``state`` (free positions, then ``m, h * phi``)."""
         z = state.x[self.free].ravel()
         c = self.constraint
         if c is not None and c.length > 0:
@@ -184,6 +190,9 @@ class Coordinates:
         return z
 
     def unpack(self, z: np.ndarray, x: np.ndarray) -> np.ndarray:
+        """Full positions, shape (V, 2): ``x`` with the free and constrained vertices set from
+        ``z``.
+        """
         x = x.copy()
         n = 2 * self.nfree
         x[self.free] = z[:n].reshape(-1, 2)
@@ -197,6 +206,9 @@ class Coordinates:
         return x
 
     def pull(self, g: np.ndarray, z: np.ndarray) -> np.ndarray:
+        """The gradient in ``z`` of the full gradient ``g`` (shape (V, 2)) at ``z`` (the chain
+        rule).
+        """
         gz = g[self.free].ravel()
         c = self.constraint
         if c is not None and c.length > 0:
@@ -209,7 +221,9 @@ class Coordinates:
         return gz
 
 
-def merge_vertices(state: State, a: int, b: int, constraint=None, pinned=(), it: int = 0):
+def merge_vertices(
+    state: State, a: int, b: int, constraint=None, pinned=(), it: int = 0
+) -> Event | str | None:
     """Merge vertices ``a`` and ``b`` of ``state`` into one at the edge's midpoint, in place.
 
     The survivor keeps the identity of a constrained or pinned vertex.
@@ -379,7 +393,7 @@ def split_valid(state: State, a: int, b: int) -> bool:
 
 def try_splits(
     mini, state: State, pinned, allowed_pairs, reference_pairs, constraint, it: int, history=None
-):
+) -> Event | None:
     """Open one multi-fold vertex whose opening lowers the energy, in place.
 
     The split test after convergence: the most negative :func:`split_rates` below
@@ -453,7 +467,7 @@ def try_splits(
     return None
 
 
-def stalled_edge(mini, state: State, protect, stall_length: float = 0.05):
+def stalled_edge(mini, state: State, protect, stall_length: float = 0.05) -> tuple[int, int] | None:
     """The shortest edge below ``stall_length`` that its tension pulls shut, if any.
 
     Returns

@@ -328,6 +328,7 @@ class Histogram:
 
     @property
     def widths(self) -> np.ndarray:
+        """Bin widths, shape (bins,)."""
         return np.diff(self.edges)
 
 

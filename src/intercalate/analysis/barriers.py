@@ -154,9 +154,13 @@ class BarrierAnalysis:
 
     @property
     def fit(self) -> ExponentialTailFit:
+        """The exponential tail fit of the sample (the bootstrap's point estimate)."""
         return self.bootstrap.fit
 
     def summary(self) -> str:
+        """The analysis as text: sample counts, ``c`` with its interval, goodness of fit, model
+        comparison.
+        """
         f, b, g, m = self.fit, self.bootstrap, self.gof, self.comparison
         pct = round(100 * b.level)
         q = "given" if f.quantile is None else f"q = {f.quantile:.2f}"
@@ -190,12 +194,14 @@ class BarrierReport:
 
     @property
     def flagged_fraction(self) -> float:
+        """Fraction of the paths that were flagged (NaN without paths)."""
         return self.n_flagged / self.n_paths if self.n_paths else math.nan
 
     def __getitem__(self, name: str) -> BarrierAnalysis:
         return self.results[name]
 
     def summary(self) -> str:
+        """Both analyses (all paths, unflagged paths) as text."""
         a = self.results["all"].sample
         lines = [
             f"paths: {self.n_paths}; set aside: {a.n_nonfinite} non-finite, "

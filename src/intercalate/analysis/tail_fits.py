@@ -67,6 +67,7 @@ class TailRule:
 
     @classmethod
     def make(cls, u_min, quantiles, min_tail) -> TailRule:
+        """A checked rule: ``u_min`` >= 0 or None (automatic), quantiles in [0, 1), ``min_tail``."""
         if u_min is not None:
             u_min = float(u_min)
             if not u_min >= 0:
@@ -78,6 +79,7 @@ class TailRule:
 
     @property
     def auto(self) -> bool:
+        """Whether the threshold is chosen from the data (no fixed ``u_min``)."""
         return self.u_min is None
 
     @staticmethod
@@ -162,6 +164,7 @@ class ExponentialTailFit:
 
     @property
     def tail_fraction(self) -> float:
+        """Fraction of the sample in the tail, ``n_tail / n``."""
         return self.n_tail / self.n
 
     @property
@@ -182,10 +185,14 @@ class ExponentialTailFit:
         return self.mean * self.pdf(x * self.mean)
 
     def as_dict(self) -> dict[str, Any]:
+        """The fit's fields as a dict."""
         return dict(self.__dict__)
 
 
 def fit_from_sample(s: BarrierSample, rule: TailRule, *, warn: bool = True):
+    """The :class:`ExponentialTailFit` of a prepared sample by ``rule`` (``warn``: when the
+    threshold rule cannot keep ``min_tail``).
+    """
     xs = np.sort(s.positive)
     if xs.size < 2:
         raise ValueError(f"too few positive barriers ({xs.size}) for a tail fit")
@@ -320,14 +327,17 @@ class TailBootstrap:
 
     @property
     def n_boot(self) -> int:
+        """Number of bootstrap replicates."""
         return int(self.c_samples.size)
 
     @property
     def c_se(self) -> float:
+        """Bootstrap standard error of ``c``."""
         return float(self.c_samples.std(ddof=1))
 
     @property
     def eps0_se(self) -> float:
+        """Bootstrap standard error of ``eps0``."""
         return float(self.eps0_samples.std(ddof=1))
 
     def contains(self, c: float) -> bool:

@@ -109,6 +109,7 @@ class PowerLawFit:
     loglik: float
 
     def logpdf(self, du) -> np.ndarray:
+        """Log density of the fitted power law at ``du`` (above ``u_min``)."""
         du = np.asarray(du, dtype=float)
         return np.log((self.alpha - 1) / self.u_min) - self.alpha * np.log(du / self.u_min)
 

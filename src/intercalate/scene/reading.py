@@ -361,18 +361,21 @@ class SceneReader:
 
     # -- helpers --------------------------------------------------------------------------
     def line(self, path: tuple) -> int | None:
+        """Line of ``path`` (or of its nearest enclosing table) in the source text, or None."""
         for n in range(len(path), 0, -1):
             if path[:n] in self.lines:
                 return self.lines[path[:n]]
         return None
 
     def err(self, path: tuple, msg: str) -> None:
+        """Record a problem at ``path`` (named as an override when an override set it)."""
         if any(path[: len(o)] == o for o in self.over):
             self.problems.append(Problem(".".join(path), msg, None, "override"))
         else:
             self.problems.append(Problem(".".join(path), msg, self.line(path), self.source))
 
     def unknown(self, path: tuple, key: str, known) -> None:
+        """Record an unknown ``key`` in table ``path``, with the nearest known key."""
         hint = difflib.get_close_matches(key, list(known), n=1)
         extra = f" (did you mean {hint[0]!r}?)" if hint else ""
         where = f"[{'.'.join(path)}]" if path else "the top level"
@@ -441,6 +444,9 @@ class SceneReader:
 
     # -- the scene ------------------------------------------------------------------------
     def scene(self, raw: dict, base_dir: Path, default_name: str, text: str) -> Scene:
+        """The checked :class:`~intercalate.scene.schema.Scene` of the parsed TOML ``raw`` (problems
+        collected).
+        """
         for k in raw:
             if k not in SCHEMA:
                 self.unknown((), k, SCHEMA)
@@ -482,6 +488,7 @@ class SceneReader:
         return scene
 
     def check_run(self, s: Scene) -> None:
+        """Check ``[run]``: the scheduler is "dask" or an address."""
         sch = s.run["scheduler"]
         if sch is not None and sch != "dask" and "://" not in sch:
             self.err(
@@ -490,6 +497,7 @@ class SceneReader:
             )
 
     def check_tissue(self, s: Scene, raw: dict, base_dir: Path) -> None:
+        """Check ``[tissue]``: seeds, a mesh file or generation options, honeycomb sizes."""
         t = s.tissue
         path = ("tissue",)
         if "seed" in raw and "seeds" in raw:
@@ -535,6 +543,9 @@ class SceneReader:
                 )
 
     def check_effects(self, s: Scene) -> None:
+        """Check ``[effects]``: an energy where a tissue is needed, the noise a migration model
+        needs.
+        """
         e = s.effects
         if "preferred_area_variation" in e and "area_elasticity" not in e:
             self.err(
@@ -576,6 +587,7 @@ class SceneReader:
             )
 
     def check_transitions(self, s: Scene, raw: dict) -> None:
+        """Check ``[transitions]``: the path edge and its seed."""
         tr = s.transitions
         if tr["path"] is None:
             edges = tr["edges"]
@@ -614,6 +626,7 @@ class SceneReader:
                 )
 
     def check_outputs(self, s: Scene) -> None:
+        """Check ``[outputs]``: what each output needs."""
         o = s.outputs
         dm = s.effects.get("directed_motion")
         if "tau_contour" in o and dm is None:
@@ -661,6 +674,7 @@ class SceneReader:
         return {k[len(path)] for k in self.lines if k[: len(path)] == path and len(k) > len(path)}
 
     def check_sweep(self, s: Scene, sweep: dict) -> dict | None:
+        """The checked ``[sweep]`` (parameter path and values), or None."""
         param = sweep["parameter"]
         values = sweep["values"]
         if param is None or values is None:

@@ -410,6 +410,7 @@ class Scene:
 
     @property
     def seeds(self) -> list[int]:
+        """The tissue seeds, a list."""
         return list(self.tissue["seeds"])
 
     def needs_tissue(self) -> bool:

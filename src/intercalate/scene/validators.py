@@ -73,6 +73,7 @@ class SceneError(ValueError):
 
     @property
     def keys(self) -> list[str]:
+        """The dotted key of each problem."""
         return [p.key for p in self.problems]
 
 
@@ -85,6 +86,7 @@ REQUIRED = object()
 
 
 def describe(v: Any) -> str:
+    """A value as a message shows it: its TOML text and kind, e.g. ``"16" (a string)``."""
     kind = {
         bool: "a boolean",
         int: "an integer",
@@ -102,6 +104,8 @@ def describe(v: Any) -> str:
 
 
 def v_int(lo: int | None = None, hi: int | None = None) -> Callable:
+    """An integer in ``[lo, hi]`` (bounds optional); booleans and floats are refused."""
+
     def check(v):
         if isinstance(v, bool) or not isinstance(v, int):
             raise Invalid(f"must be an integer, got {describe(v)}")
@@ -135,6 +139,8 @@ def v_float(
     lo_open: bool = False,
     hi_open: bool = False,
 ) -> Callable:
+    """A finite number in the range (open or closed ends), returned as float."""
+
     def check(v):
         if isinstance(v, bool) or not isinstance(v, (int, float)):
             raise Invalid(f"must be a number, got {describe(v)}")
@@ -152,6 +158,8 @@ def v_float(
 
 
 def v_bool() -> Callable:
+    """``true`` or ``false``."""
+
     def check(v):
         if not isinstance(v, bool):
             raise Invalid(f"must be true or false, got {describe(v)}")
@@ -162,6 +170,8 @@ def v_bool() -> Callable:
 
 
 def v_str() -> Callable:
+    """A string."""
+
     def check(v):
         if not isinstance(v, str):
             raise Invalid(f"must be a string, got {describe(v)}")
@@ -172,6 +182,8 @@ def v_str() -> Callable:
 
 
 def v_choice(*choices: str) -> Callable:
+    """One of ``choices``; a near miss is answered with the nearest."""
+
     def check(v):
         if not isinstance(v, str):
             raise Invalid(f"must be one of {choices_text(choices)}, got {describe(v)}")
@@ -186,6 +198,7 @@ def v_choice(*choices: str) -> Callable:
 
 
 def choices_text(choices) -> str:
+    """``"a", "b"``: the choices as a message lists them."""
     return ", ".join(f'"{c}"' for c in choices)
 
 
@@ -197,6 +210,10 @@ def v_list(
     unique: bool = False,
     scalar_ok: bool = False,
 ) -> Callable:
+    """An array whose entries pass ``item`` (its length bounded, optionally unique; a scalar
+    accepted as one entry with ``scalar_ok``).
+    """
+
     def check(v):
         if scalar_ok and not isinstance(v, list):
             v = [v]
@@ -223,6 +240,7 @@ def v_list(
 
 
 def v_pair(item: Callable, *, increasing: bool = False) -> Callable:
+    """A two-entry array of ``item`` (``increasing``: low < high)."""
     inner = v_list(item, min_len=2, max_len=2)
 
     def check(v):
@@ -236,6 +254,10 @@ def v_pair(item: Callable, *, increasing: bool = False) -> Callable:
 
 
 def v_accuracy() -> Callable:
+    """A preset name or a table of :class:`~intercalate.presets.Accuracy` fields; returns the
+    resolved accuracy.
+    """
+
     def check(v):
         if isinstance(v, str):
             if v not in PRESETS:
@@ -267,7 +289,8 @@ def v_accuracy() -> Callable:
     return check
 
 
-def edge_item(v):
+def edge_item(v) -> int | list[int]:
+    """One edge: an index >= 0 or a pair ``[i, j]`` of two different cells."""
     if isinstance(v, bool):
         raise Invalid(f"an edge is an index or a pair [i, j] of cells, got {describe(v)}")
     if isinstance(v, int):
@@ -286,6 +309,9 @@ def edge_item(v):
 
 
 def v_edges(allow_all: bool = True) -> Callable:
+    """Edges of ``[transitions]``: a rule (``"all"`` if allowed), an index, a cell pair, or an array
+    of them.
+    """
     rules = (("all",) if allow_all else ()) + RULES
 
     def check(v):
@@ -319,6 +345,7 @@ class Key:
 
     @property
     def required(self) -> bool:
+        """Whether the key has no default (it must be given)."""
         return self.default is REQUIRED
 
 
