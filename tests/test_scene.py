@@ -585,7 +585,7 @@ def test_plain_data_entries_refuse_objects_and_foreign_classes():
 def test_heartbeat_reports_a_long_stage():
     import time as _time
 
-    from intercalate.scene.plan import heartbeat
+    from intercalate.scene.run import heartbeat
 
     lines = []
     with heartbeat(lines.append, "statistics", every=0.02):

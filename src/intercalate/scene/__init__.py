@@ -11,15 +11,15 @@ the outputs wanted (see :mod:`.schema` and ``docs/guide/scenes.md``)::
     run.stats.ran("survey"), run.stats.hits()           # counted by stage kind
 
 The pieces: :mod:`.schema` (the schema table), :mod:`.validators` (value checks),
-:mod:`.reading` (loading and validation, with line numbers), :mod:`.plan` (the
-stage graph, the plan and the runner), :mod:`.stages` (the stage functions), :mod:`.cache`
-(the content-addressed cache) and :mod:`.report` (Markdown and HTML).
+:mod:`.reading` (loading and validation, with line numbers), :mod:`.plan` (the stage graph
+and the plan), :mod:`.run` (the runner), :mod:`.stages` (the stage functions),
+:mod:`.cache` (the content-addressed cache) and :mod:`.report` (Markdown and HTML).
 """
 
 from __future__ import annotations
 
 from .cache import Cache, NullCache, default_cache_dir, stage_key
-from .plan import Plan, RunStats, SceneRun, Stage, build_stages, plan, run_scene
+from .plan import Plan, Stage, build_stages, plan
 from .reading import (
     builtin_scene_path,
     builtin_scenes,
@@ -27,6 +27,7 @@ from .reading import (
     parse_override,
     parse_scene,
 )
+from .run import RunStats, SceneRun, run_scene
 from .schema import SCHEMA, Scene, SceneError, schema_markdown
 
 __all__ = [
