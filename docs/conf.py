@@ -166,6 +166,13 @@ def resolve_short_names(app, env, node, contnode):
         hits = [n for n in [defining_name(target)] if n in domain.objects]
     else:
         hits = [name for name in domain.objects if name.endswith("." + target)]
+        if not hits and "." in target:
+            # ``barriers.bootstrap_tail``: a name a module re-exports, documented where defined
+            head, rest = target.split(".", 1)
+            mods = [m for m in domain.modules if m.endswith("." + head)]
+            hits = sorted(
+                {n for m in mods for n in [defining_name(f"{m}.{rest}")] if n in domain.objects}
+            )
     if len(hits) != 1:
         return None
     doc = node.get("refdoc")

@@ -11,8 +11,8 @@ the outputs wanted (see :mod:`.schema` and ``docs/guide/scenes.md``)::
     run.stats.ran("survey"), run.stats.hits()           # counted by stage kind
 
 The pieces: :mod:`.schema` (the schema table), :mod:`.validators` (value checks),
-:mod:`.reading` (loading and validation, with line numbers), :mod:`.plan` (the stage graph
-and the plan), :mod:`.run` (the runner), :mod:`.stages` (the stage functions),
+:mod:`.reading` (loading and validation, with line numbers), ``.plan`` (the stage graph
+and the plan, :func:`plan`), :mod:`.run` (the runner), :mod:`.stages` (the stage functions),
 :mod:`.cache` (the content-addressed cache) and :mod:`.report` (Markdown and HTML).
 """
 

@@ -1,4 +1,4 @@
-"""Running a scene: compute exactly what :func:`~intercalate.scene.plan.plan` marks to run
+"""Running a scene: compute exactly what :func:`~intercalate.scene.plan` marks to run
 (a damaged cache entry is detected and recomputed), write every output's files into the output
 folder, and return a :class:`SceneRun` whose :class:`RunStats` count what ran, stage kind by
 stage kind. Long stages report a heartbeat (:func:`heartbeat`).
