@@ -23,6 +23,7 @@ from intercalate.analysis import qs_statistics, survey_arrays
 from intercalate.analysis.paper import PAPER, GalleryConfig
 from intercalate.meanfield import compare_barriers, du_mf, du_mf_cells
 from intercalate.render.figures import barriers as figures
+from intercalate.render.figures.meanfield import draw_meanfield_line
 from intercalate.scene.lookup import gallery_survey_table
 
 matplotlib.use("Agg")  # headless: nothing opens a window
@@ -48,16 +49,9 @@ ax = fig.axes[0]
 mean = float(np.mean(a["du"][valid]))
 q_line = np.arange(int(np.nanmin(a["q_s"][valid])), int(np.nanmax(a["q_s"][valid])) + 1)
 mf = du_mf(q_line, KAPPA, P0)
-ax.plot(q_line, mf / mean, "r:", lw=2.5, label=r"mean field $\Delta u_{\rm mf}(Q_S)$")
-off = [(q, y) for q, y in zip(q_line, mf / mean, strict=True) if y > ax.get_ylim()[1]]
-if off:
-    ax.text(
-        0.72, 0.80,
-        "mean field off scale:\n" + "\n".join(f"$Q_S$ = {q}: {y:.1f}" for q, y in off),
-        transform=ax.transAxes, va="top", ha="left", color="r", fontsize="x-small",
-        bbox={"facecolor": "w", "alpha": 0.8, "lw": 0},
-    )  # fmt: skip
-ax.legend(loc="upper right", fontsize="small", framealpha=0.8)
+# values above the top of the map are marked on its frame with their value; the legend sits
+# below the figure, off the map
+draw_meanfield_line(ax, q_line, mf / mean)
 side = fig.axes[2]  # P(du) on a log axis: label the decades only
 side.xaxis.set_major_locator(matplotlib.ticker.LogLocator(numticks=3))
 side.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())

@@ -4,47 +4,55 @@ Fig. 4(b): caging time versus x, trap model and SGR-like model
 
 The trap model's caging time diverges at the glass transition ``x = 1``; the ramp ``b`` of the
 SGR-like model cuts the deep-trap tail off and keeps ``tau`` finite for every ``x > 0``. The
-inset shows ``tau`` against ``b`` at ``x = 1.1``: a power law ``tau ~ b**(-0.48)`` over
-``1e-3 < b/(omega0 eps0) < 1e-1``, whose local exponent drifts to 0 as ``b -> 0`` where ``tau``
-saturates at the trap value -- reached only for astronomically small ``b`` (2% at 1e-30).
+inset shows ``tau`` against ``b`` at ``x = 1.1``: a power law over
+``1e-3 < b/(omega0 eps0) < 1e-1`` (the exponent is printed below), whose local exponent drifts
+to 0 as ``b -> 0`` where ``tau`` saturates at the trap value -- reached only for astronomically
+small ``b`` (2% at 1e-30).
+
+The curves are the paper scene's ``caging_time`` stage, read from the scene cache that
+``make run`` fills (:func:`intercalate.scene.lookup.paper_result`); without it they are computed
+here on the same grid (41 points a curve, a few minutes: every ``tau`` is an integral over the
+barrier density). Figures go to ``$INTERCALATE_OUT`` (default ``out/gallery``).
 """
 
 # %%
-import os
-
-import matplotlib.pyplot as plt
 import numpy as np
 
+from intercalate.analysis.paper import GalleryConfig
 from intercalate.analysis.sgr import sgr_caging_time
 from intercalate.analysis.trap import trap_caging_time
+from intercalate.render.figures import save_figure
+from intercalate.render.figures.migration import figure_4b
+from intercalate.scene.lookup import paper_result
 
-OUT = os.environ.get("INTERCALATE_GALLERY_OUT", "out/gallery")
-os.makedirs(OUT, exist_ok=True)
+cfg = GalleryConfig.from_env()
+BS = (0.1, 0.01, 0.001, 0.0001)  # the paper scene's effects.directed_motion.b
 
-x_trap = np.linspace(1.06, 2.5, 60)
-x_sgr = np.linspace(0.5, 2.5, 41)
-BS = (1e-1, 1e-2, 1e-3, 1e-4)
+cached = paper_result("caging_time")
+if cached is not None:
+    v = cached.value
+    x_trap, tau_trap, x_sgr, tau_sgr = v["x_trap"], v["tau_trap"], v["x_sgr"], v["tau_sgr"]
+    ins = v["inset"]
+    b_in, tau_in, fit, icpt = ins["b"], ins["tau"], ins["fit"], ins["intercept"]
+    slope = v["inset_slope"]
+else:
+    x_trap = np.linspace(1.06, 2.5, 41)
+    x_sgr = np.linspace(0.5, 2.5, 41)
+    tau_trap = trap_caging_time(x_trap)
+    tau_sgr = {str(b): sgr_caging_time(x_sgr, b) for b in BS}
+    b_in = np.geomspace(1e-4, 1.0, 17)
+    tau_in = sgr_caging_time(1.1, b_in)
+    fit = (b_in >= 1e-3) & (b_in <= 1e-1)
+    slope, icpt = np.polyfit(np.log(b_in[fit]), np.log(tau_in[fit]), 1)
 
 # %%
-fig, ax = plt.subplots(figsize=(5, 3.8))
-ax.semilogy(x_trap, trap_caging_time(x_trap), "k", lw=2, label="trap model (b = 0)")
-for b in BS:
-    ax.semilogy(x_sgr, sgr_caging_time(x_sgr, b), label=rf"$b/\omega_0\epsilon_0$ = {b:g}")
-ax.axvline(1.0, color="0.6", lw=0.6, ls=":")
-ax.set_xlabel(r"$x = \epsilon/\epsilon_0$")
-ax.set_ylabel(r"$\omega_0 \tau$")
-ax.legend(fontsize=7, frameon=False, loc="upper right")
-
-ins = ax.inset_axes([0.42, 0.42, 0.33, 0.3])
-b_in = np.geomspace(1e-4, 1.0, 17)
-tau_in = sgr_caging_time(1.1, b_in)
-ins.loglog(b_in, tau_in, "o-", ms=2.5, lw=1)
-fit = (b_in >= 1e-3) & (b_in <= 1e-1)
-slope, icpt = np.polyfit(np.log(b_in[fit]), np.log(tau_in[fit]), 1)
-ins.loglog(b_in[fit], np.exp(icpt) * b_in[fit] ** slope, "k--", lw=0.8)
-ins.set_title(rf"x = 1.1: $\tau\sim b^{{{slope:.2f}}}$", fontsize=7)
-ins.tick_params(labelsize=6)
-ins.set_xlabel("b", fontsize=7, labelpad=0)
-fig.tight_layout()
-fig.savefig(os.path.join(OUT, "fig4b_caging_time.png"), dpi=150)
+# Fig. 4(b)
+# ---------
+# Black: the trap model (``b = 0``); colours: the SGR-like model for each ``b``. The dotted line
+# is the glass transition ``x = 1``.
+fig = figure_4b(x_trap, tau_trap, x_sgr, tau_sgr, (b_in, tau_in, fit, slope, icpt))
+print(save_figure(fig, cfg.path("fig4b_caging_time.png")))
 print(f"exponent at x = 1.1 over 1e-3 <= b <= 1e-1: {slope:.3f}")
+for b, tau in tau_sgr.items():
+    i = int(np.argmin(np.abs(np.asarray(x_sgr) - 1.0)))
+    print(f"b = {b}: tau(x = {x_sgr[i]:.2f}) = {tau[i]:.4g}")

@@ -14,12 +14,22 @@ relaxed as the survey relaxes them) this measures, for a sample of edges
     free, the four cells' vertices, rings 1, 2, 3, and all of them, the rest held at A.
 
 Prints the table of docs/guide/locality.md and writes ``locality.png``.
+
+The measurement takes about ten minutes on two cores (631 s for the run behind
+docs/guide/locality.md). Its rows are embedded in ``gallery/data/locality_rows.json.gz`` (that
+run's output), which this script reads for the default stride unless
+``INTERCALATE_RECOMPUTE=1``; ``tests/test_locality.py`` checks that they give the guide's
+table. Either way the rows are written to ``locality_rows.json`` in the output directory, which
+``plot_meanfield_variants.py`` reads.
 """
 
 # %%
+import gzip
 import json
 import os
+import sys
 import time
+from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -34,21 +44,38 @@ STRIDE = int(os.environ.get("INTERCALATE_LOCALITY_STRIDE", "3"))
 os.makedirs(OUT, exist_ok=True)
 acc = PRESETS["default"]
 
+DATA = Path(sys.argv[0]).resolve().parent / "data" / "locality_rows.json.gz"
+RECOMPUTE = os.environ.get("INTERCALATE_RECOMPUTE") == "1"
+
+
+def load_rows(path):
+    """Rows saved as JSON, with the per-path lists back as arrays."""
+    with gzip.open(path, "rt") as fh:
+        return [
+            {k: (np.asarray(v) if isinstance(v, list) else v) for k, v in r.items()}
+            for r in json.load(fh)
+        ]
+
+
 rows, refused = [], 0
 t0 = time.perf_counter()
-for seed in range(1, 7):
-    spec = TissueSpec(64, seed=seed)
-    tissue, model = relax(spec).tissue, model_for(spec)
-    path = acc.t1_path(model)
-    for e in range(0, tissue.n_edges, STRIDE):
-        try:
-            row = edge_locality(tissue, model, e, path)
-        except TopologyError:
-            refused += 1
-            continue
-        row["seed"] = seed
-        rows.append(row)
-    print(f"tissue {seed}: {len(rows)} edges so far, {time.perf_counter() - t0:.0f} s")
+if STRIDE == 3 and DATA.exists() and not RECOMPUTE:
+    rows, refused = load_rows(DATA), None
+    print(f"{len(rows)} rows read from {DATA.name} (INTERCALATE_RECOMPUTE=1 computes them)")
+else:
+    for seed in range(1, 7):
+        spec = TissueSpec(64, seed=seed)
+        tissue, model = relax(spec).tissue, model_for(spec)
+        path = acc.t1_path(model)
+        for e in range(0, tissue.n_edges, STRIDE):
+            try:
+                row = edge_locality(tissue, model, e, path)
+            except TopologyError:
+                refused += 1
+                continue
+            row["seed"] = seed
+            rows.append(row)
+        print(f"tissue {seed}: {len(rows)} edges so far, {time.perf_counter() - t0:.0f} s")
 
 with open(os.path.join(OUT, "locality_rows.json"), "w") as fh:
     keep = [
@@ -76,7 +103,10 @@ def table(s):
 names = ["the four cells", "+ ring 1", "+ ring 2", "+ ring 3"]
 label = {"edge": "edge's 2 vertices", "ring0": "four cells", "all": "all (full relaxation)"}
 s = summarize_locality(rows)
-print(f"\n{len(rows)} edges (every {STRIDE}th of 192 per tissue, 6 tissues), {refused} T1s refused")
+refusals = (
+    "T1s refused: not recorded in the data file" if refused is None else f"{refused} T1s refused"
+)
+print(f"\n{len(rows)} edges (every {STRIDE}th of 192 per tissue, 6 tissues), {refusals}")
 print(
     f"converged: {s['n']}, failed (a path or a restricted relaxation): {s['n_failed']}, "
     f"flagged (another edge closed on the full or a restricted path): {s['n_flagged']}"

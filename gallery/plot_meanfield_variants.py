@@ -12,14 +12,18 @@ This compares, as functions of ``Q_S`` (``kappa = 1``, ``p0 = 3.722``):
   restricted relaxations (edge's vertices, four cells, rings 1-3 free);
 * the simulated barriers on the paper's six tissues, with the same restricted relaxations,
   read from the rows ``gallery/plot_locality.py`` saved (``locality_rows.json`` in the
-  gallery output directory; run that script first).
+  gallery output directory), or, before that script has run, from the rows embedded in
+  ``gallery/data/locality_rows.json.gz``.
 
 Prints the table of docs/guide/meanfield.md and writes ``meanfield_variants.png``.
 """
 
 # %%
+import gzip
 import json
 import os
+import sys
+from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -30,8 +34,16 @@ OUT = os.environ.get("INTERCALATE_OUT") or "out/gallery"
 QS = (-2, -1, 0, 1, 2)
 tab = variant_table(QS)
 hexenv = honeycomb_barrier()
-with open(os.path.join(OUT, "locality_rows.json")) as fh:
-    rows = [r for r in json.load(fh) if r["converged"]]
+saved = Path(OUT) / "locality_rows.json"
+if saved.exists():
+    with open(saved) as fh:
+        rows = json.load(fh)
+else:
+    with gzip.open(
+        Path(sys.argv[0]).resolve().parent / "data" / "locality_rows.json.gz", "rt"
+    ) as fh:
+        rows = json.load(fh)
+rows = [r for r in rows if r["converged"]]
 levels = ["edge", "ring0", "ring1", "ring2", "ring3", "all"]
 sim = {}
 for q in QS:

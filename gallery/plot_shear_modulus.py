@@ -3,19 +3,25 @@ The rigidity transition from the shear modulus: G(p0) per tissue, fraction rigid
 =====================================================================================
 
 For RSA Voronoi tissues of ``N`` cells (``INTERCALATE_G_CELLS``, default 64; seeds 1 ..
-``INTERCALATE_G_TISSUES``, default 10), each relaxed from its Voronoi start at every ``p0``
+``INTERCALATE_G_TISSUES``, default 9), each relaxed from its Voronoi start at every ``p0``
 of a grid dense between 3.78 and 3.88 (``kappa = 1``, passive T1s allowed, L-BFGS to a
 force of 1e-10), the pure-shear modulus ``G`` from the linear response
 (:func:`intercalate.elasticity.shear_modulus_scan`). A tissue is rigid where ``G > 1e-8``.
 Prints the fraction rigid and ``p0*`` two ways (:mod:`intercalate.analysis.rigidity`);
 writes ``shear_modulus.png``. Rows are cached per tissue in the output directory
 (``shear_modulus_N{N}.json``), so the run resumes.
+
+The rows of the run behind docs/guide/elasticity.md (9 tissues at ``N = 64``, about half an
+hour on two shared cores) are embedded in ``gallery/data/shear_modulus_N64.json`` and start
+that cache, so with the defaults nothing is relaxed; ``INTERCALATE_RECOMPUTE=1`` ignores them.
 """
 
 # %%
 import json
 import os
+import sys
 import time
+from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -26,13 +32,20 @@ from intercalate.generate import voronoi_tissue
 
 OUT = os.environ.get("INTERCALATE_OUT") or "out/gallery"
 N = int(os.environ.get("INTERCALATE_G_CELLS", "64"))
-N_TISSUES = int(os.environ.get("INTERCALATE_G_TISSUES", "10"))
+N_TISSUES = int(os.environ.get("INTERCALATE_G_TISSUES", "9"))
 os.makedirs(OUT, exist_ok=True)
 GRID = np.round(
     np.concatenate([np.arange(3.70, 3.78, 0.02), np.arange(3.78, 3.8801, 0.005), [3.90]]), 4
 )
 cache = os.path.join(OUT, f"shear_modulus_N{N}.json")
-done = json.load(open(cache)) if os.path.exists(cache) else {}
+embedded = Path(sys.argv[0]).resolve().parent / "data" / f"shear_modulus_N{N}.json"
+done = {}
+if embedded.exists() and os.environ.get("INTERCALATE_RECOMPUTE") != "1":
+    done = json.loads(embedded.read_text())
+    print(f"rows of {len(done)} tissues read from {embedded.name}")
+if os.path.exists(cache):
+    with open(cache) as fh:
+        done.update(json.load(fh))
 t0 = time.perf_counter()
 for seed in range(1, N_TISSUES + 1):
     if str(seed) in done and [r["p0"] for r in done[str(seed)]] == GRID.tolist():

@@ -2,8 +2,11 @@
 A T1 transition of the default tissue: ParaView series, GIF, MP4 and the energy trace
 =====================================================================================
 
-The default tissue (64 cells, RSA seed 1, relaxed at ``kappa = 1``, ``p0 = 3.722``) and the
-T1 of its edge 0 with ``K = 20`` steps each way. Every state of the path is exported through
+The T1 of the paper scene (64 cells, RSA seed 1, relaxed at ``kappa = 1``, ``p0 = 3.722``; the
+median-length edge, ``K = 20`` steps each way), read from the scene cache that ``make run``
+fills (:func:`intercalate.scene.lookup.paper_result`); without it the same path is computed here
+through the recipe (``intercalate.recipe.relax``, ``SurveySettings().path``), about a minute.
+Every state of the path is exported through
 meshio (a ``.vtu`` per state, a ``.pvd`` collection with the signed edge length as time, the
 energy trace as CSV); everything drawn below is drawn from those files, so the path can be
 re-rendered with other colours and sizes without simulating it again::
@@ -23,21 +26,26 @@ import time
 from pathlib import Path
 
 from intercalate import io
-from intercalate.energy import VertexModel
-from intercalate.generate import voronoi_tissue
-from intercalate.minimize import Minimizer
+from intercalate.recipe import SurveySettings, TissueSpec, model_for, relax, select_edges
 from intercalate.render import plot_energy_trace, render_frame, render_path
-from intercalate.transition import T1Path
+from intercalate.scene.lookup import paper_result
 
 OUT = Path(os.environ.get("INTERCALATE_OUT") or "out/gallery")
 OUT.mkdir(parents=True, exist_ok=True)
-model = VertexModel(kappa=1.0, p0=3.722)
 
 # %%
-# The path: relax, then shrink edge 0 to a four-fold vertex and grow the new edge
+# The path: the scene's, or relax, then shrink the edge to a four-fold vertex and grow the new
+# edge
 t0 = time.perf_counter()
-tissue = Minimizer(model).relax(voronoi_tissue(64, seed=1)).tissue
-result = T1Path(model, K=20).run(tissue, 0)
+cached = paper_result("path")
+if cached is not None:
+    spec, result = TissueSpec.from_dict(cached.value["spec"]), cached.value["result"]
+else:
+    spec = TissueSpec(64, seed=1)
+    tissue = relax(spec).tissue
+    edge = select_edges(tissue, "median", single=True)[0]
+    result = SurveySettings().path(model_for(spec)).run(tissue, edge)
+model = model_for(spec)
 print(
     f"T1 of cells {result.roles}: barrier {result.barrier:.4f} at l = "
     f"{result.barrier_length:+.3f}, {len(result.states)} states, "

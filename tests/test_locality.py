@@ -130,3 +130,33 @@ def test_bad_level_is_refused(relaxed32):
     t, _ = relaxed32
     with pytest.raises(ValueError, match="level"):
         lo.free_vertices(t, _t1_edges(t, 1)[0], -1)
+
+
+def test_the_embedded_rows_give_the_guides_tables():
+    """gallery/data/locality_rows.json.gz (read by the gallery instead of ten minutes of
+    computing) is the run behind docs/guide/locality.md: its summary is the guide's table."""
+    import gzip
+    import json
+    import re
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parent.parent
+    with gzip.open(root / "gallery" / "data" / "locality_rows.json.gz", "rt") as fh:
+        rows = [
+            {k: (np.asarray(v) if isinstance(v, list) else v) for k, v in r.items()}
+            for r in json.load(fh)
+        ]
+    guide = (root / "docs" / "guide" / "locality.md").read_text()
+    s = lo.summarize_locality(rows)
+    n_flagged = sum(r["flagged"] for r in rows)
+    assert f"{len(rows)} edges, 0 T1s refused" in guide
+    assert f"{n_flagged} of the {len(rows)} are *flagged*" in guide
+    assert f"Over the {s['n_shares']} edges with a barrier above `1e-3`" in guide
+    names = ["the four cells", "+ ring 1", "+ ring 2", "+ ring 3"]
+    for k, name in enumerate(names):
+        a, b = s["share"][k], s["abs_share"][k]
+        cells = f"| {name} | {a[0]:.3f} ({a[1]:.3f}) | {b[0]:.3f} ({b[1]:.3f}) |"
+        assert cells in guide, cells
+    for n, (mean, med) in s["barrier"].items():
+        pattern = rf"\| {s['mean_barrier'][n]:.4f} \| {mean:.2f}( \({med:.2f}\))? \|"
+        assert re.search(pattern, guide), n

@@ -69,3 +69,19 @@ def test_collect_reads_a_run_folder(tmp_path):
     page.write_text("no markers")
     with pytest.raises(ValueError, match="no generated block"):
         readme.update_readme(page, got)
+
+
+def test_readme_docs_build_time_is_the_measured_one():
+    """The README's docs-build paragraph is ``render`` of the committed measurement
+    (``python benchmarks/bench_docs.py --write``), never typed by hand."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(
+        "bench_docs", ROOT / "benchmarks" / "bench_docs.py"
+    )
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    n = json.loads((ROOT / "docs" / "guide" / "docs_build.json").read_text())
+    assert bench.generated_block((ROOT / "README.md").read_text()) == bench.render(n)
+    assert n["scripts"] and n["wall_s"] >= max(n["scripts"].values())
+    assert bench.minutes(372.4) == "6 min 12 s" and bench.minutes(41.2) == "41 s"

@@ -41,3 +41,23 @@ def test_bad_shapes_are_refused():
         tissue_transitions([3.7, 3.8], [[0.1, 0.2, 0.3]])
     with pytest.raises(ValueError, match="increase"):
         tissue_transitions([3.8, 3.7], [[0.1, 0.0]])
+
+
+def test_the_embedded_shear_moduli_give_the_guides_p0_star():
+    """gallery/data/shear_modulus_N64.json (the gallery reads it instead of half an hour of
+    relaxations) is the run behind docs/guide/elasticity.md: it gives the guide's p0*."""
+    import json
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parent.parent
+    done = json.loads((root / "gallery" / "data" / "shear_modulus_N64.json").read_text())
+    rows = [done[k] for k in sorted(done, key=int)]
+    grid = np.array([r["p0"] for r in rows[0]])
+    assert all([r["p0"] for r in rs] == grid.tolist() for rs in rows)
+    G = np.array([[r["G"] for r in rs] for rs in rows])
+    cert = np.array([[r["certified"] for r in rs] for rs in rows])
+    est = rigidity_estimate(grid, np.where(cert, G, np.nan))
+    guide = (root / "docs" / "guide" / "elasticity.md").read_text()
+    lo, hi = est.p0_half_ci
+    assert f"`p0*` (half rigid) = **{est.p0_half:.3f} [{lo:.3f}, {hi:.3f}]**" in guide
+    assert f"**Only {len(rows)} tissues at N = 64 were" in guide.replace("\n", " ")

@@ -16,7 +16,7 @@ from typing import Any
 from .plan import plan
 from .stages import Result
 
-__all__ = ["cached_results", "gallery_survey_table", "paper_survey_table"]
+__all__ = ["cached_results", "gallery_survey_table", "paper_result", "paper_survey_table"]
 
 
 def cached_results(
@@ -60,6 +60,42 @@ def cached_results(
         if entry is not None:
             found.append(entry.value)
     return found
+
+
+def paper_result(kind: str, cache=None, *, say: bool = True) -> Result | None:
+    """The paper scene's cached result of the first stage of one kind, or ``None``.
+
+    What a gallery script reads after ``make run`` instead of computing it again (the
+    ``caging_time`` of Fig. 4(b), the ``walks`` of Fig. 4(c,d), the ``tau_contour`` of Fig. S3,
+    the ``aboav_weaire`` of Fig. S1, the ``path`` of the T1 movie).
+
+    Parameters
+    ----------
+    kind : str
+        A stage kind of the paper scene (a key of :data:`intercalate.scene.stages.STAGES`).
+    cache : Cache, path or None
+        ``None``: the default cache folder.
+    say : bool
+        Print where the result comes from (the cache, or not there: the caller computes it).
+
+    Returns
+    -------
+    Result or None
+
+    Examples
+    --------
+    >>> from intercalate.scene import NullCache
+    >>> paper_result("walks", NullCache(), say=False) is None
+    True
+    """
+    found = cached_results(kind, "paper", cache)
+    if say:
+        print(
+            f"{kind}: read from the scene cache (make run)"
+            if found
+            else f"{kind}: not in the scene cache (run `make run` first): computed here"
+        )
+    return found[0] if found else None
 
 
 def paper_survey_table(n_tissues: int = 6, cache=None) -> dict | None:

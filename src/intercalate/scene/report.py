@@ -93,31 +93,86 @@ FIGURES: list[tuple[str, str, str]] = [
 ]
 
 
-def walks_shift(walks: Mapping, caging: Mapping | None) -> tuple[str, str] | None:
-    """(ours, verdict) for the shift of the caged walks with x: what the model gives there.
+def _taus(rows: Mapping | None) -> dict[float, float]:
+    return {float(x): float(d["tau"]) for x, d in (rows or {}).items() if d.get("tau")}
 
-    The walks' curves move with their caging times: the spread ``max tau / min tau`` over
-    the walks' x says whether they can be told apart. When they cannot, the caging-time
-    stage's ``tau_sgr`` at the same b says where in x they would (x = 1.1, 1.5, 2).
+
+def _spread_text(spread: float) -> str:
+    """``a factor 4.8`` for a spread of 2 or more, else the percentage (``3.1%``)."""
+    if not math.isfinite(spread):
+        return "an infinite factor"
+    return f"a factor {spread:.2g}" if spread >= 2 else f"{_f(100 * (spread - 1), '.2g')}%"
+
+
+def walks_shift(walks: Mapping, caging: Mapping | None = None) -> list[tuple[str, str, str, str]]:
+    """Rows (claim, paper, ours, verdict) for the shift of the caged walks with x.
+
+    The walks' curves move with their caging times, so the spread ``max tau / min tau`` over
+    a set's x says whether they can be told apart (a factor 2 or more). One row for the
+    walks at the scene's x (with the caging times at those x for each scanned ``b``: how small
+    ``b`` must be for them to shift) and one for the second set (``shift_x``, same ``b``).
+    Without a second set, the caging-time stage's ``tau_sgr`` at the same ``b`` says where in
+    x the curves would shift.
     """
-    w = walks.get("walks") or {}
-    taus = {float(x): d["tau"] for x, d in w.items() if d.get("tau")}
+    rows: list[tuple[str, str, str, str]] = []
+    taus = _taus(walks.get("walks"))
     if len(taus) < 2:
-        return None
-    lo, hi = min(taus.values()), max(taus.values())
-    spread = hi / lo if lo > 0 else math.inf
+        return rows
     b = walks.get("b")
-    ours = (
-        f"at b = {_f(b)}: tau = "
-        + ", ".join(f"{_f(t, '.4g')} (x = {x:g})" for x, t in sorted(taus.items()))
-        + f", a spread of {_f(100 * (spread - 1), '.2g')}%"
+    paper = "slower (shifted right) as x -> 1"
+
+    def listing(t: Mapping[float, float]) -> str:
+        return ", ".join(f"{_f(v, '.4g')} (x = {x:g})" for x, v in sorted(t.items()))
+
+    spread = max(taus.values()) / min(taus.values())
+    ours = f"at b = {_f(b)}: tau = {listing(taus)}; the caging times differ by " + _spread_text(
+        spread
     )
+    scan = walks.get("scan") or {}
+    factor2 = None
+    if scan.get("b"):
+        parts = []
+        for bb, (t_lo, t_hi) in zip(scan["b"], scan["tau"], strict=True):
+            sp = max(t_lo, t_hi) / min(t_lo, t_hi)
+            parts.append(f"{_spread_text(sp)} at b = {_f(bb)}")
+            if sp >= 2 and (factor2 is None or bb > factor2):
+                factor2 = bb
+        xa, xb = scan["x"]
+        ours += f"; between x = {xa:g} and {xb:g}: " + ", ".join(parts)
     if spread >= 2:
-        return ours, "consistent (the curves shift with x)"
-    where = ""
+        verdict = "consistent (the curves shift with x)"
+    else:
+        verdict = (
+            f"differs: the caging times differ by {_spread_text(spread)}, so the curves "
+            "coincide (the ramp b, not x, sets tau this close to x = 1)"
+        )
+        if scan.get("b"):
+            verdict += (
+                f"; of the ramps scanned, the largest that gives a factor 2 is b = {_f(factor2)}"
+                if factor2 is not None
+                else f"; not by a factor 2 for any scanned b (down to {_f(min(scan['b']))})"
+            )
+    rows.append(("caged walks against x (the scene's x)", paper, ours, verdict))
+    shift = _taus(walks.get("shift"))
+    if len(shift) >= 2:
+        sp = max(shift.values()) / min(shift.values())
+        order = [shift[x] for x in sorted(shift)]
+        falls = all(a > c for a, c in zip(order, order[1:], strict=False))
+        rows.append(
+            (
+                "caged walks against x (x further apart, same b)",
+                paper,
+                f"at b = {_f(b)}: tau = {listing(shift)}; a spread of {_spread_text(sp)}",
+                "consistent (the curves shift right as x falls: the lower panels of "
+                "Fig. 4(c), 4(d))"
+                if sp >= 2 and falls
+                else f"differs (a spread of {_spread_text(sp)})",
+            )
+        )
+        return rows
     tab = (caging or {}).get("tau_sgr") or {}
     key = next((kk for kk in tab if b is not None and math.isclose(float(kk), float(b))), None)
-    if key is not None and caging.get("x_sgr") is not None:
+    if spread < 2 and key is not None and caging.get("x_sgr") is not None:
         xs = [float(x) for x in caging["x_sgr"]]
         ts = [float(t) for t in tab[key]]
 
@@ -127,15 +182,17 @@ def walks_shift(walks: Mapping, caging: Mapping | None) -> tuple[str, str] | Non
 
         pts = [at(x0) for x0 in (1.1, 1.5, 2.0) if xs[0] <= x0 <= xs[-1]]
         if len(pts) >= 2:
-            where = (
-                "; at this b the shift appears for x further apart: tau = "
+            claim, paper_, ours_, verdict_ = rows[-1]
+            rows[-1] = (
+                claim,
+                paper_,
+                ours_,
+                verdict_
+                + "; at this b the shift appears for x further apart: tau = "
                 + ", ".join(f"{_f(t, '.3g')} (x = {x:.2f})" for x, t in pts)
-                + " (Fig. 4(b)); run them with --set 'outputs.walks.x=[1.1, 1.5, 2.0]'"
+                + " (Fig. 4(b)); run them with --set 'outputs.walks.shift_x=[1.1, 1.5, 2.0]'",
             )
-    return (
-        ours,
-        "no shift at these parameters: directed motion b sets tau, so the curves coincide" + where,
-    )
+    return rows
 
 
 def aboav_a_error(aw: Mapping) -> tuple[float | None, str]:
@@ -326,9 +383,8 @@ def comparison_rows(inputs: Sequence) -> list[dict]:
             "; ".join(parts),
             "consistent (peak within a factor 4 of tau)" if ok else "differs",
         )
-        shift = walks_shift(v, caging.get(r.point) or caging.get(""))
-        if shift is not None:
-            add(r.point, "caged walks against x", "slower (shifted right) as x -> 1", *shift)
+        for row in walks_shift(v, caging.get(r.point) or caging.get("")):
+            add(r.point, *row)
     for r in k.get("meanfield", []):
         v = r.value
         if not v or "table" not in v:

@@ -768,6 +768,18 @@ SCHEMA: dict[str, dict] = {
                 "frames": Key(v_int(10, 10_000_000), 8000, "frames per walk"),
                 "cage_size": Key(_pos, 0.1, "rattle amplitude in the cage"),
                 "seed": Key(v_int(0), 0, "seed of the first walk set"),
+                "shift_x": Key(
+                    v_list(_pos, unique=True, min_len=0),
+                    [1.1, 1.5, 2.0],
+                    "x values of a second walk set at the same b, where the caging times "
+                    "differ (the paper's shift); [] for none",
+                ),
+                "scan_b": Key(
+                    v_list(_pos, unique=True, min_len=0),
+                    [1e-4, 1e-8, 1e-12],
+                    "ramps b at which the caging times at the extremes of x are compared "
+                    "(how small b must be for the walks at x to shift)",
+                ),
             },
             "Fig. 4(c), 4(d): MSD and non-Gaussian parameter of caged walks",
         ),

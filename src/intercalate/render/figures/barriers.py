@@ -40,7 +40,7 @@ from ...analysis.topology import (
     qs_barrier_histogram,
     qs_statistics,
 )
-from .common import new_figure, save_figure
+from .common import new_figure, outside_legend, save_figure
 
 __all__ = [
     "DU_LABEL",
@@ -228,7 +228,7 @@ def figure_2c(
     ax.set_ylabel(DU_LABEL if scale == "mean" else r"$\Delta\varepsilon$")
     ax.set_xticks(h.q)
     ax.set_ylim(h.edges[0], h.edges[-1])
-    ax.legend(loc="upper right", fontsize="small", framealpha=0.8)
+    outside_legend(ax)  # below the figure: the top rows of the map stay visible
     top.bar(h.q, h.f, width=0.8, color="C0")
     top.set_ylabel(r"$f(Q_S)$")
     top.tick_params(labelbottom=False)

@@ -11,7 +11,7 @@ from pathlib import Path
 
 from matplotlib.figure import Figure
 
-__all__ = ["new_figure", "png_bytes", "save_figure"]
+__all__ = ["new_figure", "outside_legend", "png_bytes", "save_figure"]
 
 
 def new_figure(figsize: tuple[float, float] = (5.0, 4.0), **kwargs) -> Figure:
@@ -45,3 +45,34 @@ def png_bytes(fig: Figure, dpi: int = 150) -> bytes:
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=dpi)
     return buf.getvalue()
+
+
+def outside_legend(ax, *, ncol: int = 2, fontsize="x-small"):
+    """The legend of ``ax`` below the figure, outside every panel (none drawn over data).
+
+    A previous legend of ``ax`` or of the figure is replaced, so a curve added later (the
+    mean field on Fig. 2(c)) joins the same legend. Needs the constrained layout of
+    :func:`new_figure`.
+
+    Parameters
+    ----------
+    ax : matplotlib Axes
+        The axes whose labelled artists the legend lists.
+    ncol : int
+        Columns of the legend.
+    fontsize : str or float
+        As matplotlib's.
+
+    Returns
+    -------
+    matplotlib.legend.Legend
+    """
+    if ax.get_legend() is not None:
+        ax.get_legend().remove()
+    fig = ax.get_figure()
+    for old in list(fig.legends):
+        old.remove()
+    handles, labels = ax.get_legend_handles_labels()
+    return fig.legend(
+        handles, labels, loc="outside lower center", ncol=ncol, fontsize=fontsize, frameon=False
+    )

@@ -20,7 +20,7 @@ from ...meanfield import (
     qs_splits,
     rescale_traces,
 )
-from .common import new_figure
+from .common import new_figure, outside_legend
 
 __all__ = [
     "draw_meanfield_line",
@@ -300,4 +300,4 @@ def draw_meanfield_line(ax, q_line: Sequence[int], y: np.ndarray) -> None:
                 fontsize="x-small",
                 annotation_clip=False,
             )
-    ax.legend(loc="upper right", fontsize="x-small", framealpha=0.85)
+    outside_legend(ax)

@@ -149,34 +149,48 @@ def figure_4b(
     return fig
 
 
-def figure_4cd(walks: Sequence[tuple], b: float) -> Figure:
+def figure_4cd(sets: Sequence[tuple[str, Mapping]], b: float) -> Figure:
     """Fig. 4(c), 4(d): MSD and non-Gaussian parameter of caged random walks.
+
+    One row of two panels (MSD, ``alpha2``) per set of walks, sharing the time axis, so
+    that a set whose curves coincide can be read beside one whose curves shift.
 
     Parameters
     ----------
-    walks : sequence of (x, walk, moments, alpha2)
-        For each ``x``: the :class:`~intercalate.analysis.walks.CagedWalk`, its
-        :class:`~intercalate.analysis.walks.DisplacementMoments` and ``alpha2``.
+    sets : sequence of (title, walks)
+        ``walks`` maps ``str(x)`` to a row of
+        :func:`intercalate.scene.stages.migration.walk_set`: ``time``, ``msd``,
+        ``msd_exact``, ``alpha2`` (arrays of one length, time in units of ``1/omega0``)
+        and ``tau`` (the caging time, drawn as a dotted line).
     b : float
-        The SGR-like noise (0: the trap model).
+        The SGR-like ramp ``b/(omega0 eps0)`` (0: the trap model).
 
     Returns
     -------
     Figure
     """
-    fig = new_figure((9.0, 3.6))
-    ax1, ax2 = fig.subplots(1, 2)
-    for x, walk, d, a2 in walks:
-        (line,) = ax1.loglog(d.time, d.msd, label=f"x = {x:g}")
-        ax1.loglog(d.time, walk.msd_exact(d.time), "--", color=line.get_color(), lw=0.7)
-        ax2.semilogx(d.time, a2, color=line.get_color(), label=f"x = {x:g}")
-        for ax in (ax1, ax2):
-            ax.axvline(walk.tau, color=line.get_color(), lw=0.6, ls=":")
-    ax1.set_xlabel(r"$\omega_0 t$")
-    ax1.set_ylabel("MSD")
-    ax1.legend(fontsize=8, frameon=False)
-    ax2.set_xlabel(r"$\omega_0 t$")
-    ax2.set_ylabel(r"$\alpha_2$")
+    sets = [(t, w) for t, w in sets if w]
+    n = max(len(sets), 1)
+    fig = new_figure((9.0, 3.0 * n + 0.6))
+    axes = np.atleast_2d(fig.subplots(n, 2, sharex=True, squeeze=False))
+    for (title, walks), (ax1, ax2) in zip(sets, axes, strict=False):
+        taus = [float(w["tau"]) for w in walks.values()]
+        spread = max(taus) / min(taus) if min(taus) > 0 else np.inf
+        for x, w in sorted(walks.items(), key=lambda kv: float(kv[0])):
+            lab = rf"x = {float(x):g}, $\omega_0\tau$ = {float(w['tau']):.3g}"
+            (line,) = ax1.loglog(w["time"], w["msd"], label=lab)
+            ax1.loglog(w["time"], w["msd_exact"], "--", color=line.get_color(), lw=0.7)
+            ax2.semilogx(w["time"], w["alpha2"], color=line.get_color())
+            for ax in (ax1, ax2):
+                ax.axvline(w["tau"], color=line.get_color(), lw=0.6, ls=":")
+        ax1.set_ylabel("MSD")
+        ax2.set_ylabel(r"$\alpha_2$")
+        ax1.legend(fontsize=7, frameon=False, loc="lower right")
+        by = f"a factor {spread:.2g}" if spread >= 2 else f"{100 * (spread - 1):.2g}%"
+        ax1.set_title(f"{title}: caging times differ by {by}", fontsize=8)
+        ax2.set_title("dotted: the caging times", fontsize=8)
+    for ax in axes[-1]:
+        ax.set_xlabel(r"$\omega_0 t$")
     model = "SGR-like" if b > 0 else "trap"
     fig.suptitle(f"Fig. 4(c), 4(d): caged walks, {model} model, b = {b:g}", fontsize=9)
     return fig

@@ -16,6 +16,7 @@ __all__ = [
     "stage_tau_contour",
     "stage_trap_correlation",
     "stage_walks",
+    "walk_set",
 ]
 
 
@@ -119,25 +120,28 @@ def stage_caging_time(params: dict, inputs: list[Result], ctx: Context) -> Resul
             fit = (b_in >= 1e-3) & (b_in <= 1e-1)
             slope, icpt = np.polyfit(np.log(b_in[fit]), np.log(tau_in[fit]), 1)
             out["inset_slope"] = float(slope)
+            out["inset"] = {"b": b_in, "tau": tau_in, "fit": fit, "intercept": float(icpt)}
             inset = (b_in, tau_in, fit, slope, icpt)
         fig = figure_4b(x_trap, tau_trap, x_sgr, out["tau_sgr"], inset)
     notes = sorted({str(w.message) for w in caught})
     return Result(out, notes=notes, files={"figures/fig4b_caging_time.png": png(fig)})
 
 
-def stage_walks(params: dict, inputs: list[Result], ctx: Context) -> Result:
-    """Fig. 4(c), 4(d): MSD and non-Gaussian parameter of caged random walks."""
-    from ...analysis.walks import CagedWalk
-    from ...render.figures.migration import figure_4cd
+def walk_set(bm: Mapping, xs, params: Mapping, seed: int, ctx: Context) -> dict:
+    """Caged walks at each ``x`` of ``xs`` (same ``b``, tracks, frames): ``{str(x): row}``.
 
-    bm = inputs[0].value
-    rows, drawn = {}, []
-    for i, x in enumerate(params["x"]):
+    Each row holds ``tau``, ``mean_lifetime``, ``hop``, the ``alpha2`` peak (time and value)
+    and the curves ``time``, ``msd``, ``msd_exact`` (the renewal process's closed form) and
+    ``alpha2``; the walks at the ``i``-th ``x`` use ``seed + i``.
+    """
+    from ...analysis.walks import CagedWalk
+
+    rows = {}
+    for i, x in enumerate(xs):
         ctx.log(f"  walks at x = {x:g}: {params['tracks']} tracks of {params['frames']} frames")
         walk = CagedWalk(_model(bm, x, params["b"]), cage_size=params["cage_size"])
-        d = walk.moments(params["tracks"], params["frames"], seed=params["seed"] + i)
+        d = walk.moments(params["tracks"], params["frames"], seed=seed + i)
         a2 = np.asarray(d.alpha2, dtype=float)
-        drawn.append((x, walk, d, a2))
         k = int(np.nanargmax(a2)) if np.isfinite(a2).any() else 0
         rows[str(x)] = {
             "tau": walk.tau,
@@ -147,10 +151,41 @@ def stage_walks(params: dict, inputs: list[Result], ctx: Context) -> Result:
             "alpha2_peak": float(a2[k]),
             "time": d.time,
             "msd": d.msd,
+            "msd_exact": np.asarray(walk.msd_exact(d.time), dtype=float),
             "alpha2": a2,
         }
-    fig = figure_4cd(drawn, params["b"])
-    return Result({"walks": rows, "b": params["b"]}, files={"figures/fig4cd_walks.png": png(fig)})
+    return rows
+
+
+def stage_walks(params: dict, inputs: list[Result], ctx: Context) -> Result:
+    """Fig. 4(c), 4(d): MSD and non-Gaussian parameter of caged random walks.
+
+    Two sets at the same ``b``: the walks at ``x`` (the paper's parameters) and at
+    ``shift_x`` (where the caging times differ); and the caging times at the smallest and
+    largest ``x`` for each ramp of ``scan_b`` (how small ``b`` must be for the first set to
+    shift).
+    """
+    from ...render.figures.migration import figure_4cd
+
+    bm = inputs[0].value
+    xs = list(params["x"])
+    rows = walk_set(bm, xs, params, params["seed"], ctx)
+    shift_x = list(params.get("shift_x") or [])
+    shift = walk_set(bm, shift_x, params, params["seed"] + len(xs), ctx) if shift_x else {}
+    scan = {"x": [min(xs), max(xs)], "b": [], "tau": []}
+    if len(xs) >= 2:
+        for b in params.get("scan_b") or []:
+            ctx.log(f"  caging times at x = {min(xs):g}, {max(xs):g} for b = {b:g} ...")
+            scan["b"].append(float(b))
+            scan["tau"].append([_tau(bm, x, b) for x in scan["x"]])
+    sets = [(f"the paper's x, b = {params['b']:g}", rows)]
+    if shift:
+        sets.append((f"x where the caging times differ, b = {params['b']:g}", shift))
+    fig = figure_4cd(sets, params["b"])
+    return Result(
+        {"walks": rows, "shift": shift, "scan": scan, "b": params["b"]},
+        files={"figures/fig4cd_walks.png": png(fig)},
+    )
 
 
 def stage_tau_contour(params: dict, inputs: list[Result], ctx: Context) -> Result:
