@@ -15,8 +15,9 @@ Survey and output directories as in ``plot_fig2b_barrier_distribution.py``.
 # %%
 import matplotlib
 
-from intercalate.analysis import barrier_vs_length, edge_length_statistics, figures, survey_arrays
+from intercalate.analysis import barrier_vs_length, edge_length_statistics, survey_arrays
 from intercalate.analysis.paper import GalleryConfig
+from intercalate.render.figures import barriers as figures
 from intercalate.scene.lookup import gallery_survey_table
 
 matplotlib.use("Agg")  # headless: nothing opens a window

@@ -21,15 +21,25 @@ is missing (about a minute on 2 cores for 6 tissues). Figures go to ``$INTERCALA
 """
 
 # %%
+import os
+
 import matplotlib
 
-from intercalate.analysis import analyze_barriers, figures, survey_arrays, threshold_scan
+from intercalate.analysis import analyze_barriers, survey_arrays, threshold_scan
 from intercalate.analysis.paper import PAPER, GalleryConfig
-from intercalate.scene.lookup import gallery_survey_table
+from intercalate.render.figures import barriers as figures
+from intercalate.scene.lookup import gallery_survey_table, paper_result
 
 matplotlib.use("Agg")  # headless: nothing opens a window
 
 cfg = GalleryConfig.from_env()
+
+
+def table_from_scene(cfg) -> bool:
+    """Whether the survey is the paper scene's (6 tissues, no store named)."""
+    return cfg.n_tissues == 6 and not os.environ.get("INTERCALATE_STORE")
+
+
 table = gallery_survey_table(cfg)  # the scene cache of `make run`, else its store
 a = survey_arrays(table)
 print(f"{cfg.n_tissues} tissues, {a['valid'].sum()} valid paths of {a['du'].size}")
@@ -39,7 +49,13 @@ print(f"{cfg.n_tissues} tissues, {a['valid'].sum()} valid paths of {a['du'].size
 # ------------------
 # ``analyze_barriers`` fits the tail, bootstraps ``c`` (threshold re-chosen in every
 # replicate), tests the goodness of fit and compares with a power law with a cutoff.
-report = analyze_barriers(a["du"], clean=a["clean"], valid=a["valid"], seed=1)
+# The paper scene's ``statistics`` stage made exactly this analysis of its survey (2000
+# replicates, seed 1): after ``make run`` it is read from the scene cache, else computed here.
+cached = paper_result("statistics") if table_from_scene(cfg) else None
+if cached is not None:
+    report = cached.value["numbers"]["report"]
+else:
+    report = analyze_barriers(a["du"], clean=a["clean"], valid=a["valid"], seed=1)
 print(report)
 
 # %%

@@ -3,9 +3,10 @@ A T1 transition of the default tissue: ParaView series, GIF, MP4 and the energy 
 =====================================================================================
 
 The T1 of the paper scene (64 cells, RSA seed 1, relaxed at ``kappa = 1``, ``p0 = 3.722``; the
-median-length edge, ``K = 20`` steps each way), read from the scene cache that ``make run``
-fills (:func:`intercalate.scene.lookup.paper_result`); without it the same path is computed here
-through the recipe (``intercalate.recipe.relax``, ``SurveySettings().path``), about a minute.
+median-length edge, the default preset's path, ``K = 10`` steps each way), read from the scene
+cache that ``make run`` fills (:func:`intercalate.scene.lookup.paper_result`); without it the
+same path is computed here through the recipe (``intercalate.recipe.relax``,
+``SurveySettings().path``), about a minute.
 Every state of the path is exported through
 meshio (a ``.vtu`` per state, a ``.pvd`` collection with the signed edge length as time, the
 energy trace as CSV); everything drawn below is drawn from those files, so the path can be
