@@ -73,7 +73,9 @@ def build(clean: bool = True) -> dict:
     if rc != 0:
         raise SystemExit(f"bench_docs: the sphinx build stopped with exit code {rc}")
     scripts = script_times(docs / "gallery")
+    every = sorted(p.stem for p in (ROOT / "gallery").glob("plot_*.py"))
     return {
+        "untimed": [k for k in every if k not in scripts],
         "command": " ".join(["python"] + cmd[1:]),
         "clean": clean,
         "wall_s": round(wall, 1),
@@ -91,14 +93,22 @@ def render(n: dict) -> str:
     scripts = n["scripts"]
     slow = sorted(scripts.items(), key=lambda kv: -kv[1])[:3]
     total = sum(scripts.values())
+    untimed = n.get("untimed", [])
     return (
         f"After `make run`, a first `make docs` (clean, every gallery script run, every API page "
         f"generated) took {minutes(n['wall_s'])} of wall time and {minutes(n['cpu_s'])} of CPU "
         f"time on {n['cores']} cores at a load average of {n['load_before'][0]:.1f} before and "
-        f"{n['load_after'][0]:.1f} after (other jobs were running). The {len(scripts)} gallery "
-        f"scripts took {minutes(total)} of it; the longest: "
+        f"{n['load_after'][0]:.1f} after (other jobs were running). The gallery scripts' own "
+        f"times add up to {minutes(total)} ({len(scripts)} timed"
+        + (
+            f"; {len(untimed)} not timed: under a second, or not run without their sweep store"
+            if untimed
+            else ""
+        )
+        + "); the longest: "
         + ", ".join(f"`{k}` {minutes(v)}" for k, v in slow)
-        + ". The heavy ones read the scene cache `make run` filled, or rows embedded in "
+        + ". The rest is the API reference and the HTML. The heavy scripts read the scene "
+        "cache `make run` filled, or rows embedded in "
         "`gallery/data/` (locality, shear modulus); sphinx-gallery re-runs only the scripts "
         "that changed, so a second `make docs` costs the HTML build alone. Measured by "
         "`python benchmarks/bench_docs.py --write`, which keeps the numbers in "
@@ -127,7 +137,15 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--write", action="store_true", help="write the JSON and the README block")
     p.add_argument("--no-clean", action="store_true", help="keep docs/_build, docs/gallery")
+    p.add_argument(
+        "--render-only",
+        action="store_true",
+        help="no build: rewrite the README block from the committed JSON",
+    )
     args = p.parse_args(argv)
+    if args.render_only:
+        update_readme(json.loads(JSON.read_text()))
+        return 0
     n = build(clean=not args.no_clean)
     print(f"{n['command']}: wall {minutes(n['wall_s'])}, CPU {minutes(n['cpu_s'])}")
     print(f"load average before {n['load_before']}, after {n['load_after']}")
