@@ -193,3 +193,39 @@ def test_scan_goes_from_rigid_to_floppy():
     assert not rows[1]["rigid"] and rows[1]["n_zero_modes"] > 2
     assert rows[1]["energy_per_cell"] < 1e-15
     assert rows[0]["G_simple"] > 0 and rows[0]["K"] > rows[0]["G"]
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_sparse_linear_response_equals_the_dense_one(kind):
+    # the sparse route pins one vertex instead of projecting the translations out
+    t, m = _relaxed(64, 5, p0=3.74)
+    dense = el.modulus(t, m, kind, solver="dense")
+    sparse = el.modulus(t, m, kind, solver="sparse")
+    assert sparse.extra["solver"] == "sparse" and dense.extra["solver"] == "dense"
+    assert sparse.certified and dense.certified
+    assert sparse.modulus == pytest.approx(dense.modulus, rel=1e-9)
+    assert sparse.nonaffine == pytest.approx(dense.nonaffine, rel=1e-9)
+    assert sparse.nonaffine > 1e-3 * sparse.affine  # the relaxation is not negligible
+    # the pinned Hessian's lowest eigenvalue lies between 0 and the lowest non-zero one
+    assert 0 < sparse.min_eigenvalue <= dense.min_eigenvalue * (1 + 1e-6)
+    assert sparse.null_overlap < 1e-10
+
+
+def test_sparse_route_falls_back_on_dense_for_floppy_modes():
+    t, m = _relaxed(32, 0, p0=3.95)
+    r = el.shear_modulus(t, m, solver="sparse")
+    assert r.extra["solver"] == "dense"  # the inertia test saw the floppy modes
+    assert r.n_zero_modes > 2 and abs(r.modulus) < 1e-10 * r.affine
+    with pytest.raises(ValueError, match="unknown solver"):
+        el.shear_modulus(t, m, solver="cholesky")
+
+
+def test_shear_response_row():
+    t, m = _relaxed(16, 3, p0=3.70)
+    row = el.shear_response(t, m)
+    g = el.shear_modulus(t, m)
+    assert row["G"] == pytest.approx(g.modulus, rel=1e-12) and row["G_certified"]
+    assert row["tension"] == pytest.approx(el.residual_stress(t, m).tension)
+    assert row["G_zero_modes"] == 2 and row["G_solver"] == "dense"
+    floppy = el.shear_response(t, m, floppy=True)
+    assert floppy["G"] == 0.0 and floppy["G_solver"] == "floppy" and floppy["G_certified"]

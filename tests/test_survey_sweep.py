@@ -165,7 +165,7 @@ def test_a_sweep_resumes_computing_only_the_missing_rows(tmp_path):
             f"SELECT {key} FROM transitions WHERE task='{BARRIER}' ORDER BY {key} LIMIT 3"
         ).fetchall()
         lost += con.execute(
-            f"SELECT {key} FROM transitions WHERE task='sweep-tissue/v1' LIMIT 1"
+            f"SELECT {key} FROM transitions WHERE task='sweep-tissue/v2' LIMIT 1"
         ).fetchall()
         con.executemany(
             "DELETE FROM transitions WHERE task=? AND tissue_key=? AND settings_key=? "

@@ -56,6 +56,7 @@ __all__ = [
     "bulk_modulus",
     "relax_under_strain",
     "shear_modulus_scan",
+    "shear_response",
 ]
 
 #: Strain paths ``name -> (S, T, factor)``: ``F = I + S eps + T eps**2 / 2 + ...`` and the
@@ -342,6 +343,7 @@ def modulus(
     zero_tol: float = 1e-9,
     force_tol: float = 1e-7,
     hessian=None,
+    solver: str = "auto",
 ) -> ModulusResult:
     """A modulus of a relaxed tissue from the linear response at fixed topology.
 
@@ -357,6 +359,16 @@ def modulus(
         Largest gradient component for the state to count as a minimum.
     hessian : sparse or dense matrix (2V, 2V), optional
         The Hessian if already computed (default: :meth:`~intercalate.energy.VertexModel.hessian`).
+    solver : {"auto", "dense", "sparse"}, default "auto"
+        ``"dense"``: ``eigh`` of the whole Hessian (every zero mode found and projected out;
+        ``O(V**3)``: about a minute at 1024 cells). ``"sparse"``: one vertex pinned (which
+        removes the two translations exactly, since ``Xi`` has no net force), a sparse
+        inertia test that every other eigenvalue exceeds ``zero_tol`` times the largest,
+        then one sparse solve; if the test fails (floppy modes, or a saddle) it falls back
+        on the dense route, and ``extra["solver"]`` says which was used. Its
+        ``min_eigenvalue`` is the lowest eigenvalue of the pinned Hessian, which lies between
+        0 and the lowest non-zero eigenvalue of ``H`` (Cauchy interlacing). ``"auto"``:
+        sparse above 500 live vertices.
 
     Returns
     -------
@@ -375,12 +387,41 @@ def modulus(
         raise ValueError(f"unknown strain {kind!r}; choose one of {sorted(STRAIN_PATHS)}")
     S, T, factor = STRAIN_PATHS[kind]
     d1, d2, xi = strain_derivatives(model, tissue, S, T)
+    if solver not in ("auto", "dense", "sparse"):
+        raise ValueError(f"unknown solver {solver!r}; choose 'auto', 'dense' or 'sparse'")
     h = model.hessian(tissue) if hessian is None else hessian
-    h = h.toarray() if hasattr(h, "toarray") else np.asarray(h, float)
     live = _live_vertices(tissue)
     dof = np.column_stack([2 * live, 2 * live + 1]).ravel()
-    hl = h[np.ix_(dof, dof)]
     b = xi[live].ravel()
+    g = model.gradient(tissue)
+    fmax = float(np.abs(g[live]).max())
+    box_area = float(np.prod(tissue.box))
+    if solver == "sparse" or (solver == "auto" and len(live) > 500):
+        sparse = _sparse_response(h, dof, b, zero_tol)
+        if sparse is not None:
+            nonaffine, overlap, min_eig = sparse
+            problems = []
+            if fmax > force_tol:
+                problems.append(f"not a minimum: max force {fmax:.3g} > {force_tol:.3g}")
+            if overlap > 1e-6:
+                problems.append(f"the strain pushes along zero modes (overlap {overlap:.3g})")
+            return ModulusResult(
+                kind=kind,
+                modulus=(d2 - nonaffine) / (2.0 * factor * box_area),
+                affine=d2,
+                nonaffine=nonaffine,
+                first_derivative=d1,
+                box_area=box_area,
+                n_zero_modes=2,
+                null_overlap=overlap,
+                min_eigenvalue=min_eig,
+                max_force=fmax,
+                certified=not problems,
+                message="; ".join(problems) if problems else "certified minimum",
+                extra={"solver": "sparse"},
+            )
+    h = h.toarray() if hasattr(h, "toarray") else np.asarray(h, float)
+    hl = h[np.ix_(dof, dof)]
     w, v = np.linalg.eigh(0.5 * (hl + hl.T))
     scale = max(float(np.abs(w).max()), 1e-300)
     zero = np.abs(w) <= zero_tol * scale
@@ -390,9 +431,6 @@ def modulus(
     overlap = float(np.linalg.norm(bv[zero]) / bnorm) if bnorm > 0 else 0.0
     above = w[~zero]
     min_eig = float(above.min()) if above.size else 0.0
-    g = model.gradient(tissue)
-    fmax = float(np.abs(g[live]).max())
-    box_area = float(np.prod(tissue.box))
     problems = []
     if fmax > force_tol:
         problems.append(f"not a minimum: max force {fmax:.3g} > {force_tol:.3g}")
@@ -413,7 +451,49 @@ def modulus(
         max_force=fmax,
         certified=not problems,
         message="; ".join(problems) if problems else "certified minimum",
+        extra={"solver": "dense"},
     )
+
+
+def _sparse_response(h, dof, b, zero_tol: float):
+    """``(Xi^T H^+ Xi, overlap with the translations, lowest pinned eigenvalue)`` or None.
+
+    None when the pinned Hessian has an eigenvalue at or below ``zero_tol`` times the
+    largest eigenvalue of ``H`` (floppy modes or a saddle: the dense route decides).
+    """
+    import scipy.sparse as sp
+    from scipy.sparse.linalg import eigsh
+
+    from .newton import factor_with_inertia
+
+    hl = sp.csr_matrix(h)[dof][:, dof]
+    hl = (0.5 * (hl + hl.T)).tocsc()
+    try:
+        scale = float(abs(eigsh(hl, k=1, which="LM", return_eigenvectors=False, tol=1e-6)[0]))
+    except Exception:  # noqa: BLE001 -- ARPACK did not converge: let the dense route decide
+        return None
+    keep = np.arange(2, hl.shape[0])  # pin the first live vertex: no translations left
+    hr = hl[keep][:, keep].tocsc()
+    eye = sp.identity(hr.shape[0], format="csc")
+    _, neg = factor_with_inertia(hr - zero_tol * scale * eye)
+    if neg != 0:
+        return None
+    lu, neg = factor_with_inertia(hr)
+    if lu is None or neg != 0:
+        return None
+    br = b[keep]
+    y = lu.solve(br)
+    n = len(b) // 2
+    tr = np.zeros((len(b), 2))
+    tr[0::2, 0] = tr[1::2, 1] = 1.0 / np.sqrt(n)
+    bnorm = float(np.linalg.norm(b))
+    overlap = float(np.linalg.norm(tr.T @ b) / bnorm) if bnorm > 0 else 0.0
+    try:
+        low = eigsh(hr, k=1, sigma=0.0, which="LM", return_eigenvectors=False, tol=1e-6)
+        min_eig = float(low[0])
+    except Exception:  # noqa: BLE001 -- a diagnostic only
+        min_eig = float("nan")
+    return float(br @ y), overlap, min_eig
 
 
 def shear_modulus(tissue: Tissue, model: VertexModel, **kwargs) -> ModulusResult:
@@ -580,3 +660,51 @@ def shear_modulus_scan(
             }
         )
     return rows
+
+
+def shear_response(
+    tissue: Tissue, model: VertexModel, *, floppy: bool = False, solver: str = "auto"
+) -> dict:
+    """The pure-shear modulus of a relaxed tissue and what it rests on, as plain values.
+
+    Parameters
+    ----------
+    tissue : Tissue
+        A relaxed state.
+    model : VertexModel
+    floppy : bool, default False
+        The tissue has zero energy (every cell at its targets: no stress, a manifold of
+        minima). ``G`` is then 0 by definition and nothing is computed (tested against the
+        linear response in ``tests/test_elasticity.py``).
+    solver : str, default "auto"
+        As for :func:`modulus`.
+
+    Returns
+    -------
+    dict
+        ``G`` (energy per area), ``G_affine``, ``G_certified``, ``G_message``,
+        ``G_zero_modes``, ``G_min_eigenvalue``, ``G_solver`` (``"dense"``, ``"sparse"`` or
+        ``"floppy"``) and ``tension`` (``tr(sigma) / 2``).
+    """
+    if floppy:
+        return {
+            "G": 0.0,
+            "G_affine": float("nan"),
+            "G_certified": True,
+            "G_message": "floppy: zero energy, no linear shear modulus",
+            "G_zero_modes": -1,
+            "G_min_eigenvalue": float("nan"),
+            "G_solver": "floppy",
+            "tension": 0.0,
+        }
+    r = modulus(tissue, model, "pure_shear", solver=solver)
+    return {
+        "G": float(r.modulus),
+        "G_affine": float(r.affine),
+        "G_certified": bool(r.certified),
+        "G_message": r.message,
+        "G_zero_modes": int(r.n_zero_modes),
+        "G_min_eigenvalue": float(r.min_eigenvalue),
+        "G_solver": r.extra.get("solver", ""),
+        "tension": float(residual_stress(tissue, model).tension),
+    }

@@ -67,6 +67,7 @@ __all__ = [
     "resolve_accuracy",
     "check_spec",
     "select_edges",
+    "tissue_moduli",
     "with_accuracy_options",
 ]
 
@@ -414,6 +415,29 @@ def model_for(spec: TissueSpec) -> VertexModel:
     3.7
     """
     return spec.model_spec.model(spec.n_cells, spec.seed)
+
+
+def tissue_moduli(spec: TissueSpec, tissue: Tissue, *, floppy: bool = False) -> dict:
+    """The pure-shear modulus of a spec's relaxed tissue, as plain values for a survey row.
+
+    :func:`intercalate.elasticity.shear_response` with the spec's model (sparse linear
+    response above 500 vertices, dense ``eigh`` below or where floppy modes appear).
+
+    Parameters
+    ----------
+    spec : TissueSpec
+    tissue : Tissue
+        Its relaxed tissue (:func:`relax`).
+    floppy : bool, default False
+        Zero energy: ``G = 0`` without computing.
+
+    Returns
+    -------
+    dict
+    """
+    from .elasticity import shear_response
+
+    return shear_response(tissue, model_for(spec), floppy=floppy)
 
 
 def initial_tissue(spec: TissueSpec) -> Tissue:

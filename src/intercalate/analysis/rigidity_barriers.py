@@ -68,6 +68,7 @@ __all__ = [
     "P0_FIT_WINDOW",
     "TransitionEstimate",
     "cluster_mean",
+    "curve_crossing",
     "estimate_p0_star",
     "fit_vanishing_power",
     "is_floppy",
@@ -262,8 +263,10 @@ def _observable(per_point, draw, name: str) -> tuple[np.ndarray, np.ndarray]:
     return np.array(y), np.array(se)
 
 
-def _crossing(x1, y1, x2, y2) -> float:
+def curve_crossing(x1, y1, x2, y2) -> float:
     """Where two piecewise-linear curves first cross on their common range (NaN if never).
+
+    ``x1``, ``x2`` increasing arrays; ``y1``, ``y2`` the curves' values there.
 
     A crossing is a change of sign of ``y1 - y2``; stretches where the curves coincide (both
     zero, say) are skipped, so that two curves that merely touch do not count.
@@ -392,7 +395,7 @@ def estimate_p0_star(
         def half(draw):
             y, _ = _observable(per, draw, "frac_zero")
             ok = np.isfinite(y)
-            return _crossing(x[ok], y[ok], x[ok], flat[ok]) if ok.sum() >= 2 else np.nan
+            return curve_crossing(x[ok], y[ok], x[ok], flat[ok]) if ok.sum() >= 2 else np.nan
 
         h0 = half(seeds_all)
         hs = np.array(
@@ -423,13 +426,15 @@ def estimate_p0_star(
         for name in crossing_observables:
             y1, _ = _observable(per, seeds1, name)
             y2, _ = _observable(per2, seeds2, name)
-            c0 = _crossing(x, y1, x2, y2)
+            c0 = curve_crossing(x, y1, x2, y2)
             cs = []
             for _ in range(int(n_boot)):
                 d1 = list(rng.choice(seeds1, size=len(seeds1), replace=True))
                 d2 = list(rng.choice(seeds2, size=len(seeds2), replace=True))
                 cs.append(
-                    _crossing(x, _observable(per, d1, name)[0], x2, _observable(per2, d2, name)[0])
+                    curve_crossing(
+                        x, _observable(per, d1, name)[0], x2, _observable(per2, d2, name)[0]
+                    )
                 )
             cs = np.array(cs)
             frac = float(np.mean(np.isfinite(cs))) if cs.size else 0.0

@@ -13,7 +13,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from ..analysis.rigidity_barriers import estimate_p0_star, p0_report, tail_by_point
-from ..survey.studies import p0_study, robustness_study
+from ..survey.studies import p0_sizes_study, p0_study, robustness_study
 from ..survey.sweep import Sweep, SweepResult, parse_values
 
 __all__ = ["add_arguments", "main", "register", "run_from_args"]
@@ -57,10 +57,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
     p = parser
     p.add_argument(
         "--study",
-        choices=["p0", "robustness"],
+        choices=["p0", "sizes", "robustness"],
         default=None,
-        help="run a predefined study: the p0 sweep at 64 and 256 cells with the p0* estimate, "
-        "or the robustness of c (kappa, p0, A0 spread, generation method, passive T1s)",
+        help="run a predefined study: the p0 sweep at 64 and 256 cells with the p0* estimate; "
+        "'sizes', the rigidity study at 64, 256 and 1024 cells (shear modulus and barriers, "
+        "finite-size analysis); or the robustness of c (kappa, p0, A0 spread, generation "
+        "method, passive T1s)",
     )
     p.add_argument("--full", action="store_true", help="the issue-size p0 study (all edges)")
     p.add_argument(
@@ -155,6 +157,15 @@ def run_from_args(args: argparse.Namespace) -> int:
             done = {k: s.run(args.store, **kw) for k, s in study.items()}
             results = list(done.values())
             _print_p0_report(done, args.n_boot)
+        elif args.study == "sizes":
+            study = p0_sizes_study()
+            study = select_sweeps(study, args.only)
+            done = {}
+            for k, s in study.items():
+                done[k] = s.run(args.store, **kw)
+                print(s.describe(), flush=True)
+                print(done[k].text(), flush=True)
+            results = list(done.values())
         elif args.study == "robustness":
             results = []
             study = robustness_study(

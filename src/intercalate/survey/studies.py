@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from .sweep import Sweep, parse_values
 
-__all__ = ["p0_study", "robustness_study"]
+__all__ = ["P0_VALUES_SIZES", "p0_sizes_study", "p0_study", "robustness_study"]
 
 
 # --------------------------------------------------------------------------------------------
@@ -79,6 +79,71 @@ def p0_study(
             name="p0-N256-tissues",
         ),
     }
+
+
+# --------------------------------------------------------------------------------------------
+# the study of issue 13: three sizes, both order parameters
+# --------------------------------------------------------------------------------------------
+
+#: p0 values of the three-size study: 3.70, 3.74, 3.76, then 3.78 .. 3.88 in steps of 0.01,
+#: and 3.90.
+P0_VALUES_SIZES = sorted({3.70, 3.74, 3.76, 3.90} | set(parse_values("3.78:3.88:0.01")))
+
+#: Tissues per size of the three-size study (the issue's minimum numbers).
+SIZES_TISSUES = {64: 40, 256: 20, 1024: 8}
+
+#: Edges per tissue of the three-size study's barrier sweeps (extendable: nested subsets).
+SIZES_EDGES = {64: 4, 256: 2, 1024: 1}
+
+
+def p0_sizes_study(
+    tissues: dict[int, int] | None = None,
+    edges: dict[int, int] | None = None,
+    p0_values=None,
+) -> dict[str, Sweep]:
+    """The rigidity study at 64, 256 and 1024 cells: shear modulus and barriers, by name.
+
+    ``"N{n}-G"``: only the relaxed tissues (energy, shape index, the shear modulus ``G``);
+    cheap. ``"N{n}"``: the barriers of the same tissues, ``edges[n]`` edges each (their
+    tissue rows are the ``-G`` sweep's). The order is cheapest first (every ``G``, then the
+    64-cell barriers, then the larger sizes' barriers), so a run stopped early has the
+    cheap results complete; re-running resumes. ``kappa = 1``, RSA tissues, the default
+    preset; the grid is :data:`P0_VALUES_SIZES`.
+
+    Parameters
+    ----------
+    tissues : dict of int to int, optional
+        Tissues per size (default :data:`SIZES_TISSUES`).
+    edges : dict of int to int, optional
+        Edges per tissue per size (default :data:`SIZES_EDGES`); a larger number extends a
+        store made with a smaller one.
+    p0_values : sequence of float, optional
+
+    Returns
+    -------
+    dict of str to Sweep
+    """
+    tissues = dict(SIZES_TISSUES if tissues is None else tissues)
+    edges = {**SIZES_EDGES, **(edges or {})}
+    grid = list(P0_VALUES_SIZES if p0_values is None else p0_values)
+    base = {"kappa": 1.0}
+
+    def make(n: int, k: int, suffix: str) -> Sweep:
+        return Sweep(
+            {"p0": grid},
+            n_cells=n,
+            seeds=tissues[n],
+            params=base,
+            edges_per_tissue=k,
+            name=f"p0-N{n}{suffix}",
+        )
+
+    out: dict[str, Sweep] = {}
+    for n in tissues:
+        out[f"N{n}-G"] = make(n, 0, "-G")
+    for n in tissues:
+        out[f"N{n}"] = make(n, edges[n], "")
+    return out
 
 
 def robustness_study(n_tissues: int = 6, edges_per_tissue: int | None = 24) -> dict[str, Sweep]:

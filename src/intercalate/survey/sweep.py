@@ -55,6 +55,7 @@ from ..analysis.rigidity_barriers import (
     mean_se,
     regular_polygon_shape_index,
 )
+from ..presets import RIGID_G_TOL
 from ..recipe import (
     ACCURACY_KEYS,
     DEFAULT_PRESET,
@@ -141,10 +142,13 @@ def tissue_task(spec: TissueSpec, edge_ids, settings: SurveySettings):
     accuracy, cached per process). ``U_A`` holds the total energy; ``extra`` holds
     ``energy_per_cell``,
     ``shape_index_mean`` (``<p/sqrt(a)>``), ``shape_index_std``, ``perimeter_mean``,
-    ``area_std``, ``n_edges``, ``n_multifold`` (vertices of degree > 3), ``min_sides`` and
-    ``n_few_sided`` (cells of fewer than 5 sides).
+    ``area_std``, ``n_edges``, ``n_multifold`` (vertices of degree > 3), ``min_sides``,
+    ``n_few_sided`` (cells of fewer than 5 sides), and the pure-shear modulus with what it
+    rests on (:func:`intercalate.recipe.tissue_moduli`: ``G``, ``G_certified``,
+    ``G_message``, ``G_zero_modes``, ``G_solver``, ``tension``; ``G = 0`` for a floppy
+    tissue, energy per cell at most :data:`FLOPPY_ENERGY_TOL`).
     """
-    from ..recipe import model_for, relax
+    from ..recipe import model_for, relax, tissue_moduli
 
     try:
         t = relax(spec, settings.accuracy).tissue
@@ -169,6 +173,7 @@ def tissue_task(spec: TissueSpec, edge_ids, settings: SurveySettings):
         "n_multifold": int(np.count_nonzero(deg > 3)),
         "min_sides": int(sides.min()),
         "n_few_sided": int(np.count_nonzero(sides < 5)),
+        **tissue_moduli(spec, t, floppy=is_floppy(energy / t.n_cells, FLOPPY_ENERGY_TOL)),
     }
 
 
@@ -177,7 +182,7 @@ def _tissue_edges(spec: TissueSpec, settings: SurveySettings) -> list[int]:
 
 
 tissue_task.enumerate_edges = _tissue_edges
-tissue_task.task_name = "sweep-tissue/v1"
+tissue_task.task_name = "sweep-tissue/v2"  # v2: the shear modulus
 
 
 # --------------------------------------------------------------------------------------------
@@ -647,6 +652,14 @@ class TissueResult:
         """Rows that count in the statistics (measured barriers, zeros included)."""
         return np.isin(self.kinds, ("ok", "zero", "floppy_zero"))
 
+    @property
+    def shear_modulus(self) -> float:
+        """The relaxed tissue's pure-shear modulus ``G`` (NaN if missing or uncertified)."""
+        g = self.info.get("G")
+        if g is None or not self.info.get("G_certified", False):
+            return np.nan
+        return float(g)
+
 
 def _classify(row: Mapping, floppy: bool, zero_tol: float) -> tuple[float, str]:
     status = row.get("status") or "ok"
@@ -731,6 +744,10 @@ class PointSummary:
     n_unrelaxed : int
         Tissues whose relaxation failed (or whose tissue row is missing): no energy, no
         shape index, and their barrier rows are failed rows.
+    mean_G, se_G : float
+        Mean pure-shear modulus of the tissues with a certified ``G``, and its s.e.
+    n_rigid, n_G : int
+        Tissues with ``G > RIGID_G_TOL`` among the ``n_G`` with a certified ``G``.
     counts : dict
         Rows of each kind (:data:`ROW_KINDS`) and ``missing``.
     """
@@ -758,6 +775,10 @@ class PointSummary:
     tissues: list = field(default_factory=list, repr=False)
     n_frustrated: int = 0
     n_unrelaxed: int = 0
+    mean_G: float = np.nan
+    se_G: float = np.nan
+    n_rigid: int = 0
+    n_G: int = 0
 
     @property
     def frac_floppy(self) -> float:
@@ -795,6 +816,9 @@ def _summarise(point: SweepPoint, tissues: list[TissueResult], zero_tol, floppy_
             ms = t.info.get("min_sides")
             if not t.floppy and ms is not None and regular_polygon_shape_index(int(ms)) > p0:
                 frustrated += 1
+    g = np.array([t.shear_modulus for t in tissues], dtype=float)
+    g = g[np.isfinite(g)]
+    mean_g, se_g = mean_se(g) if g.size else (np.nan, np.nan)
     return PointSummary(
         values=dict(point.values),
         label=point.label,
@@ -819,6 +843,10 @@ def _summarise(point: SweepPoint, tissues: list[TissueResult], zero_tol, floppy_
         tissues=tissues,
         n_frustrated=frustrated,
         n_unrelaxed=int(sum(not np.isfinite(t.energy_per_cell) for t in tissues)),
+        mean_G=mean_g,
+        se_G=se_g,
+        n_rigid=int(np.count_nonzero(g > RIGID_G_TOL)),
+        n_G=int(g.size),
     )
 
 

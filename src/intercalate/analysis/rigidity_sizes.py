@@ -1,0 +1,415 @@
+"""Finite-size analysis of the rigidity transition: curves of several sizes, their crossings
+and their scaling collapse.
+
+Input: for each system size, one observable per tissue at every ``p0`` of a grid (a
+:class:`SizeSeries`, e.g. from a sweep's result with :func:`size_series`): the shear modulus
+``G``, whether a tissue is rigid (``G > 1e-8``), a tissue's mean barrier ``<du>`` or its
+fraction of vanishing barriers. Tissues are the independent units; every interval is a
+percentile bootstrap over tissues, each size resampled on its own.
+
+* :func:`crossing`: where the mean curves of two sizes cross (NaN if they do not), with the
+  fraction of bootstrap replicates that cross at all;
+* :func:`level_point`: where one size's mean curve first passes a level (``p0*`` of the
+  fraction rigid at 1/2);
+* :func:`collapse`: ``p0*`` and the exponent ``a`` that best put every size's curve on one
+  master curve of ``x = (p0 - p0*) N**a`` (``a = 1/(2 nu)`` for a correlation length
+  ``xi ~ |p0 - p0*|**-nu`` in two dimensions, ``L = sqrt(N)``). The quality is the mean
+  squared difference between each point and the other sizes' curves interpolated to it, in
+  units of their combined standard error (about 1 for a perfect collapse within noise).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ..presets import RIGID_G_TOL
+from .rigidity_barriers import curve_crossing
+
+if TYPE_CHECKING:  # only for annotations: size_series reads a SweepResult's attributes
+    from ..survey.sweep import SweepResult
+
+__all__ = [
+    "OBSERVABLES",
+    "RIGID_G_TOL",
+    "CollapseEstimate",
+    "SizeEstimate",
+    "SizeSeries",
+    "collapse",
+    "collapse_quality",
+    "crossing",
+    "level_point",
+    "size_series",
+]
+
+#: Per-tissue observables :func:`size_series` reads from a sweep result.
+OBSERVABLES = ("G", "rigid", "mean_du", "frac_zero", "energy_per_cell")
+
+
+@dataclass(frozen=True)
+class SizeSeries:
+    """One observable of every tissue of one size at every ``p0``.
+
+    Attributes
+    ----------
+    n_cells : int
+    p0 : ndarray, shape (P,)
+        Increasing.
+    values : ndarray, shape (T, P)
+        Per tissue (row) and point (column); NaN where missing (no row, uncertified ``G``,
+        no valid barrier).
+    seeds : ndarray of int, shape (T,)
+    name : str
+    """
+
+    n_cells: int
+    p0: np.ndarray
+    values: np.ndarray
+    seeds: np.ndarray | None
+    name: str = ""
+
+    def __post_init__(self):
+        p0 = np.asarray(self.p0, dtype=float)
+        v = np.atleast_2d(np.asarray(self.values, dtype=float))
+        if p0.ndim != 1 or v.shape[1] != p0.size:
+            raise ValueError(f"values must have shape (tissues, {p0.size}), got {v.shape}")
+        if np.any(np.diff(p0) <= 0):
+            raise ValueError("p0 values must increase")
+        object.__setattr__(self, "p0", p0)
+        object.__setattr__(self, "values", v)
+        seeds = np.arange(1, len(v) + 1) if self.seeds is None else np.asarray(self.seeds)
+        object.__setattr__(self, "seeds", seeds)
+
+    @property
+    def n_tissues(self) -> int:
+        return len(self.values)
+
+    def mean(self, rows: np.ndarray | None = None) -> np.ndarray:
+        """Mean over tissues (``rows``: a bootstrap draw of row indices) at every point."""
+        v = self.values if rows is None else self.values[rows]
+        ok = np.isfinite(v)
+        n = ok.sum(axis=0)
+        s = np.where(ok, v, 0.0).sum(axis=0)
+        return np.where(n > 0, s / np.maximum(n, 1), np.nan)
+
+    def se(self) -> np.ndarray:
+        """Standard error of :meth:`mean` over tissues at every point (NaN below 2)."""
+        ok = np.isfinite(self.values)
+        n = ok.sum(axis=0)
+        out = np.full(self.p0.size, np.nan)
+        for j in np.flatnonzero(n >= 2):
+            out[j] = np.std(self.values[ok[:, j], j], ddof=1) / np.sqrt(n[j])
+        return out
+
+    def counts(self) -> np.ndarray:
+        """Tissues with a value at every point."""
+        return np.isfinite(self.values).sum(axis=0)
+
+
+def _tissue_value(t, observable: str) -> float:
+    if observable == "G":
+        return t.shear_modulus
+    if observable == "rigid":
+        g = t.shear_modulus
+        return float(g > RIGID_G_TOL) if np.isfinite(g) else np.nan
+    if observable == "energy_per_cell":
+        return t.energy_per_cell
+    d = t.du[t.valid]
+    if d.size == 0:
+        return np.nan
+    if observable == "mean_du":
+        return float(d.mean())
+    return float(np.mean(d <= 0))
+
+
+def size_series(result: SweepResult, observable: str) -> SizeSeries:
+    """The :class:`SizeSeries` of one observable of a ``p0`` sweep's result.
+
+    Parameters
+    ----------
+    result : SweepResult
+        A sweep over ``p0`` at one size (:func:`intercalate.survey.studies.p0_sizes_study`).
+    observable : str
+        One of :data:`OBSERVABLES`: ``"G"`` (certified shear modulus), ``"rigid"``
+        (1 if ``G > RIGID_G_TOL``), ``"mean_du"`` (the tissue's mean valid barrier, zeros
+        included), ``"frac_zero"`` (its fraction of vanishing barriers),
+        ``"energy_per_cell"``. A tissue's mean weights its edges equally, so the mean over
+        tissues equals the pooled mean of the sweep's summary when every tissue has the
+        same number of valid barriers.
+
+    Returns
+    -------
+    SizeSeries
+    """
+    if observable not in OBSERVABLES:
+        raise ValueError(f"unknown observable {observable!r}; choose one of {OBSERVABLES}")
+    pts = sorted(result.points, key=lambda p: p.p0)
+    seeds = sorted({t.spec.seed for p in pts for t in p.tissues})
+    row = {s: i for i, s in enumerate(seeds)}
+    v = np.full((len(seeds), len(pts)), np.nan)
+    for j, p in enumerate(pts):
+        for t in p.tissues:
+            v[row[t.spec.seed], j] = _tissue_value(t, observable)
+    return SizeSeries(
+        n_cells=pts[0].n_cells,
+        p0=np.array([p.p0 for p in pts]),
+        values=v,
+        seeds=np.array(seeds),
+        name=observable,
+    )
+
+
+@dataclass(frozen=True)
+class SizeEstimate:
+    """A ``p0`` from curves of one or two sizes with its 95% bootstrap interval.
+
+    ``fraction``: the share of bootstrap replicates in which the estimate exists (the curves
+    cross, the level is reached); ``value`` is NaN when it does not exist for the data.
+    """
+
+    method: str
+    value: float
+    ci: tuple[float, float]
+    fraction: float
+    n_boot: int
+
+    def __str__(self) -> str:
+        if not np.isfinite(self.value):
+            return f"{self.method}: none ({self.fraction:.0%} of the replicates have one)"
+        return (
+            f"{self.method}: {self.value:.4f} [{self.ci[0]:.4f}, {self.ci[1]:.4f}] "
+            f"({self.fraction:.0%} of {self.n_boot} replicates)"
+        )
+
+
+def _interval(vals) -> tuple[float, float]:
+    v = np.asarray(vals, dtype=float)
+    v = v[np.isfinite(v)]
+    if v.size < 2:
+        return (np.nan, np.nan)
+    a, b = np.quantile(v, [0.025, 0.975])
+    return (float(a), float(b))
+
+
+def _draw(rng, n: int) -> np.ndarray:
+    return rng.integers(0, n, n)
+
+
+def crossing(a: SizeSeries, b: SizeSeries, *, n_boot: int = 1000, seed: int = 0) -> SizeEstimate:
+    """Where the mean curves of two sizes first cross (piecewise linear in ``p0``).
+
+    Examples
+    --------
+    >>> p0 = np.linspace(3.7, 3.9, 11)
+    >>> a = SizeSeries(64, p0, [3.8 - p0 + 0.1], None)
+    >>> b = SizeSeries(256, p0, [2 * (3.8 - p0) + 0.1], None)
+    >>> round(crossing(a, b, n_boot=10).value, 6)
+    3.8
+    """
+
+    def cross(ra, rb):
+        ya, yb = a.mean(ra), b.mean(rb)
+        ka, kb = np.isfinite(ya), np.isfinite(yb)
+        if ka.sum() < 2 or kb.sum() < 2:
+            return np.nan
+        return curve_crossing(a.p0[ka], ya[ka], b.p0[kb], yb[kb])
+
+    rng = np.random.default_rng(seed)
+    c0 = cross(None, None)
+    boots = [cross(_draw(rng, a.n_tissues), _draw(rng, b.n_tissues)) for _ in range(n_boot)]
+    return SizeEstimate(
+        method=f"crossing of {a.name or 'the curves'} for N = {a.n_cells} and {b.n_cells}",
+        value=float(c0),
+        ci=_interval(boots),
+        fraction=float(np.mean(np.isfinite(boots))) if n_boot else float(np.isfinite(c0)),
+        n_boot=int(n_boot),
+    )
+
+
+def level_point(
+    s: SizeSeries, level: float = 0.5, *, n_boot: int = 1000, seed: int = 0
+) -> SizeEstimate:
+    """Where the mean curve first passes ``level`` (either way), with a bootstrap interval.
+
+    Examples
+    --------
+    >>> p0 = np.array([3.80, 3.82, 3.84])
+    >>> s = SizeSeries(64, p0, [[1, 1, 0], [1, 0, 0]], None)
+    >>> level_point(s, n_boot=0).value
+    3.82
+    """
+
+    def point(rows):
+        y = s.mean(rows)
+        ok = np.isfinite(y)
+        if ok.sum() < 2:
+            return np.nan
+        return curve_crossing(s.p0[ok], y[ok], s.p0[ok], np.full(ok.sum(), float(level)))
+
+    rng = np.random.default_rng(seed)
+    v0 = point(None)
+    boots = [point(_draw(rng, s.n_tissues)) for _ in range(n_boot)]
+    return SizeEstimate(
+        method=f"{s.name or 'mean'} = {level:g}, N = {s.n_cells}",
+        value=float(v0),
+        ci=_interval(boots),
+        fraction=float(np.mean(np.isfinite(boots))) if n_boot else float(np.isfinite(v0)),
+        n_boot=int(n_boot),
+    )
+
+
+def collapse_quality(
+    curves: Sequence[tuple[int, np.ndarray, np.ndarray, np.ndarray]],
+    p0_star: float,
+    exponent: float,
+    floor: float = 0.0,
+) -> tuple[float, int]:
+    """Mean squared misfit of a collapse and the number of point pairs it rests on.
+
+    Parameters
+    ----------
+    curves : sequence of (N, p0, y, se)
+        One curve per size (``p0`` increasing; NaN ``y`` are skipped).
+    p0_star, exponent : float
+        The scaling variable is ``x = (p0 - p0_star) * N**exponent``.
+    floor : float
+        Added in quadrature to every standard error (keeps exact agreements, such as two
+        fractions both at 0, from dominating).
+
+    Returns
+    -------
+    (float, int)
+        ``sum (y_j - y_i(x_j))**2 / (se_j**2 + se_i(x_j)**2 + 2 floor**2)`` over every point
+        ``j`` of one curve inside the ``x`` range of another curve ``i`` (interpolated
+        linearly), divided by the number of such pairs; and that number (0: NaN quality).
+    """
+    scaled = []
+    for n, p0, y, se in curves:
+        ok = np.isfinite(y)
+        x = (np.asarray(p0, float)[ok] - p0_star) * float(n) ** exponent
+        e = np.nan_to_num(np.asarray(se, float)[ok], nan=0.0)
+        scaled.append((x, np.asarray(y, float)[ok], e))
+    total, pairs = 0.0, 0
+    for j, (xj, yj, ej) in enumerate(scaled):
+        for i, (xi, yi, ei) in enumerate(scaled):
+            if i == j or xi.size < 2:
+                continue
+            inside = (xj >= xi[0]) & (xj <= xi[-1])
+            if not np.any(inside):
+                continue
+            yi_j = np.interp(xj[inside], xi, yi)
+            ei_j = np.interp(xj[inside], xi, ei)
+            var = ej[inside] ** 2 + ei_j**2 + 2 * floor**2
+            total += float(np.sum((yj[inside] - yi_j) ** 2 / np.maximum(var, 1e-300)))
+            pairs += int(inside.sum())
+    return (total / pairs if pairs else np.nan), pairs
+
+
+@dataclass(frozen=True)
+class CollapseEstimate:
+    """The best collapse ``y(p0, N) = F((p0 - p0*) N**a)`` with bootstrap intervals."""
+
+    observable: str
+    sizes: tuple
+    p0_star: float
+    p0_star_ci: tuple[float, float]
+    exponent: float
+    exponent_ci: tuple[float, float]
+    quality: float
+    n_pairs: int
+    n_boot: int
+    details: dict = field(default_factory=dict)
+
+    def __str__(self) -> str:
+        return (
+            f"collapse of {self.observable} (N = {', '.join(map(str, self.sizes))}): p0* = "
+            f"{self.p0_star:.4f} [{self.p0_star_ci[0]:.4f}, {self.p0_star_ci[1]:.4f}], "
+            f"a = {self.exponent:.3f} [{self.exponent_ci[0]:.3f}, {self.exponent_ci[1]:.3f}], "
+            f"misfit {self.quality:.2f} per pair ({self.n_pairs} pairs, {self.n_boot} replicates)"
+        )
+
+
+def _best_collapse(curves, p0_grid, a_grid, floor):
+    best = (np.inf, np.nan, np.nan, 0)
+    for a in a_grid:
+        for p in p0_grid:
+            q, n = collapse_quality(curves, p, a, floor)
+            if np.isfinite(q) and q < best[0]:
+                best = (q, p, a, n)
+    return best
+
+
+def collapse(
+    series: Sequence[SizeSeries],
+    *,
+    p0_range: tuple[float, float] = (3.76, 3.90),
+    exponent_range: tuple[float, float] = (0.0, 1.0),
+    steps: tuple[int, int] = (71, 41),
+    floor: float = 0.02,
+    n_boot: int = 200,
+    seed: int = 0,
+) -> CollapseEstimate:
+    """``p0*`` and ``a`` of the best scaling collapse of several sizes (grid search).
+
+    Parameters
+    ----------
+    series : sequence of SizeSeries
+        One per size, of the same observable.
+    p0_range, exponent_range : (float, float)
+        The search grid of ``p0*`` and ``a`` (``steps`` points each, ends included).
+    floor : float, default 0.02
+        See :func:`collapse_quality`.
+    n_boot : int
+        Bootstrap replicates (tissues of each size resampled on their own); each repeats the
+        grid search.
+
+    Returns
+    -------
+    CollapseEstimate
+        ``details``: ``p0_step`` and ``exponent_step`` of the grid (an interval narrower than
+        a step is not resolved).
+    """
+    if len(series) < 2:
+        raise ValueError("a collapse needs at least two sizes")
+    p0_grid = np.linspace(*p0_range, steps[0])
+    a_grid = np.linspace(*exponent_range, steps[1])
+
+    def curves_of(draws):
+        out = []
+        for s, d in zip(series, draws, strict=True):
+            if d is None:
+                y, e = s.mean(), s.se()
+            else:
+                sub = SizeSeries(s.n_cells, s.p0, s.values[d], s.seeds[d], s.name)
+                y, e = sub.mean(), sub.se()
+            out.append((s.n_cells, s.p0, y, e))
+        return out
+
+    q0, p_best, a_best, n_pairs = _best_collapse(
+        curves_of([None] * len(series)), p0_grid, a_grid, floor
+    )
+    rng = np.random.default_rng(seed)
+    ps, as_ = [], []
+    for _ in range(int(n_boot)):
+        draws = [_draw(rng, s.n_tissues) for s in series]
+        _, p, a, _ = _best_collapse(curves_of(draws), p0_grid, a_grid, floor)
+        ps.append(p)
+        as_.append(a)
+    return CollapseEstimate(
+        observable=series[0].name,
+        sizes=tuple(s.n_cells for s in series),
+        p0_star=float(p_best),
+        p0_star_ci=_interval(ps),
+        exponent=float(a_best),
+        exponent_ci=_interval(as_),
+        quality=float(q0),
+        n_pairs=int(n_pairs),
+        n_boot=int(n_boot),
+        details={
+            "p0_step": float(p0_grid[1] - p0_grid[0]),
+            "exponent_step": float(a_grid[1] - a_grid[0]),
+        },
+    )

@@ -1,0 +1,113 @@
+"""Finite-size analysis: crossings, level points and the scaling collapse on synthetic data,
+and the series read from a real (small) sweep."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.special import erfc
+
+from intercalate.analysis.rigidity_sizes import (
+    SizeSeries,
+    collapse,
+    collapse_quality,
+    crossing,
+    level_point,
+    size_series,
+)
+from intercalate.presets import RIGID_G_TOL
+from intercalate.survey.sweep import Sweep
+
+P0 = np.round(np.arange(3.70, 3.9001, 0.01), 3)
+P_STAR, A = 3.82, 0.4
+
+
+def master(p0, n):
+    """Probability of being rigid: a step at P_STAR sharpening as N**A."""
+    return 0.5 * erfc((p0 - P_STAR) * n**A / 0.2)
+
+
+def bernoulli_series(n, tissues, seed):
+    rng = np.random.default_rng(seed)
+    # each tissue has its own transition point: rigid below it (a monotone step per tissue)
+    u = rng.random(tissues)
+    grid = np.linspace(3.5, 4.2, 20001)
+    cdf = 1 - master(grid, n)
+    own = np.interp(u, cdf, grid)
+    return SizeSeries(n, P0, (P0[None, :] < own[:, None]).astype(float), None, "rigid")
+
+
+def test_collapse_recovers_the_transition_and_the_exponent_of_exact_curves():
+    # a fine grid: linear interpolation of the master curve is then exact enough
+    fine = np.round(np.arange(3.70, 3.9001, 0.002), 4)
+    series = [SizeSeries(n, fine, [master(fine, n)], None, "exact") for n in (64, 256, 1024)]
+    est = collapse(series, steps=(71, 41), n_boot=0)
+    assert est.p0_star == pytest.approx(P_STAR, abs=est.details["p0_step"])
+    assert est.exponent == pytest.approx(A, abs=est.details["exponent_step"])
+    assert est.quality < 1e-3
+    # a wrong point or exponent collapses worse
+    q_true, _ = collapse_quality([(s.n_cells, s.p0, s.mean(), s.se()) for s in series], P_STAR, A)
+    q_off, _ = collapse_quality(
+        [(s.n_cells, s.p0, s.mean(), s.se()) for s in series], P_STAR + 0.02, A
+    )
+    assert q_off > 100 * max(q_true, 1e-12)
+
+
+def test_collapse_interval_covers_the_truth_with_sampled_tissues():
+    series = [
+        bernoulli_series(n, t, seed) for n, t, seed in ((64, 80, 1), (256, 60, 2), (1024, 40, 3))
+    ]
+    est = collapse(series, steps=(29, 21), n_boot=30, seed=4)
+    lo, hi = est.p0_star_ci
+    step = est.details["p0_step"]
+    assert lo - step <= P_STAR <= hi + step
+    assert hi - lo < 0.06  # and it says something
+    assert est.exponent_ci[0] - est.details["exponent_step"] <= A
+
+
+def test_crossing_of_two_sizes_and_its_absence():
+    rng = np.random.default_rng(0)
+    noise = 0.002 * rng.standard_normal((30, P0.size))
+    a = SizeSeries(64, P0, 0.5 - 2.0 * (P0 - 3.81) + noise, None, "y")
+    b = SizeSeries(256, P0, 0.5 - 6.0 * (P0 - 3.81) + noise[::-1], None, "y")
+    c = crossing(a, b, n_boot=200)
+    assert c.value == pytest.approx(3.81, abs=0.002)
+    assert c.ci[0] < 3.81 < c.ci[1] and c.fraction > 0.95
+    far = SizeSeries(256, P0, 5.0 + noise, None, "y")
+    none = crossing(a, far, n_boot=50)
+    assert np.isnan(none.value) and none.fraction == 0.0
+    assert "none" in str(none)
+
+
+def test_level_point_of_a_fraction():
+    s = bernoulli_series(256, 400, 5)
+    est = level_point(s, 0.5, n_boot=200)
+    assert est.value == pytest.approx(P_STAR, abs=0.01)
+    assert est.ci[0] <= est.value <= est.ci[1]
+
+
+def test_series_validation():
+    with pytest.raises(ValueError, match="shape"):
+        SizeSeries(64, P0, np.zeros((2, 3)), None)
+    with pytest.raises(ValueError, match="increase"):
+        SizeSeries(64, P0[::-1], np.zeros((2, P0.size)), None)
+    with pytest.raises(ValueError, match="two sizes"):
+        collapse([bernoulli_series(64, 5, 0)])
+
+
+def test_series_from_a_sweep_match_its_summaries(tmp_path):
+    sw = Sweep({"p0": [3.70, 3.80]}, n_cells=16, seeds=2, edges_per_tissue=3, settings={"K": 4})
+    res = sw.run(tmp_path / "s.sqlite", executor="serial", progress=False)
+    g = size_series(res, "G")
+    assert g.values.shape == (2, 2) and list(g.seeds) == [1, 2]
+    np.testing.assert_allclose(g.mean(), res.column("mean_G"), rtol=1e-12)
+    assert np.all(g.values > RIGID_G_TOL)  # rigid below the transition
+    assert np.all(np.diff(g.values, axis=1) < 0)  # and softer at the larger p0
+    rigid = size_series(res, "rigid")
+    np.testing.assert_array_equal(rigid.mean(), res.column("n_rigid") / res.column("n_G"))
+    du = size_series(res, "mean_du")
+    for j, p in enumerate(res):
+        if all(t.valid.sum() == 3 for t in p.tissues):
+            assert du.mean()[j] == pytest.approx(p.mean_du, rel=1e-12)
+    with pytest.raises(ValueError, match="unknown observable"):
+        size_series(res, "q")
