@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from scipy.special import erfc
 
+from intercalate.analysis.rigidity_barriers import RIGID_G_TOL
 from intercalate.analysis.rigidity_sizes import (
     SizeSeries,
     collapse,
@@ -15,7 +16,6 @@ from intercalate.analysis.rigidity_sizes import (
     level_point,
     size_series,
 )
-from intercalate.presets import RIGID_G_TOL
 from intercalate.survey.sweep import Sweep
 
 P0 = np.round(np.arange(3.70, 3.9001, 0.01), 3)

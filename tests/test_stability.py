@@ -118,3 +118,31 @@ def test_inertia_only_certificate_gives_the_same_kind():
         assert np.isnan(fast.min_eigenvalue)
         kinds.append(full.kind)
     assert kinds[:2] == ["saddle", "minimum"]
+
+
+def test_a_stalled_shift_invert_falls_back_on_dense_eigenvalues(monkeypatch):
+    # ARPACK can fail to converge near a cluster of zero eigenvalues (a relaxed 64-cell
+    # tissue at p0 = 3.84, seed 11, did): the certificate then comes from dense eigh
+    from scipy.sparse.linalg import ArpackNoConvergence
+
+    import intercalate.stability as stab
+
+    model = VertexModel(p0=3.7)
+    res = Minimizer(model).relax(voronoi_tissue(64, seed=3))
+    st, mini = res.state, Minimizer(model)
+    coords = _Coords(st, None)
+    ref = certify(mini, st, coords, res.energy)
+    real = stab.lowest_eigenvalues
+    calls = []
+
+    def stalled(hz, modes=None, k=1, dense_below=64, sigma=None, tol=1e-8):
+        calls.append(dense_below)
+        if dense_below < hz.shape[0]:
+            raise ArpackNoConvergence("no convergence", np.zeros(0), np.zeros((0, 0)))
+        return real(hz, modes, k=k, dense_below=dense_below, sigma=sigma, tol=tol)
+
+    monkeypatch.setattr(stab, "lowest_eigenvalues", stalled)
+    got = certify(mini, st, coords, res.energy)
+    assert len(calls) == 2 and calls[1] >= 128  # the sparse try, then the dense one
+    assert got.kind == ref.kind == "minimum"
+    assert np.isclose(got.min_eigenvalue, ref.min_eigenvalue, rtol=1e-6)

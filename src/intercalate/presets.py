@@ -59,14 +59,7 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 
-__all__ = [
-    "Accuracy",
-    "PRESETS",
-    "DEFAULT_PRESET",
-    "FLOPPY_ENERGY_TOL",
-    "RIGID_G_TOL",
-    "resolve_accuracy",
-]
+__all__ = ["Accuracy", "PRESETS", "DEFAULT_PRESET", "FLOPPY_ENERGY_TOL", "resolve_accuracy"]
 
 
 @dataclass(frozen=True)
@@ -158,10 +151,6 @@ DEFAULT_PRESET = "default"
 #: state): its barriers are zero, not converged noise. One tolerance for the T1 path, the
 #: sweeps and the rigidity analysis.
 FLOPPY_ENERGY_TOL = 1e-10
-
-#: A relaxed tissue is rigid when its pure-shear modulus exceeds this (energy per area): the
-#: sweeps' summaries and the finite-size analysis of the rigidity transition.
-RIGID_G_TOL = 1e-8
 
 
 def resolve_accuracy(spec: str | Mapping | Accuracy | None = None) -> Accuracy:

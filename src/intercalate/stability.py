@@ -45,6 +45,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
+from scipy.sparse.linalg import ArpackNoConvergence
 
 from . import topology as topo
 from .hessian import HessianAssembler, lowest_eigenvalues, reduced_hessian, translation_modes
@@ -151,7 +152,11 @@ def certify(mini, state, coords, energy: float, pinned=(), eigenvalue: bool = Tr
             return Certificate(kind, 0, float("nan"), tol, note)
     # no eigenvalue below -tol: shift-invert just below; else Lanczos for the lowest
     sigma = -(tol + 1e-3 * scale) if neg == 0 else None
-    w, v = lowest_eigenvalues(hz, modes, k=1, sigma=sigma, tol=1e-6)
+    try:
+        w, v = lowest_eigenvalues(hz, modes, k=1, sigma=sigma, tol=1e-6)
+    except ArpackNoConvergence:
+        # a cluster of eigenvalues near zero (floppy modes) can stall ARPACK: dense eigh
+        w, v = lowest_eigenvalues(hz, modes, k=1, dense_below=n)
     mu = float(w[0])
     if neg < 0:  # pivoting was not symmetric: fall back on the eigenvalue alone
         neg = int(mu < -tol)

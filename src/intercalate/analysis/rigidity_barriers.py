@@ -59,6 +59,10 @@ from ..presets import FLOPPY_ENERGY_TOL
 if TYPE_CHECKING:  # only for annotations: the fits read a SweepResult's attributes
     from ..survey.sweep import SweepResult
 
+#: A relaxed tissue is rigid when its pure-shear modulus exceeds this (energy per area): the
+#: sweeps' summaries and the finite-size analysis (:mod:`intercalate.analysis.rigidity_sizes`).
+RIGID_G_TOL = 1e-8
+
 #: The default fit window of :func:`p0_report`: the rigid side, where fewer than half of the
 #: barriers vanish (above it <du> is the small residue of floppy and frustrated tissues).
 P0_FIT_WINDOW = (3.70, 3.84)
@@ -66,6 +70,7 @@ P0_FIT_WINDOW = (3.70, 3.84)
 __all__ = [
     "FLOPPY_ENERGY_TOL",
     "P0_FIT_WINDOW",
+    "RIGID_G_TOL",
     "TransitionEstimate",
     "cluster_mean",
     "curve_crossing",

@@ -26,14 +26,14 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..presets import RIGID_G_TOL
-from .rigidity_barriers import curve_crossing
+from .rigidity_barriers import RIGID_G_TOL, curve_crossing
 
 if TYPE_CHECKING:  # only for annotations: size_series reads a SweepResult's attributes
     from ..survey.sweep import SweepResult
 
 __all__ = [
     "OBSERVABLES",
+    "PUBLISHED_P0_STAR",
     "RIGID_G_TOL",
     "CollapseEstimate",
     "SizeEstimate",
@@ -42,11 +42,14 @@ __all__ = [
     "collapse_quality",
     "crossing",
     "level_point",
+    "protocol_report",
     "size_series",
+    "sizes_report",
+    "vanishing_fit",
 ]
 
 #: Per-tissue observables :func:`size_series` reads from a sweep result.
-OBSERVABLES = ("G", "rigid", "mean_du", "frac_zero", "energy_per_cell")
+OBSERVABLES = ("G", "rigid", "mean_du", "frac_zero", "energy_per_cell", "mean_du_protocol")
 
 
 @dataclass(frozen=True)
@@ -122,6 +125,11 @@ def _tissue_value(t, observable: str) -> float:
         return np.nan
     if observable == "mean_du":
         return float(d.mean())
+    if observable == "mean_du_protocol":
+        # the whole forced path's maximum where the barrier is measured; vanishing ones stay 0
+        pr = t.protocol_raw[t.valid] if t.protocol_raw is not None else np.full(d.size, np.nan)
+        pr = np.where(d <= 0, 0.0, np.where(np.isfinite(pr), np.maximum(pr, d), d))
+        return float(pr.mean())
     return float(np.mean(d <= 0))
 
 
@@ -136,9 +144,11 @@ def size_series(result: SweepResult, observable: str) -> SizeSeries:
         One of :data:`OBSERVABLES`: ``"G"`` (certified shear modulus), ``"rigid"``
         (1 if ``G > RIGID_G_TOL``), ``"mean_du"`` (the tissue's mean valid barrier, zeros
         included), ``"frac_zero"`` (its fraction of vanishing barriers),
-        ``"energy_per_cell"``. A tissue's mean weights its edges equally, so the mean over
-        tissues equals the pooled mean of the sweep's summary when every tissue has the
-        same number of valid barriers.
+        ``"energy_per_cell"``, ``"mean_du_protocol"`` (as ``mean_du`` with the highest energy
+        of the whole forced path instead of the saddle's, vanishing barriers kept at 0).
+        A tissue's mean weights its edges equally, so the mean over tissues equals the
+        pooled mean of the sweep's summary when every tissue has the same number of valid
+        barriers.
 
     Returns
     -------
@@ -413,3 +423,285 @@ def collapse(
             "exponent_step": float(a_grid[1] - a_grid[0]),
         },
     )
+
+
+# --------------------------------------------------------------------------------------------
+# the report of the three-size study
+# --------------------------------------------------------------------------------------------
+
+#: Bi, Lopez, Schwarz & Manning, Nat. Phys. 11, 1074 (2015): where the mean barrier vanishes.
+PUBLISHED_P0_STAR = 3.81
+
+
+def _plain(v):
+    if isinstance(v, dict):
+        return {str(k): _plain(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple, np.ndarray)):
+        return [_plain(x) for x in v]
+    if isinstance(v, (bool, np.bool_)):
+        return bool(v)
+    if isinstance(v, (int, np.integer)):
+        return int(v)
+    if isinstance(v, (float, np.floating)):
+        return float(v) if np.isfinite(v) else None
+    return v
+
+
+def _estimate(method: str, value, ci, **extra) -> dict:
+    return {"method": method, "value": value, "ci": list(ci), **extra}
+
+
+def _with_data(s: SizeSeries) -> SizeSeries:
+    keep = s.counts() > 0
+    return SizeSeries(s.n_cells, s.p0[keep], s.values[:, keep], s.seeds, s.name)
+
+
+def _point_rows(g_result, b_result) -> list[dict]:
+    rows = []
+    bpts = {round(p.p0, 6): p for p in b_result} if b_result is not None else {}
+    for p in sorted(g_result.points, key=lambda q: q.p0):
+        b = bpts.get(round(p.p0, 6))
+        row = {
+            "p0": p.p0,
+            "n_tissues": p.n_tissues,
+            "n_G": p.n_G,
+            "n_rigid": p.n_rigid,
+            "frac_rigid": p.n_rigid / p.n_G if p.n_G else None,
+            "mean_G": p.mean_G,
+            "se_G": p.se_G,
+            "n_unrelaxed": p.n_unrelaxed,
+            "n_floppy": p.n_floppy,
+            "energy_per_cell": p.energy_per_cell,
+            "shape_index": p.shape_index,
+        }
+        if b is not None:
+            row.update(
+                n_barriers=b.n_valid,
+                mean_du=b.mean_du,
+                se_du=b.se_du,
+                frac_zero=b.frac_zero,
+                failed=b.counts["failed"],
+                refused=b.counts["refused"],
+                missing=b.counts["missing"],
+            )
+        rows.append(row)
+    return rows
+
+
+def sizes_report(results, *, n_boot: int = 500, seed: int = 0, sizes=(64, 256, 1024)) -> dict:
+    """Every number of the three-size rigidity study, as plain JSON data.
+
+    Parameters
+    ----------
+    results : mapping of str to SweepResult
+        The results of :func:`intercalate.survey.studies.p0_sizes_study` by name
+        (``"N64-G"``, ``"N64"``, ...; sizes or sweeps not run are skipped; a sweep run
+        only in part counts what its store holds).
+    n_boot : int
+        Bootstrap replicates of every interval (the collapses use ``n_boot // 5``).
+
+    Returns
+    -------
+    dict
+        ``points``: per size, a row per ``p0`` (``frac_rigid``, ``mean_G``, ``se_G``,
+        ``n_G``, ``n_unrelaxed``; with barriers ``mean_du``, ``se_du``, ``frac_zero``,
+        ``failed``, ``refused``, ``missing``); ``p0_star``: per size the estimates (fraction
+        rigid = 1/2, median of the tissues' ``G -> 0``, fit of ``<du>``, fraction of
+        vanishing barriers = 1/2); ``crossings`` of consecutive sizes; ``collapses``;
+        ``published``.
+    """
+    from .rigidity import rigidity_estimate
+    from .rigidity_barriers import P0_FIT_WINDOW, estimate_p0_star
+
+    out: dict = {
+        "published": PUBLISHED_P0_STAR,
+        "points": {},
+        "p0_star": {},
+        "crossings": [],
+        "collapses": [],
+        "n_boot": n_boot,
+    }
+    series: dict[str, dict[int, SizeSeries]] = {k: {} for k in OBSERVABLES}
+    for n in sizes:
+        g_res = results.get(f"N{n}-G") or results.get(f"N{n}")
+        b_res = results.get(f"N{n}")
+        if g_res is None or not any(p.n_G or p.n_tissues > p.n_unrelaxed for p in g_res):
+            continue  # nothing of this size in the store yet
+        if b_res is not None and not any(p.n_valid for p in b_res):
+            b_res = None
+        out["points"][str(n)] = _point_rows(g_res, b_res)
+        est: dict = {}
+        g = _with_data(size_series(g_res, "G"))
+        series["G"][n] = g
+        series["rigid"][n] = _with_data(size_series(g_res, "rigid"))
+        if g.p0.size >= 2:
+            r = rigidity_estimate(g.p0, g.values, n_boot=n_boot, seed=seed)
+            est["G_half"] = _estimate(
+                "fraction rigid (G > 1e-8) = 1/2", r.p0_half, r.p0_half_ci, n_tissues=g.n_tissues
+            )
+            est["G_median"] = _estimate(
+                "median of the tissues' G -> 0", r.p0_median, r.p0_median_ci, n_tissues=g.n_tissues
+            )
+        if b_res is not None:
+            series["mean_du"][n] = _with_data(size_series(b_res, "mean_du"))
+            series["frac_zero"][n] = _with_data(size_series(b_res, "frac_zero"))
+            e = estimate_p0_star(
+                b_res, window=P0_FIT_WINDOW, n_boot=n_boot, seed=seed, crossing_observables=()
+            )
+            fit, zl = e.get("fit"), e.get("zero_level")
+            if fit is not None:
+                est["du_fit"] = _estimate(
+                    f"fit <du> = A (p0* - p0)^beta, p0 in [{P0_FIT_WINDOW[0]}, {P0_FIT_WINDOW[1]}]",
+                    fit.value,
+                    fit.ci,
+                    beta=fit.details["beta"],
+                    beta_ci=list(fit.details["beta_ci"]),
+                )
+            if zl is not None:
+                est["zero_half"] = _estimate(
+                    "fraction of vanishing barriers = 1/2", zl.value, zl.ci, fraction=zl.details
+                )
+        out["p0_star"][str(n)] = est
+    for name in ("rigid", "G", "mean_du", "frac_zero"):
+        have = sorted(series[name])
+        for n1, n2 in zip(have, have[1:], strict=False):
+            c = crossing(series[name][n1], series[name][n2], n_boot=n_boot, seed=seed)
+            out["crossings"].append(
+                {
+                    "observable": name,
+                    "sizes": [n1, n2],
+                    "value": c.value,
+                    "ci": list(c.ci),
+                    "fraction": c.fraction,
+                }
+            )
+    for name in ("rigid", "frac_zero"):
+        have = sorted(series[name])
+        if len(have) < 2:
+            continue
+        c = collapse([series[name][n] for n in have], n_boot=max(n_boot // 5, 0), seed=seed)
+        out["collapses"].append(
+            {
+                "observable": name,
+                "sizes": list(c.sizes),
+                "p0_star": c.p0_star,
+                "p0_star_ci": list(c.p0_star_ci),
+                "exponent": c.exponent,
+                "exponent_ci": list(c.exponent_ci),
+                "quality": c.quality,
+                "n_pairs": c.n_pairs,
+                "n_boot": c.n_boot,
+                **c.details,
+            }
+        )
+    return _plain(out)
+
+
+def vanishing_fit(
+    s: SizeSeries,
+    window: tuple[float, float] = (3.70, 3.84),
+    *,
+    n_boot: int = 500,
+    seed: int = 0,
+) -> SizeEstimate:
+    """``p0*`` of ``mean = A (p0* - p0)**beta`` fitted to a series' mean in ``window``.
+
+    Weighted by the standard errors (with a floor of 1% of the largest mean, as
+    :func:`intercalate.analysis.rigidity_barriers.estimate_p0_star` does); the interval
+    resamples tissues.
+
+    Examples
+    --------
+    >>> p0 = np.linspace(3.70, 3.84, 8)
+    >>> s = SizeSeries(64, p0, [0.5 * (3.86 - p0) ** 2, 0.7 * (3.86 - p0) ** 2], None)
+    >>> round(vanishing_fit(s, n_boot=0).value, 4)
+    3.86
+    """
+    from .rigidity_barriers import fit_vanishing_power
+
+    sel = (s.p0 >= window[0] - 1e-9) & (s.p0 <= window[1] + 1e-9)
+    sub = SizeSeries(s.n_cells, s.p0[sel], s.values[:, sel], s.seeds, s.name)
+
+    def fit(rows):
+        part = sub if rows is None else SizeSeries(sub.n_cells, sub.p0, sub.values[rows], None)
+        y, e = part.mean(), part.se()
+        floor = 0.01 * np.nanmax(np.abs(y)) if np.any(np.isfinite(y)) else 1.0
+        try:
+            return fit_vanishing_power(sub.p0, y, np.sqrt(np.nan_to_num(e) ** 2 + floor**2))
+        except ValueError:
+            return None
+
+    rng = np.random.default_rng(seed)
+    f0 = fit(None)
+    boots = [fit(_draw(rng, s.n_tissues)) for _ in range(n_boot)]
+    vals = [b["p_star"] if b else np.nan for b in boots]
+    return SizeEstimate(
+        method=f"fit of {s.name or 'the mean'} = A (p0* - p0)^beta, p0 in "
+        f"[{window[0]:g}, {window[1]:g}], N = {s.n_cells}"
+        + (f" (beta = {f0['beta']:.2f})" if f0 else ""),
+        value=float(f0["p_star"]) if f0 else np.nan,
+        ci=_interval(vals),
+        fraction=float(np.mean(np.isfinite(vals))) if n_boot else float(f0 is not None),
+        n_boot=int(n_boot),
+    )
+
+
+def protocol_report(results, reference=None, *, n_boot: int = 500, seed: int = 0) -> dict:
+    """How the protocol choices move ``p0*`` at 64 cells, as plain JSON data.
+
+    Parameters
+    ----------
+    results : mapping of str to SweepResult
+        :func:`intercalate.survey.studies.p0_protocol_study` results (``"rsa"``,
+        ``"passive"``, ``"poisson"``; missing ones are skipped).
+    reference : SweepResult, optional
+        The 64-cell barrier sweep of the sizes study (every point): the saddle against the
+        whole path's maximum is fitted on it.
+
+    Returns
+    -------
+    dict
+        ``variants``: per variant, a row per ``p0`` (``mean_du``, ``se_du``, ``frac_zero``,
+        ``failed``, ``refused``, ``frac_rigid``) and the estimates ``zero_half`` (fraction
+        of vanishing barriers = 1/2) and ``rigid_half`` (fraction rigid = 1/2);
+        ``saddle_vs_path``: the ``<du>`` fits with the saddle and with the whole path's
+        maximum, and the level points, on ``reference`` (or on ``"rsa"``).
+    """
+    out: dict = {"variants": {}, "saddle_vs_path": {}}
+    for name, r in results.items():
+        if r is None or not any(p.n_valid for p in r):
+            continue
+        rows = [
+            {
+                "p0": p.p0,
+                "n_barriers": p.n_valid,
+                "mean_du": p.mean_du,
+                "se_du": p.se_du,
+                "frac_zero": p.frac_zero,
+                "failed": p.counts["failed"],
+                "refused": p.counts["refused"],
+                "missing": p.counts["missing"],
+                "frac_rigid": p.n_rigid / p.n_G if p.n_G else None,
+            }
+            for p in sorted(r.points, key=lambda q: q.p0)
+        ]
+        z = level_point(_with_data(size_series(r, "frac_zero")), n_boot=n_boot, seed=seed)
+        g = level_point(_with_data(size_series(r, "rigid")), n_boot=n_boot, seed=seed)
+        out["variants"][name] = {
+            "points": rows,
+            "zero_half": {"value": z.value, "ci": list(z.ci), "fraction": z.fraction},
+            "rigid_half": {"value": g.value, "ci": list(g.ci), "fraction": g.fraction},
+        }
+    ref = reference if reference is not None else results.get("rsa")
+    if ref is not None and any(p.n_valid for p in ref):
+        for key in ("mean_du", "mean_du_protocol"):
+            s = _with_data(size_series(ref, key))
+            f = vanishing_fit(s, n_boot=n_boot, seed=seed)
+            out["saddle_vs_path"][key] = {
+                "method": f.method,
+                "value": f.value,
+                "ci": list(f.ci),
+                "mean": list(s.mean()),
+                "p0": list(s.p0),
+            }
+    return _plain(out)

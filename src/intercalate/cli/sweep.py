@@ -13,7 +13,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from ..analysis.rigidity_barriers import estimate_p0_star, p0_report, tail_by_point
-from ..survey.studies import p0_sizes_study, p0_study, robustness_study
+from ..survey.studies import p0_protocol_study, p0_sizes_study, p0_study, robustness_study
 from ..survey.sweep import Sweep, SweepResult, parse_values
 
 __all__ = ["add_arguments", "main", "register", "run_from_args"]
@@ -57,14 +57,28 @@ def add_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
     p = parser
     p.add_argument(
         "--study",
-        choices=["p0", "sizes", "robustness"],
+        choices=["p0", "sizes", "protocol", "robustness"],
         default=None,
         help="run a predefined study: the p0 sweep at 64 and 256 cells with the p0* estimate; "
         "'sizes', the rigidity study at 64, 256 and 1024 cells (shear modulus and barriers, "
-        "finite-size analysis); or the robustness of c (kappa, p0, A0 spread, generation "
-        "method, passive T1s)",
+        "finite-size analysis); 'protocol', passive T1s and Poisson points against the "
+        "reference at 64 cells (reported with --study sizes); or the robustness of c "
+        "(kappa, p0, A0 spread, generation method, passive T1s)",
     )
     p.add_argument("--full", action="store_true", help="the issue-size p0 study (all edges)")
+    p.add_argument(
+        "--p0",
+        default=None,
+        help="with --study sizes: only these p0 values (e.g. 3.80,3.84 or 3.78:3.88:0.02); "
+        "their rows are the full study's, so a later full run reuses them",
+    )
+    p.add_argument(
+        "--tissues",
+        default=None,
+        metavar="N=T,...",
+        help="with --study sizes: tissues per size (default 64=40,256=20,1024=8; seeds "
+        "1..T, so fewer tissues are a subset)",
+    )
     p.add_argument(
         "--only",
         default=None,
@@ -89,10 +103,61 @@ def add_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
     p.add_argument("--executor", default=None, help="processes, serial, dask or tcp://host:port")
     p.add_argument("--chunk-size", type=int, default=8)
     p.add_argument("--no-compute", action="store_true", help="only summarise the store")
+    p.add_argument(
+        "--retry-failed", action="store_true", help="compute again the rows stored as failed"
+    )
     p.add_argument("--n-boot", type=int, default=500, help="bootstrap replicates (default 500)")
     p.add_argument("--json", default=None, help="write the point summaries to this JSON file")
+    p.add_argument(
+        "--page",
+        default=None,
+        help="with --study sizes: rewrite the generated block of this page (rigidity.md)",
+    )
+    p.add_argument("--figure", default=None, help="with --study sizes: write the figure (PNG)")
     p.add_argument("-q", "--quiet", action="store_true")
     return p
+
+
+def _sizes(text: str | None, option: str) -> dict[int, int] | None:
+    """``"64=40,256=20"`` -> ``{64: 40, 256: 20}`` (None for None); a bad item is an error."""
+    if text is None:
+        return None
+    out = {}
+    for item in text.split(","):
+        n, eq, t = item.partition("=")
+        try:
+            out[int(n)] = int(t)
+        except ValueError:
+            raise ValueError(f"{option}: {item!r} is not N=TISSUES (e.g. 64=40)") from None
+        if not eq or out[int(n)] < 1:
+            raise ValueError(f"{option}: {item!r} is not N=TISSUES with TISSUES >= 1")
+    return out
+
+
+def _sizes_outputs(done: Mapping[str, SweepResult], args: argparse.Namespace) -> int:
+    """The three-size study's report: printed; ``--json``, ``--page``, ``--figure``."""
+    from ..analysis.rigidity_sizes import protocol_report, sizes_report
+    from ..scene.readme import render_rigidity, update_rigidity_page
+
+    report = sizes_report(done, n_boot=args.n_boot)
+    if "N64" in done:  # the protocol comparison, from what the store holds (never computed)
+        proto = {k: s.collect(args.store) for k, s in p0_protocol_study().items()}
+        report["protocol"] = protocol_report(proto, done["N64"], n_boot=args.n_boot)
+    print(render_rigidity(report), end="")
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump({"command": " ".join(sys.argv), **report}, fh, indent=1)
+            fh.write("\n")
+    if args.page:
+        changed = update_rigidity_page(args.page, report)
+        print(f"{args.page}: {'updated' if changed else 'unchanged'}")
+    if args.figure:
+        from ..render.figures.common import save_figure
+        from ..render.figures.rigidity import figure_rigidity_sizes
+
+        save_figure(figure_rigidity_sizes(report), args.figure)
+        print(f"figure: {args.figure}")
+    return 0
 
 
 def _kv(items: Sequence[str] | None) -> dict[str, list]:
@@ -142,6 +207,7 @@ def run_from_args(args: argparse.Namespace) -> int:
         chunk_size=args.chunk_size,
         progress=not args.quiet,
         compute=not args.no_compute,
+        retry_failed=args.retry_failed,
     )
     try:
         if args.study == "p0":
@@ -158,14 +224,26 @@ def run_from_args(args: argparse.Namespace) -> int:
             results = list(done.values())
             _print_p0_report(done, args.n_boot)
         elif args.study == "sizes":
-            study = p0_sizes_study()
+            n_e = args.edges_per_tissue
+            study = p0_sizes_study(
+                tissues=_sizes(args.tissues, "--tissues"),
+                edges=None if n_e is None else {64: n_e, 256: n_e, 1024: n_e},
+                p0_values=None if args.p0 is None else parse_values(args.p0),
+            )
             study = select_sweeps(study, args.only)
             done = {}
             for k, s in study.items():
                 done[k] = s.run(args.store, **kw)
                 print(s.describe(), flush=True)
                 print(done[k].text(), flush=True)
-            results = list(done.values())
+            return _sizes_outputs(done, args)
+        elif args.study == "protocol":
+            study = select_sweeps(p0_protocol_study(), args.only)
+            for s in study.values():
+                r = s.run(args.store, **kw)
+                print(s.describe(), flush=True)
+                print(r.text(), flush=True)
+            return 0
         elif args.study == "robustness":
             results = []
             study = robustness_study(

@@ -28,7 +28,19 @@ from typing import Any
 
 from .report import aboav_a_error
 
-__all__ = ["BEGIN", "END", "collect", "fmt", "main", "render", "update_readme"]
+__all__ = [
+    "BEGIN",
+    "END",
+    "RIGIDITY_BEGIN",
+    "RIGIDITY_END",
+    "collect",
+    "fmt",
+    "main",
+    "render",
+    "render_rigidity",
+    "update_readme",
+    "update_rigidity_page",
+]
 
 BEGIN = "<!-- generated: paper-results (python -m intercalate.scene.readme OUT --write) -->"
 END = "<!-- end: paper-results -->"
@@ -160,19 +172,160 @@ def update_readme(readme: str | Path, numbers: Mapping) -> bool:
     return False
 
 
-def generated_block(text: str) -> str:
+def generated_block(text: str, begin: str = BEGIN, end: str = END) -> str:
     """The text between the markers of ``text`` (a ValueError if they are missing)."""
-    i, j = text.find(BEGIN), text.find(END)
+    i, j = text.find(begin), text.find(end)
     if i < 0 or j < i:
-        raise ValueError(f"no generated block ({BEGIN} ... {END})")
-    return text[i + len(BEGIN) : j].strip("\n") + "\n"
+        raise ValueError(f"no generated block ({begin} ... {end})")
+    return text[i + len(begin) : j].strip("\n") + "\n"
 
 
-def replace_block(text: str, block: str) -> str:
+def replace_block(text: str, block: str, begin: str = BEGIN, end: str = END) -> str:
     """``text`` with its generated block replaced by ``block``."""
-    generated_block(text)  # checks the markers
-    i, j = text.find(BEGIN), text.find(END)
-    return text[: i + len(BEGIN)] + "\n" + block + text[j:]
+    generated_block(text, begin, end)  # checks the markers
+    i, j = text.find(begin), text.find(end)
+    return text[: i + len(begin)] + "\n" + block + text[j:]
+
+
+# --------------------------------------------------------------------------------------------
+# the rigidity study's numbers (docs/guide/rigidity.md)
+# --------------------------------------------------------------------------------------------
+
+#: The command that writes the rigidity study's numbers and their block.
+RIGIDITY_COMMAND = (
+    "intercalate sweep --study sizes --no-compute --store STORE "
+    "--json docs/guide/rigidity_sizes.json --page docs/guide/rigidity.md"
+)
+RIGIDITY_BEGIN = f"<!-- generated: rigidity-sizes ({RIGIDITY_COMMAND}) -->"
+RIGIDITY_END = "<!-- end: rigidity-sizes -->"
+
+
+def _ci(e: Mapping | None, spec: str = ".3f") -> tuple[str, str]:
+    if not e or e.get("value") is None:
+        return "-", ""
+    lo, hi = e.get("ci") or (None, None)
+    return fmt(e["value"], spec), f"{fmt(lo, spec)} .. {fmt(hi, spec)}"
+
+
+def render_rigidity(report: Mapping) -> str:
+    """The Markdown tables of the rigidity study from its report (``sizes_report`` JSON)."""
+    pts = report["points"]
+    sizes = list(pts)
+    grid = sorted({r["p0"] for rows in pts.values() for r in rows})
+    by = {n: {r["p0"]: r for r in rows} for n, rows in pts.items()}
+    out = ["Shear modulus: rigid tissues / tissues with a certified `G`, and `<G>` (s.e.).", ""]
+    out.append("| p0 | " + " | ".join(f"rigid N={n} | <G> N={n}" for n in sizes) + " |")
+    out.append("|---|" + "---|---|" * len(sizes))
+    for p in grid:
+        cells = []
+        for n in sizes:
+            r = by[n].get(p)
+            if r is None or not r.get("n_G"):
+                cells += ["", ""]
+                continue
+            cells += [f"{r['n_rigid']}/{r['n_G']}", f"{fmt(r['mean_G'])} ({fmt(r['se_G'], '.1g')})"]
+        out.append(f"| {p:.2f} | " + " | ".join(cells) + " |")
+    bsizes = [n for n in sizes if any(r.get("n_barriers") for r in pts[n])]
+    if bsizes:
+        out += [
+            "",
+            "Barriers: `<du>` (s.e. over tissues), the fraction of vanishing barriers `f0`, and "
+            "the paths that failed / T1s refused (a four-fold end) / rows not yet computed.",
+            "",
+            "| p0 | "
+            + " | ".join(f"<du> N={n} | f0 | failed/refused/missing" for n in bsizes)
+            + " |",
+            "|---|" + "---|---|---|" * len(bsizes),
+        ]
+        for p in grid:
+            cells = []
+            for n in bsizes:
+                r = by[n].get(p)
+                if r is None or not r.get("n_barriers"):
+                    miss = "" if r is None else str(r.get("missing", ""))
+                    cells += ["", "", f"-/-/{miss}" if miss else ""]
+                    continue
+                cells += [
+                    f"{fmt(r['mean_du'], '.3g')} ({fmt(r['se_du'], '.1g')}, n={r['n_barriers']})",
+                    fmt(r["frac_zero"], ".2f"),
+                    f"{r['failed']}/{r['refused']}/{r['missing']}",
+                ]
+            out.append(f"| {p:.2f} | " + " | ".join(cells) + " |")
+    out += ["", "| estimate of p0* | N | p0* | 95% interval |", "|---|---|---|---|"]
+    out.append(f"| Bi, Lopez, Schwarz & Manning, Nat. Phys. 2015 | | {report['published']} | |")
+    names = {
+        "G_half": "fraction rigid (G > 1e-8) = 1/2",
+        "G_median": "median over tissues of where G -> 0",
+        "du_fit": "fit `<du> = A (p0* - p0)^beta`, p0 in [3.70, 3.84]",
+        "zero_half": "fraction of vanishing barriers = 1/2",
+    }
+    for key, label in names.items():
+        for n in sizes:
+            e = report["p0_star"].get(n, {}).get(key)
+            if not e:
+                continue
+            v, ci = _ci(e)
+            extra = f" (beta = {fmt(e['beta'], '.2f')})" if key == "du_fit" else ""
+            out.append(f"| {label}{extra} | {n} | {v} | {ci} |")
+    for c in report.get("crossings", []):
+        v, ci = _ci(c)
+        n1, n2 = c["sizes"]
+        share = f"{fmt(100 * c['fraction'], '.0f')}% of replicates cross"
+        out.append(f"| crossing of {c['observable']}(p0) | {n1} and {n2} | {v} | {ci} ({share}) |")
+    for c in report.get("collapses", []):
+        lo, hi = c["p0_star_ci"]
+        alo, ahi = c["exponent_ci"]
+        out.append(
+            f"| collapse of {c['observable']} in (p0 - p0*) N^a, a = {fmt(c['exponent'], '.2f')} "
+            f"[{fmt(alo, '.2f')}, {fmt(ahi, '.2f')}], misfit {fmt(c['quality'], '.2f')} "
+            f"| {', '.join(map(str, c['sizes']))} | {fmt(c['p0_star'], '.3f')} "
+            f"| {fmt(lo, '.3f')} .. {fmt(hi, '.3f')} |"
+        )
+    proto = report.get("protocol")
+    if proto and proto.get("variants"):
+        out += _protocol_rows(proto)
+    return "\n".join(out) + "\n"
+
+
+def _protocol_rows(proto: Mapping) -> list[str]:
+    out = [
+        "",
+        "Protocol choices at N = 64 (the same seeds and edge ids in every variant).",
+        "",
+        "| variant | p0 | <du> (s.e., n) | f0 | failed/refused/missing | fraction rigid |",
+        "|---|---|---|---|---|---|",
+    ]
+    for name, v in proto.get("variants", {}).items():
+        for r in v["points"]:
+            if not r.get("n_barriers"):
+                continue
+            out.append(
+                f"| {name} | {r['p0']:.2f} | {fmt(r['mean_du'], '.3g')} "
+                f"({fmt(r['se_du'], '.1g')}, n={r['n_barriers']}) | {fmt(r['frac_zero'], '.2f')} "
+                f"| {r['failed']}/{r['refused']}/{r['missing']} | {fmt(r['frac_rigid'], '.2f')} |"
+            )
+    out += ["", "| variant | estimate of p0* | p0* | 95% interval |", "|---|---|---|---|"]
+    for name, v in proto.get("variants", {}).items():
+        for key, label in (("zero_half", "f0 = 1/2"), ("rigid_half", "fraction rigid = 1/2")):
+            val, ci = _ci(v.get(key))
+            out.append(f"| {name} | {label} | {val} | {ci} |")
+    for key, label in (("mean_du", "saddle"), ("mean_du_protocol", "whole forced path")):
+        e = proto.get("saddle_vs_path", {}).get(key)
+        if e:
+            val, ci = _ci(e)
+            out.append(f"| barrier = {label} | {e['method']} | {val} | {ci} |")
+    return out
+
+
+def update_rigidity_page(page: str | Path, report: Mapping) -> bool:
+    """Replace the rigidity block of ``page`` with :func:`render_rigidity`; whether it changed."""
+    page = Path(page)
+    text = page.read_text()
+    new = replace_block(text, render_rigidity(report), RIGIDITY_BEGIN, RIGIDITY_END)
+    if new != text:
+        page.write_text(new)
+        return True
+    return False
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -8,7 +8,14 @@ from __future__ import annotations
 
 from .sweep import Sweep, parse_values
 
-__all__ = ["P0_VALUES_SIZES", "p0_sizes_study", "p0_study", "robustness_study"]
+__all__ = [
+    "P0_VALUES_PROTOCOL",
+    "P0_VALUES_SIZES",
+    "p0_protocol_study",
+    "p0_sizes_study",
+    "p0_study",
+    "robustness_study",
+]
 
 
 # --------------------------------------------------------------------------------------------
@@ -142,8 +149,45 @@ def p0_sizes_study(
     for n in tissues:
         out[f"N{n}-G"] = make(n, 0, "-G")
     for n in tissues:
-        out[f"N{n}"] = make(n, edges[n], "")
+        out[f"N{n}"] = make(n, edges.get(n, 1), "")
     return out
+
+
+#: p0 values of the protocol comparison (a subset of :data:`P0_VALUES_SIZES`).
+P0_VALUES_PROTOCOL = [3.78, 3.80, 3.82, 3.84, 3.86]
+
+
+def p0_protocol_study(tissues: int = 20, edges: int = 2, p0_values=None) -> dict[str, Sweep]:
+    """The protocol choices that may move ``p0*``, at 64 cells, by name.
+
+    ``"rsa"``: the reference (the 64-cell sweep of :func:`p0_sizes_study` on fewer tissues
+    and points: the same rows); ``"passive"``: passive T1s along the path (another edge that
+    closes flips); ``"poisson"``: Poisson instead of RSA initial points. The saddle against
+    the whole path's maximum needs no run: every barrier row holds both
+    (``mean_du_protocol`` in :mod:`intercalate.analysis.rigidity_sizes`).
+
+    Parameters
+    ----------
+    tissues : int, default 20
+        Seeds ``1..tissues`` (a subset of the sizes study's 40).
+    edges : int, default 2
+        Edges per tissue (the same edge ids as the sizes study's: nested subsets).
+    p0_values : sequence of float, optional
+        Default :data:`P0_VALUES_PROTOCOL`.
+
+    Returns
+    -------
+    dict of str to Sweep
+    """
+    grid = list(P0_VALUES_PROTOCOL if p0_values is None else p0_values)
+    kw = dict(n_cells=64, seeds=tissues, params={"kappa": 1.0}, edges_per_tissue=edges)
+    return {
+        "rsa": Sweep({"p0": grid}, name="protocol-rsa", **kw),
+        "passive": Sweep(
+            {"p0": grid}, settings={"passive_t1": True}, name="protocol-passive", **kw
+        ),
+        "poisson": Sweep({"p0": grid}, method="poisson", name="protocol-poisson", **kw),
+    }
 
 
 def robustness_study(n_tissues: int = 6, edges_per_tissue: int | None = 24) -> dict[str, Sweep]:

@@ -50,12 +50,12 @@ import numpy as np
 
 from ..analysis.rigidity_barriers import (
     FLOPPY_ENERGY_TOL,
+    RIGID_G_TOL,
     cluster_mean,
     is_floppy,
     mean_se,
     regular_polygon_shape_index,
 )
-from ..presets import RIGID_G_TOL
 from ..recipe import (
     ACCURACY_KEYS,
     DEFAULT_PRESET,
@@ -630,6 +630,9 @@ class TissueResult:
         One of :data:`ROW_KINDS` per row.
     raw : ndarray of float
         The stored barrier of each row.
+    protocol_raw : ndarray of float
+        The stored ``protocol_barrier`` of each row (the highest energy of the whole forced
+        path, not only up to the saddle, minus ``U_A``; NaN where absent).
     n_missing : int
         Requested rows not yet in the store (-1: all edges were asked and none is stored).
     info : dict
@@ -646,6 +649,7 @@ class TissueResult:
     raw: np.ndarray
     n_missing: int = 0
     info: dict = field(default_factory=dict)
+    protocol_raw: np.ndarray | None = None
 
     @property
     def valid(self) -> np.ndarray:
@@ -713,6 +717,10 @@ def _tissue_result(spec, trow, rows, n_missing, zero_tol, floppy_tol) -> TissueR
         raw=np.array(raw, dtype=float),
         n_missing=int(n_missing),
         info=info,
+        protocol_raw=np.array(
+            [np.nan if r.get("protocol_barrier") is None else r["protocol_barrier"] for r in rows],
+            dtype=float,
+        ),
     )
 
 

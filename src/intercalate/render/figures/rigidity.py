@@ -1,0 +1,131 @@
+"""The figure of the three-size rigidity study, from its report (plain JSON data)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from .common import new_figure
+
+__all__ = ["figure_rigidity_sizes"]
+
+COLORS = {"64": "C0", "256": "C3", "1024": "C2"}
+
+
+def _col(rows, key):
+    return np.array([np.nan if r.get(key) is None else r[key] for r in rows], dtype=float)
+
+
+def figure_rigidity_sizes(report: Mapping) -> Figure:
+    """Four panels: ``G(p0)``, the fraction rigid, ``<du>(p0)`` and the collapse.
+
+    Parameters
+    ----------
+    report : mapping
+        :func:`intercalate.analysis.rigidity_sizes.sizes_report` output (or its JSON).
+
+    Returns
+    -------
+    Figure
+        (a) mean pure-shear modulus per size (error bars: s.e. over tissues; log scale);
+        (b) fraction of rigid tissues (``G > 1e-8``) with each size's half point;
+        (c) mean barrier ``<du>`` per size, with the failed paths counted in the legend;
+        (d) the fraction rigid against ``(p0 - p0*) N**a`` at the best collapse.
+    """
+    fig = new_figure((10.0, 7.6))
+    axes = fig.subplots(2, 2)
+    published = report.get("published", 3.81)
+    pts = report["points"]
+    for ax in axes.ravel()[:3]:
+        ax.axvline(published, color="0.4", lw=1, ls=":", label=f"Bi et al. 2015: {published}")
+    ax = axes[0, 0]
+    for n, rows in pts.items():
+        x, g, e = _col(rows, "p0"), _col(rows, "mean_G"), _col(rows, "se_G")
+        nt = max(int(r["n_G"] or 0) for r in rows)
+        ok = np.isfinite(g) & (g > 0)
+        if np.any(ok):
+            ax.errorbar(
+                x[ok],
+                g[ok],
+                yerr=np.nan_to_num(e[ok]),
+                fmt="o-",
+                ms=3,
+                lw=1,
+                capsize=2,
+                color=COLORS.get(n),
+                label=f"N = {n} (up to {nt} tissues)",
+            )
+    ax.set_yscale("log")
+    ax.set_xlabel(r"$p_0$")
+    ax.set_ylabel(r"mean shear modulus $\langle G\rangle$")
+    ax.set_title("(a) shear modulus", fontsize=9)
+    ax.legend(fontsize=7, frameon=False, loc="lower left")
+
+    ax = axes[0, 1]
+    for n, rows in pts.items():
+        x, f = _col(rows, "p0"), _col(rows, "frac_rigid")
+        ok = np.isfinite(f)
+        if np.any(ok):
+            ax.plot(x[ok], f[ok], "o-", ms=3, lw=1, color=COLORS.get(n), label=f"N = {n}")
+        half = report["p0_star"].get(n, {}).get("G_half")
+        if half and half.get("value") is not None:
+            ax.axvline(half["value"], color=COLORS.get(n), lw=0.8, ls="--")
+    ax.axhline(0.5, color="0.7", lw=0.8)
+    ax.set_xlabel(r"$p_0$")
+    ax.set_ylabel("fraction of rigid tissues ($G > 10^{-8}$)")
+    ax.set_title("(b) fraction rigid; dashed: half points", fontsize=9)
+    ax.legend(fontsize=7, frameon=False, loc="lower left")
+
+    ax = axes[1, 0]
+    any_du = False
+    for n, rows in pts.items():
+        x, d, e = _col(rows, "p0"), _col(rows, "mean_du"), _col(rows, "se_du")
+        ok = np.isfinite(d) & (d > 0)
+        if not np.any(ok):
+            continue
+        any_du = True
+        failed = int(np.nansum(_col(rows, "failed")))
+        nb = int(np.nansum(_col(rows, "n_barriers")))
+        ax.errorbar(
+            x[ok],
+            d[ok],
+            yerr=np.nan_to_num(e[ok]),
+            fmt="o-",
+            ms=3,
+            lw=1,
+            capsize=2,
+            color=COLORS.get(n),
+            label=f"N = {n}: {nb} barriers, {failed} failed paths",
+        )
+    if any_du:
+        ax.set_yscale("log")
+    ax.set_xlabel(r"$p_0$")
+    ax.set_ylabel(r"mean barrier $\langle \Delta u\rangle$ ($\kappa = 1$)")
+    ax.set_title("(c) mean T1 barrier", fontsize=9)
+    ax.legend(fontsize=7, frameon=False, loc="lower left")
+
+    ax = axes[1, 1]
+    col = next((c for c in report.get("collapses", []) if c["observable"] == "rigid"), None)
+    if col is not None and col.get("p0_star") is not None:
+        ps, a = col["p0_star"], col["exponent"]
+        for n, rows in pts.items():
+            x, f = _col(rows, "p0"), _col(rows, "frac_rigid")
+            ok = np.isfinite(f)
+            ax.plot(
+                (x[ok] - ps) * float(n) ** a, f[ok], "o-", ms=3, lw=1, color=COLORS.get(n),
+                label=f"N = {n}",
+            )  # fmt: skip
+        lo, hi = col["p0_star_ci"]
+        ax.set_title(
+            rf"(d) collapse: $p_0^*$ = {ps:.3f} [{lo:.3f}, {hi:.3f}], $a$ = {a:.2f}", fontsize=9
+        )
+        ax.axvline(0.0, color="0.7", lw=0.8)
+        ax.legend(fontsize=7, frameon=False, loc="lower left")
+    else:
+        ax.text(0.5, 0.5, "collapse needs two sizes", ha="center", transform=ax.transAxes)
+        ax.set_title("(d) collapse", fontsize=9)
+    ax.set_xlabel(r"$(p_0 - p_0^*)\, N^{a}$")
+    ax.set_ylabel("fraction rigid")
+    return fig
