@@ -69,3 +69,66 @@ def test_collect_reads_a_run_folder(tmp_path):
     page.write_text("no markers")
     with pytest.raises(ValueError, match="no generated block"):
         readme.update_readme(page, got)
+
+
+# the rigidity study (docs/guide/rigidity.md, README): generated from its report JSON
+RIGIDITY_PAGE = ROOT / "docs" / "guide" / "rigidity.md"
+RIGIDITY_NUMBERS = ROOT / "docs" / "guide" / "rigidity_sizes.json"
+
+
+def test_rigidity_page_and_readme_blocks_are_exactly_the_committed_numbers():
+    report = json.loads(RIGIDITY_NUMBERS.read_text())
+    page = RIGIDITY_PAGE.read_text()
+    got = readme.generated_block(page, readme.RIGIDITY_BEGIN, readme.RIGIDITY_END)
+    assert got == readme.render_rigidity(report)
+    text = (ROOT / "README.md").read_text()
+    got = readme.generated_block(text, readme.RIGIDITY_SUMMARY_BEGIN, readme.RIGIDITY_SUMMARY_END)
+    assert got == readme.render_rigidity_summary(report)
+
+
+def _synthetic_report():
+    est = {"value": 3.83, "ci": [3.82, 3.845]}
+    row = {
+        "p0": 3.8, "n_tissues": 4, "n_G": 4, "n_rigid": 3, "frac_rigid": 0.75, "mean_G": 0.01,
+        "se_G": 0.002, "n_barriers": 8, "mean_du": 0.02, "se_du": 0.003, "frac_zero": 0.125,
+        "failed": 1, "refused": 0, "missing": 2,
+    }  # fmt: skip
+    return {
+        "published": 3.81,
+        "points": {"64": [row], "256": [{**row, "n_barriers": 0}]},
+        "p0_star": {"64": {"G_half": est, "zero_half": est}, "256": {"G_half": est}},
+        "crossings": [
+            {
+                "observable": "rigid",
+                "sizes": [64, 256],
+                "value": None,
+                "ci": [None, None],
+                "fraction": 0.1,
+            },
+        ],  # fmt: skip
+        "collapses": [
+            {
+                "observable": "rigid",
+                "sizes": [64, 256],
+                "p0_star": 3.84,
+                "p0_star_ci": [3.8, 3.9],
+                "exponent": 0.3,
+                "exponent_ci": [0.1, 0.5],
+                "quality": 1.2,
+                "n_pairs": 9,
+            },
+        ],  # fmt: skip
+    }
+
+
+def test_rigidity_tables_show_counts_failures_and_missing_estimates():
+    report = _synthetic_report()
+    table = readme.render_rigidity(report)
+    assert "| 3.80 | 3/4 | 0.01 (0.002) | 3/4 | 0.01 (0.002) |" in table
+    assert "| 0.02 (0.003, n=8) | 0.12 | 1/0/2 |" in table  # failed paths are counted
+    assert "| fraction rigid (G > 1e-8) = 1/2 | 256 | 3.830 | 3.820 .. 3.845 |" in table
+    assert "| crossing of rigid(p0) | 64 and 256 | - |  (10% of replicates cross) |" in table
+    assert "a = 0.30 [0.10, 0.50], misfit 1.20 | 64, 256 | 3.840 | 3.800 .. 3.900 |" in table
+    line = readme.render_rigidity_summary(report)
+    assert "3.830 [3.820, 3.845] at N = 64; 3.830 [3.820, 3.845] at N = 256" in line
+    assert "3.840 [3.800, 3.900]" in line and "Bi et al. 2015: 3.81" in line

@@ -184,3 +184,30 @@ def test_a_sweep_resumes_computing_only_the_missing_rows(tmp_path):
         assert p1.mean_du == p2.mean_du and p1.energy_per_cell == p2.energy_per_cell
     third = sw.run(store, executor="serial", progress=False)
     assert [s.computed for s in third.surveys] == [0, 0]
+
+
+def test_the_sizes_and_protocol_studies_share_their_rows():
+    from intercalate.survey.studies import P0_VALUES_SIZES, p0_protocol_study, p0_sizes_study
+
+    st = p0_sizes_study()
+    assert list(st) == ["N64-G", "N256-G", "N1024-G", "N64", "N256", "N1024"]
+    assert [len(st[f"N{n}"].seeds) for n in (64, 256, 1024)] == [40, 20, 8]
+    assert all(st[k].edges_per_tissue == 0 for k in st if k.endswith("-G"))
+    assert [p.values["p0"] for p in st["N64"].points] == P0_VALUES_SIZES
+    assert {3.70, 3.78, 3.83, 3.88, 3.90} <= set(P0_VALUES_SIZES)
+    # a subset of p0 values or tissues is a subset of the same rows
+    sub = p0_sizes_study(tissues={64: 5}, p0_values=[3.80])
+    assert list(sub) == ["N64-G", "N64"]
+    full = {(s.key, p.settings) for p in st["N64"].points for s in p.specs}
+    assert all((s.key, p.settings) in full for p in sub["N64"].points for s in p.specs)
+    pr = p0_protocol_study()
+    ref = {p.values["p0"]: p for p in st["N64"].points}
+    for p in pr["rsa"].points:
+        q = ref[p.values["p0"]]
+        assert p.settings == q.settings and [s.key for s in p.specs] == [
+            s.key for s in q.specs[: len(p.specs)]
+        ]
+        for s in p.specs:  # the protocol's edges are a prefix of the sizes study's
+            assert set(pr["rsa"].edges_for(s)) <= set(st["N64"].edges_for(s))
+    assert all(p.settings.passive_t1 for p in pr["passive"].points)
+    assert all(s.method == "poisson" for p in pr["poisson"].points for s in p.specs)

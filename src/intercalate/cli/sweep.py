@@ -69,7 +69,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
     p.add_argument(
         "--p0",
         default=None,
-        help="with --study sizes: only these p0 values (e.g. 3.80,3.84 or 3.78:3.88:0.02); "
+        help="with --study sizes or protocol: only these p0 values (e.g. 3.80,3.84 or "
+        "3.78:3.88:0.02); "
         "their rows are the full study's, so a later full run reuses them",
     )
     p.add_argument(
@@ -77,7 +78,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
         default=None,
         metavar="N=T,...",
         help="with --study sizes: tissues per size (default 64=40,256=20,1024=8; seeds "
-        "1..T, so fewer tissues are a subset)",
+        "1..T, so fewer tissues are a subset); with --study protocol: 64=T (default 20)",
     )
     p.add_argument(
         "--only",
@@ -112,6 +113,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
         "--page",
         default=None,
         help="with --study sizes: rewrite the generated block of this page (rigidity.md)",
+    )
+    p.add_argument(
+        "--readme", default=None, help="with --study sizes: rewrite the README's summary line"
     )
     p.add_argument("--figure", default=None, help="with --study sizes: write the figure (PNG)")
     p.add_argument("-q", "--quiet", action="store_true")
@@ -148,9 +152,10 @@ def _sizes_outputs(done: Mapping[str, SweepResult], args: argparse.Namespace) ->
         with open(args.json, "w") as fh:
             json.dump({"command": " ".join(sys.argv), **report}, fh, indent=1)
             fh.write("\n")
-    if args.page:
-        changed = update_rigidity_page(args.page, report)
-        print(f"{args.page}: {'updated' if changed else 'unchanged'}")
+    for page in (args.page, args.readme):
+        if page:
+            changed = update_rigidity_page(page, report)
+            print(f"{page}: {'updated' if changed else 'unchanged'}")
     if args.figure:
         from ..render.figures.common import save_figure
         from ..render.figures.rigidity import figure_rigidity_sizes
@@ -238,7 +243,13 @@ def run_from_args(args: argparse.Namespace) -> int:
                 print(done[k].text(), flush=True)
             return _sizes_outputs(done, args)
         elif args.study == "protocol":
-            study = select_sweeps(p0_protocol_study(), args.only)
+            t = _sizes(args.tissues, "--tissues") or {}
+            study = p0_protocol_study(
+                tissues=t.get(64, 20),
+                edges=2 if args.edges_per_tissue is None else args.edges_per_tissue,
+                p0_values=None if args.p0 is None else parse_values(args.p0),
+            )
+            study = select_sweeps(study, args.only)
             for s in study.values():
                 r = s.run(args.store, **kw)
                 print(s.describe(), flush=True)

@@ -38,6 +38,7 @@ __all__ = [
     "main",
     "render",
     "render_rigidity",
+    "render_rigidity_summary",
     "update_readme",
     "update_rigidity_page",
 ]
@@ -317,11 +318,55 @@ def _protocol_rows(proto: Mapping) -> list[str]:
     return out
 
 
+RIGIDITY_SUMMARY_BEGIN = (
+    f"<!-- generated: rigidity-summary ({RIGIDITY_COMMAND} --readme README.md) -->"
+)
+RIGIDITY_SUMMARY_END = "<!-- end: rigidity-summary -->"
+
+
+def render_rigidity_summary(report: Mapping) -> str:
+    """The README's lines on the rigidity study (``p0*`` per size, both routes)."""
+    parts = []
+    for key, label in (
+        ("G_half", "shear modulus (half the tissues rigid)"),
+        ("zero_half", "barriers (half of them vanish)"),
+    ):
+        got = []
+        for n, est in report["p0_star"].items():
+            e = est.get(key)
+            if e and e.get("value") is not None:
+                v, ci = _ci(e)
+                got.append(f"{v} [{ci.replace(' .. ', ', ')}] at N = {n}")
+        if got:
+            parts.append(f"from the {label}: " + "; ".join(got))
+    for c in report.get("collapses", []):
+        if c.get("p0_star") is not None:
+            lo, hi = c["p0_star_ci"]
+            what = "rigid" if c["observable"] == "rigid" else "of vanishing barriers"
+            parts.append(
+                f"the collapse of the fraction {what} over N = "
+                f"{', '.join(map(str, c['sizes']))}: {fmt(c['p0_star'], '.3f')} "
+                f"[{fmt(lo, '.3f')}, {fmt(hi, '.3f')}]"
+            )
+    text = "; ".join(parts) if parts else "no estimate yet"
+    pub = report["published"]
+    return f"p0* {text} (95% bootstrap intervals over tissues; Bi et al. 2015: {pub}).\n"
+
+
 def update_rigidity_page(page: str | Path, report: Mapping) -> bool:
-    """Replace the rigidity block of ``page`` with :func:`render_rigidity`; whether it changed."""
+    """Replace the rigidity block of ``page``; whether it changed.
+
+    The tables (:func:`render_rigidity`) where the page has their markers, else the summary
+    line (:func:`render_rigidity_summary`, the README's).
+    """
     page = Path(page)
     text = page.read_text()
-    new = replace_block(text, render_rigidity(report), RIGIDITY_BEGIN, RIGIDITY_END)
+    if RIGIDITY_BEGIN in text:
+        new = replace_block(text, render_rigidity(report), RIGIDITY_BEGIN, RIGIDITY_END)
+    else:
+        new = replace_block(
+            text, render_rigidity_summary(report), RIGIDITY_SUMMARY_BEGIN, RIGIDITY_SUMMARY_END
+        )
     if new != text:
         page.write_text(new)
         return True
