@@ -131,7 +131,8 @@ def test_rigidity_tables_show_counts_failures_and_missing_estimates():
     assert "a = 0.30 [0.10, 0.50], misfit 1.20 | 64, 256 | 3.840 | 3.800 .. 3.900 |" in table
     line = readme.render_rigidity_summary(report)
     assert "3.830 [3.820, 3.845] at N = 64; 3.830 [3.820, 3.845] at N = 256" in line
-    assert "3.840 [3.800, 3.900]" in line and "Bi et al. 2015: 3.81" in line
+    assert "rigid tissues at p0 = 3.80: 3/4 at N = 64, 3/4 at N = 256" in line
+    assert "Bi et al. 2015: 3.81" in line
 
 
 DYNAMICS = ROOT / "docs" / "guide" / "dynamics_data"

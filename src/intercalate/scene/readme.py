@@ -413,7 +413,8 @@ RIGIDITY_SUMMARY_END = "<!-- end: rigidity-summary -->"
 
 
 def render_rigidity_summary(report: Mapping) -> str:
-    """The README's lines on the rigidity study (``p0*`` per size, both routes)."""
+    """The README's lines on the rigidity study: ``p0*`` per size by both routes, and the
+    rigid tissues of every size at the largest ``p0`` that two sizes share."""
     parts = []
     for key, label in (
         ("G_half", "shear modulus (half the tissues rigid)"),
@@ -427,16 +428,17 @@ def render_rigidity_summary(report: Mapping) -> str:
                 got.append(f"{v} [{ci.replace(' .. ', ', ')}] at N = {n}")
         if got:
             parts.append(f"from the {label}: " + "; ".join(got))
-    for c in report.get("collapses", []):
-        if c.get("p0_star") is not None:
-            lo, hi = c["p0_star_ci"]
-            what = "rigid" if c["observable"] == "rigid" else "of vanishing barriers"
-            parts.append(
-                f"the collapse of the fraction {what} over N = "
-                f"{', '.join(map(str, c['sizes']))}: {fmt(c['p0_star'], '.3f')} "
-                f"[{fmt(lo, '.3f')}, {fmt(hi, '.3f')}]"
-            )
+    # the sizes side by side at the largest p0 that more than one size has reached
+    have: dict[float, list[str]] = {}
+    for n, rows in report["points"].items():
+        for r in rows:
+            if r.get("n_G"):
+                have.setdefault(r["p0"], []).append(f"{r['n_rigid']}/{r['n_G']} at N = {n}")
+    shared = [p for p, v in have.items() if len(v) > 1]
     text = "; ".join(parts) if parts else "no estimate yet"
+    if shared:
+        p = max(shared)
+        text += f"; rigid tissues at p0 = {p:.2f}: " + ", ".join(have[p])
     pub = report["published"]
     return f"p0* {text} (95% bootstrap intervals over tissues; Bi et al. 2015: {pub}).\n"
 

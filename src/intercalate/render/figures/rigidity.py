@@ -101,6 +101,7 @@ def figure_rigidity_sizes(report: Mapping) -> Figure:
         )
     if any_du:
         ax.set_yscale("log")
+    ax.set_xlim(axes[0, 0].get_xlim())
     ax.set_xlabel(r"$p_0$")
     ax.set_ylabel(r"mean barrier $\langle \Delta u\rangle$ ($\kappa = 1$)")
     ax.set_title("(c) mean T1 barrier", fontsize=9)
