@@ -8,7 +8,14 @@ from __future__ import annotations
 
 from .sweep import Sweep, parse_values
 
-__all__ = ["p0_study", "robustness_study"]
+__all__ = [
+    "P0_VALUES_PROTOCOL",
+    "P0_VALUES_SIZES",
+    "p0_protocol_study",
+    "p0_sizes_study",
+    "p0_study",
+    "robustness_study",
+]
 
 
 # --------------------------------------------------------------------------------------------
@@ -78,6 +85,108 @@ def p0_study(
             edges_per_tissue=0,
             name="p0-N256-tissues",
         ),
+    }
+
+
+# --------------------------------------------------------------------------------------------
+# the study of issue 13: three sizes, both order parameters
+# --------------------------------------------------------------------------------------------
+
+#: p0 values of the three-size study: 3.70, 3.74, 3.76, then 3.78 .. 3.88 in steps of 0.01,
+#: and 3.90.
+P0_VALUES_SIZES = sorted({3.70, 3.74, 3.76, 3.90} | set(parse_values("3.78:3.88:0.01")))
+
+#: Tissues per size of the three-size study (the issue's minimum numbers).
+SIZES_TISSUES = {64: 40, 256: 20, 1024: 8}
+
+#: Edges per tissue of the three-size study's barrier sweeps (extendable: nested subsets).
+SIZES_EDGES = {64: 4, 256: 2, 1024: 1}
+
+
+def p0_sizes_study(
+    tissues: dict[int, int] | None = None,
+    edges: dict[int, int] | None = None,
+    p0_values=None,
+) -> dict[str, Sweep]:
+    """The rigidity study at 64, 256 and 1024 cells: shear modulus and barriers, by name.
+
+    ``"N{n}-G"``: only the relaxed tissues (energy, shape index, the shear modulus ``G``);
+    cheap. ``"N{n}"``: the barriers of the same tissues, ``edges[n]`` edges each (their
+    tissue rows are the ``-G`` sweep's). The order is cheapest first (every ``G``, then the
+    64-cell barriers, then the larger sizes' barriers), so a run stopped early has the
+    cheap results complete; re-running resumes. ``kappa = 1``, RSA tissues, the default
+    preset; the grid is :data:`P0_VALUES_SIZES`.
+
+    Parameters
+    ----------
+    tissues : dict of int to int, optional
+        Tissues per size (default :data:`SIZES_TISSUES`).
+    edges : dict of int to int, optional
+        Edges per tissue per size (default :data:`SIZES_EDGES`); a larger number extends a
+        store made with a smaller one.
+    p0_values : sequence of float, optional
+
+    Returns
+    -------
+    dict of str to Sweep
+    """
+    tissues = dict(SIZES_TISSUES if tissues is None else tissues)
+    edges = {**SIZES_EDGES, **(edges or {})}
+    grid = list(P0_VALUES_SIZES if p0_values is None else p0_values)
+    base = {"kappa": 1.0}
+
+    def make(n: int, k: int, suffix: str) -> Sweep:
+        return Sweep(
+            {"p0": grid},
+            n_cells=n,
+            seeds=tissues[n],
+            params=base,
+            edges_per_tissue=k,
+            name=f"p0-N{n}{suffix}",
+        )
+
+    out: dict[str, Sweep] = {}
+    for n in tissues:
+        out[f"N{n}-G"] = make(n, 0, "-G")
+    for n in tissues:
+        out[f"N{n}"] = make(n, edges.get(n, 1), "")
+    return out
+
+
+#: p0 values of the protocol comparison (a subset of :data:`P0_VALUES_SIZES`).
+P0_VALUES_PROTOCOL = [3.78, 3.80, 3.82, 3.84, 3.86]
+
+
+def p0_protocol_study(tissues: int = 20, edges: int = 2, p0_values=None) -> dict[str, Sweep]:
+    """The protocol choices that may move ``p0*``, at 64 cells, by name.
+
+    ``"rsa"``: the reference (the 64-cell sweep of :func:`p0_sizes_study` on fewer tissues
+    and points: the same rows); ``"passive"``: passive T1s along the path (another edge that
+    closes flips); ``"poisson"``: Poisson instead of RSA initial points. The saddle against
+    the whole path's maximum needs no run: every barrier row holds both
+    (``mean_du_protocol`` in :mod:`intercalate.analysis.rigidity_sizes`).
+
+    Parameters
+    ----------
+    tissues : int, default 20
+        Seeds ``1..tissues`` (a subset of the sizes study's 40).
+    edges : int, default 2
+        Edges per tissue (the same edge ids as the sizes study's: nested subsets).
+    p0_values : sequence of float, optional
+        Default :data:`P0_VALUES_PROTOCOL`.
+
+    Returns
+    -------
+    dict of str to Sweep
+    """
+    grid = list(P0_VALUES_PROTOCOL if p0_values is None else p0_values)
+    kw = dict(n_cells=64, seeds=tissues, params={"kappa": 1.0}, edges_per_tissue=edges)
+    return {
+        "rsa": Sweep({"p0": grid}, name="protocol-rsa", **kw),
+        "passive": Sweep(
+            {"p0": grid}, settings={"passive_t1": True}, name="protocol-passive", **kw
+        ),
+        "poisson": Sweep({"p0": grid}, method="poisson", name="protocol-poisson", **kw),
     }
 
 
