@@ -16,7 +16,7 @@ from intercalate.hessian import (
     reduced_hessian,
     translation_modes,
 )
-from intercalate.minimize import EdgeLength, Minimizer, State, _Coords
+from intercalate.minimize import Coordinates, EdgeLength, Minimizer, State
 
 
 def fd_hessian(model, x, corners, box, h=1e-6):
@@ -101,7 +101,7 @@ def test_reduced_hessian_with_an_edge_constraint_matches_finite_differences():
     a, b = (int(v) for v in t.edges[3])
     con = EdgeLength(a, b, 0.7 * float(np.linalg.norm(st.edge_vector(a, b))))
     st.x[a], st.x[b] = st.x[a], st.x[a] + st.edge_vector(a, b) * 0.7
-    coords = _Coords(st, con)
+    coords = Coordinates(st, con)
     z0 = coords.pack(st)
 
     def gz(z):
@@ -131,7 +131,7 @@ def test_lowest_eigenvalues_dense_and_sparse_agree():
     model = VertexModel(p0=3.7)
     res = Minimizer(model).relax(t)
     st = res.state
-    coords = _Coords(st, None)
+    coords = Coordinates(st, None)
     z = coords.pack(st)
     g = energy_and_gradient(model, st.x, st.corners, st.box)[1]
     hz = reduced_hessian(hessian(model, st.x, st.corners, st.box), g, coords, z)

@@ -130,7 +130,7 @@ def test_a_stalled_shift_invert_falls_back_on_dense_eigenvalues(monkeypatch):
     model = VertexModel(p0=3.7)
     res = Minimizer(model).relax(voronoi_tissue(64, seed=3))
     st, mini = res.state, Minimizer(model)
-    coords = _Coords(st, None)
+    coords = Coordinates(st, None)
     ref = certify(mini, st, coords, res.energy)
     real = stab.lowest_eigenvalues
     calls = []
