@@ -8,9 +8,12 @@ Prints tables; asserts nothing.
    sparse factorisation Newton does per iteration), the time to relax a fresh Voronoi
    tissue, and the time per T1 barrier at the default K and tolerance (median over a few
    edges).
-2. ``--scaling``: for each N and each method (L-BFGS and Newton, the ``default`` preset),
-   the median CPU time and evaluations per barrier of a few edges of one relaxed tissue,
-   and the ratio to N = 64 (all in one run).
+2. ``--scaling``: for each N and each method (``--methods``, default L-BFGS, the
+   preconditioned L-BFGS ``plbfgs`` and Newton, at the ``default`` preset), the median CPU
+   time and evaluations per barrier of a few edges of one relaxed tissue, the sparse
+   factorisations per barrier and their CPU time (SuperLU, counted by wrapping
+   ``intercalate.newton.factor_with_inertia``: certificates, Newton steps, preconditioners),
+   and the ratio to the first N (all in one run).
 """
 
 from __future__ import annotations
@@ -46,6 +49,15 @@ def main(argv=None):
     ap.add_argument("--scaling", default="", help="e.g. 64,256,1024,4096: barrier cost per N")
     ap.add_argument("--edges", type=int, default=3, help="edges per N in --scaling")
     ap.add_argument("--skip-core", action="store_true", help="only the --scaling table")
+    ap.add_argument(
+        "--methods", default="lbfgs,plbfgs,newton", help="minimisers of the --scaling table"
+    )
+    ap.add_argument(
+        "--newton-max-n",
+        type=int,
+        default=1024,
+        help="skip Newton above this N in --scaling (about 150 factorisations per barrier)",
+    )
     args = ap.parse_args(argv)
     if args.skip_core:
         scaling(args)
@@ -102,18 +114,50 @@ def main(argv=None):
         scaling(args)
 
 
+class FactorCounter:
+    """Counts the sparse factorisations (and their CPU time) of every caller."""
+
+    def __init__(self):
+        import intercalate.newton as newton
+        import intercalate.preconditioner as pre
+        import intercalate.stability as stab
+
+        self.n, self.cpu = 0, 0.0
+        orig = newton.factor_with_inertia
+
+        def counted(a):
+            c0 = time.process_time()
+            try:
+                return orig(a)
+            finally:
+                self.cpu += time.process_time() - c0
+                self.n += 1
+
+        for mod in (newton, pre, stab):
+            mod.factor_with_inertia = counted
+
+
 def scaling(args):
     """Cost per barrier against N for each method (default preset), one run."""
     sizes = [int(v) for v in args.scaling.split(",")]
+    methods = [m.strip() for m in args.methods.split(",") if m.strip()]
     model = VertexModel()
+    counter = FactorCounter()
     out = {}
     print()
     print(f"default preset, {args.edges} edges per tissue (median), relaxed RSA tissue seed 1")
-    print("| N | method | relax CPU s | CPU s per barrier | evals per barrier | ratio to N=64 |")
-    print("|---:|---|---:|---:|---:|---:|")
+    print(
+        "| N | method | relax CPU s | CPU s per barrier | evals per barrier "
+        "| factorisations per barrier | their CPU s | ratio to N="
+        f"{sizes[0]} |"
+    )
+    print("|---:|---|---:|---:|---:|---:|---:|---:|")
     for n in sizes:
         t = voronoi_tissue(n, seed=1)
-        for method in ("lbfgs", "newton"):
+        for method in methods:
+            if method == "newton" and n > args.newton_max_n:
+                print(f"| {n} | newton | skipped (--newton-max-n {args.newton_max_n}) | | | | | |")
+                continue
             c0 = time.process_time()
             res = Minimizer(model, method, topology="fixed").relax(t)
             t_relax = time.process_time() - c0
@@ -121,12 +165,15 @@ def scaling(args):
             acc = replace(PRESETS["default"], method=method)
             path = acc.t1_path(model)
             edges = np.linspace(0, relaxed.n_edges - 1, args.edges + 2).astype(int)[1:-1]
-            cpu, evals, ok = [], [], True
+            cpu, evals, nfac, tfac, ok = [], [], [], [], True
             for e in edges:
+                n0, f0 = counter.n, counter.cpu
                 c0 = time.process_time()
                 r = path.run(relaxed, int(e))
                 cpu.append(time.process_time() - c0)
                 evals.append(r.evaluations)
+                nfac.append(counter.n - n0)
+                tfac.append(counter.cpu - f0)
                 ok &= r.converged
             med = float(np.median(cpu))
             out[(n, method)] = med
@@ -134,7 +181,7 @@ def scaling(args):
             flag = "" if ok else " (a path failed)"
             print(
                 f"| {n} | {method} | {t_relax:.2f} | {med:.3f}{flag} | {np.median(evals):,.0f} "
-                f"| {med / base:.1f} |",
+                f"| {np.median(nfac):.0f} | {np.median(tfac):.3f} | {med / base:.1f} |",
                 flush=True,
             )
 

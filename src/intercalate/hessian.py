@@ -25,6 +25,8 @@ coordinate: ``d2x_{a,b}/ds2 = +-(l / 2 h**2) (cos phi, sin phi)``.
 
 from __future__ import annotations
 
+from collections import OrderedDict
+
 import numpy as np
 import scipy.sparse as sp
 
@@ -32,6 +34,7 @@ from .energy import VertexModel, cell_geometry
 
 __all__ = [
     "HessianAssembler",
+    "assembler_for",
     "hessian",
     "reduced_hessian",
     "translation_modes",
@@ -133,6 +136,42 @@ class HessianAssembler:
         vals = np.concatenate([*v1, *v2])
         data = np.bincount(self._inv, vals, minlength=len(self._rows))
         return sp.csr_matrix((data, self.indices, self.indptr), shape=(self.n, self.n))
+
+
+#: The patterns of the last few cell layouts (see :func:`assembler_for`).
+_PATTERNS: OrderedDict = OrderedDict()
+_PATTERN_CACHE_SIZE = 4
+
+
+def assembler_for(corners, n_vertices: int) -> HessianAssembler:
+    """The :class:`HessianAssembler` of these corner arrays, built once and reused.
+
+    The pattern (a sort of every coupled pair of coordinates) costs as much as several
+    assemblies; the minimisers relax many states with the same cells (every step of a T1
+    path shares its corner arrays), so the last few patterns are kept, keyed by the identity
+    of the ``corners`` tuple (held, so an id is never reused while cached) and ``n_vertices``.
+
+    Parameters
+    ----------
+    corners : tuple
+        Corner arrays (:func:`intercalate.topology.corner_arrays`), e.g. ``State.corners``.
+    n_vertices : int
+        Number of vertex slots.
+
+    Returns
+    -------
+    HessianAssembler
+    """
+    key = (id(corners), int(n_vertices))
+    got = _PATTERNS.get(key)
+    if got is not None and got[0] is corners:
+        _PATTERNS.move_to_end(key)
+        return got[1]
+    asm = HessianAssembler(corners, n_vertices)
+    _PATTERNS[key] = (corners, asm)
+    while len(_PATTERNS) > _PATTERN_CACHE_SIZE:
+        _PATTERNS.popitem(last=False)
+    return asm
 
 
 def hessian(model: VertexModel, x: np.ndarray, corners, box: np.ndarray) -> sp.csr_matrix:

@@ -50,6 +50,7 @@ import numpy as np
 from . import topology as topo
 from .energy import VertexModel, cell_geometry, energy_gradient_geometry
 from .geometry import minimum_image, segments_intersect
+from .presets import METHODS as PRESET_METHODS
 from .tissue import Tissue
 
 __all__ = [
@@ -62,8 +63,9 @@ __all__ = [
     "METHODS",
 ]
 
-#: The minimisation methods (``"newton"``: :mod:`intercalate.newton`).
-METHODS = ("lbfgs", "fire", "newton")
+#: The minimisation methods (``"newton"``: :mod:`intercalate.newton`; ``"plbfgs"``: L-BFGS
+#: preconditioned by the exact Hessian, :mod:`intercalate.preconditioner`); defined in presets.
+METHODS = PRESET_METHODS
 
 
 class ConvergenceError(RuntimeError):
@@ -309,9 +311,11 @@ class Minimizer:
     Parameters
     ----------
     model : VertexModel
-    method : {"lbfgs", "fire", "newton"}, default "lbfgs"
+    method : {"lbfgs", "fire", "newton", "plbfgs"}, default "lbfgs"
         ``"newton"``: exact-Hessian Newton with sparse factorisations, negative-curvature
         steps at saddles, and the energy rule for sums of squares (:mod:`intercalate.newton`).
+        ``"plbfgs"``: L-BFGS whose initial inverse Hessian is a factor of the exact Hessian,
+        reused along a path (:mod:`intercalate.preconditioner`).
     ftol : float, default 1e-9
         Converged when the largest force component is below this (energy units per length).
     maxiter : int, default 20000
@@ -468,7 +472,12 @@ class Minimizer:
         cert, escapes = None, 0
         while True:
             coords = _Coords(state, constraint)
-            run = {"lbfgs": self._lbfgs, "fire": self._fire, "newton": self._newton}[self.method]
+            run = {
+                "lbfgs": self._lbfgs,
+                "fire": self._fire,
+                "newton": self._newton,
+                "plbfgs": self._plbfgs,
+            }[self.method]
             status, energy, fmax, it, nev, closing = run(state, coords, protect)
             total_it += it
             total_ev += nev
@@ -641,6 +650,11 @@ class Minimizer:
         from .newton import newton_stretch
 
         return newton_stretch(self, state, coords, protect)
+
+    def _plbfgs(self, state: State, coords: _Coords, protect):
+        from .preconditioner import plbfgs_stretch
+
+        return plbfgs_stretch(self, state, coords, protect)
 
     def _lbfgs(self, state: State, coords: _Coords, protect):
         if self.kernel_name == "numba":

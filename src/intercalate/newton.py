@@ -44,7 +44,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.linalg import LinearOperator, eigsh, splu
 
-from .hessian import HessianAssembler, reduced_hessian
+from .hessian import assembler_for, reduced_hessian
 
 __all__ = ["newton_stretch", "factor_with_inertia", "is_sum_of_squares", "NEWTON_OPTIONS"]
 
@@ -147,7 +147,7 @@ def newton_stretch(mini, state, coords, protect):
     nf = len(state.cells)
     coeffs = _coefficients(mini, nf)
     sos = is_sum_of_squares(coeffs)
-    asm = HessianAssembler(state.corners, len(x0))
+    asm = assembler_for(state.corners, len(x0))
     nev = 0
     opts = NEWTON_OPTIONS
 

@@ -59,7 +59,17 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 
-__all__ = ["Accuracy", "PRESETS", "DEFAULT_PRESET", "FLOPPY_ENERGY_TOL", "resolve_accuracy"]
+#: The minimiser methods an accuracy may name (those of :data:`intercalate.minimize.METHODS`).
+METHODS = ("lbfgs", "fire", "newton", "plbfgs")
+
+__all__ = [
+    "METHODS",
+    "Accuracy",
+    "PRESETS",
+    "DEFAULT_PRESET",
+    "FLOPPY_ENERGY_TOL",
+    "resolve_accuracy",
+]
 
 
 @dataclass(frozen=True)
@@ -90,8 +100,8 @@ class Accuracy:
             raise ValueError(f"K must be a positive integer, got {self.K!r}")
         if not (math.isfinite(float(self.tolerance)) and self.tolerance > 0):
             raise ValueError(f"tolerance must be a positive number, got {self.tolerance!r}")
-        if self.method not in ("lbfgs", "fire", "newton"):
-            raise ValueError(f"method must be 'lbfgs', 'fire' or 'newton', got {self.method!r}")
+        if self.method not in METHODS:
+            raise ValueError(f"method must be one of {', '.join(METHODS)}, got {self.method!r}")
         if self.warm_start not in ("previous", "linear"):
             raise ValueError(f"warm_start must be 'previous' or 'linear', got {self.warm_start!r}")
         if self.path_ftol is not None and not (

@@ -47,7 +47,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from . import topology as topo
-from .hessian import HessianAssembler, lowest_eigenvalues, reduced_hessian, translation_modes
+from .hessian import assembler_for, lowest_eigenvalues, reduced_hessian, translation_modes
 from .newton import factor_with_inertia, is_sum_of_squares
 
 __all__ = ["Certificate", "certify", "escape_saddle", "reduced_hessian_of", "hessian_index"]
@@ -91,7 +91,7 @@ def reduced_hessian_of(mini, state, coords):
     z = coords.pack(state)
     x = coords.unpack(z, state.x)
     _, g, *_ = mini.full_evaluation(x, state)
-    h = HessianAssembler(state.corners, len(state.x)).matrix(mini.model, x, state.box, coeffs)
+    h = assembler_for(state.corners, len(state.x)).matrix(mini.model, x, state.box, coeffs)
     return reduced_hessian(h, g, coords, z), z, coeffs
 
 
@@ -109,9 +109,11 @@ def certify(mini, state, coords, energy: float, pinned=(), eigenvalue: bool = Tr
     pinned : iterable of int
         Vertices kept merged (certified on the merged manifold only).
     eigenvalue : bool, default True
-        Compute ``min_eigenvalue``. Without it the kind comes from inertia alone (a second
-        factorisation, of ``H - tol I``: more negative pivots than translations means
-        eigenvalues within ``tol`` of zero, a degenerate minimum), which is cheaper; a
+        Compute ``min_eigenvalue``. Without it the kind comes from inertia alone, which is
+        cheaper: a factorisation of ``H - tol I`` whose only negative pivots are the
+        translations' certifies a minimum by itself; otherwise that of ``H + tol I`` tells a
+        saddle (negative pivots) from a degenerate minimum (eigenvalues within ``tol`` of
+        zero besides the translations); a
         saddle's eigenvector (for :func:`escape_saddle`) is then computed only when needed.
     """
     deg = topo.vertex_degrees(state.cells, len(state.x))
@@ -140,15 +142,20 @@ def certify(mini, state, coords, energy: float, pinned=(), eigenvalue: bool = Tr
     if n == 0:
         return Certificate("minimum", 0, float("nan"), tol, note)
     eye = sp.identity(n, format="csc")
-    _, neg = factor_with_inertia(hz + tol * eye)
     modes = translation_modes(coords, n)
+    low = -1
+    if not eigenvalue:
+        # One factorisation settles the common case: if only the translations (exact zero
+        # modes) lie below +tol, no eigenvalue is below -tol and the rest are above +tol.
+        _, low = factor_with_inertia(hz - tol * eye)
+        if 0 <= low <= modes.shape[1]:
+            return Certificate("minimum", 0, float("nan"), tol, note)
+    _, neg = factor_with_inertia(hz + tol * eye)
     if not eigenvalue and neg >= 0:
         if neg > 0:
             return Certificate("saddle", neg, float("nan"), tol, note)
-        _, low = factor_with_inertia(hz - tol * eye)
         if low >= 0:
-            kind = "minimum" if low <= modes.shape[1] else "degenerate minimum"
-            return Certificate(kind, 0, float("nan"), tol, note)
+            return Certificate("degenerate minimum", 0, float("nan"), tol, note)
     # no eigenvalue below -tol: shift-invert just below; else Lanczos for the lowest
     sigma = -(tol + 1e-3 * scale) if neg == 0 else None
     w, v = lowest_eigenvalues(hz, modes, k=1, sigma=sigma, tol=1e-6)

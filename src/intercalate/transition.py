@@ -315,7 +315,7 @@ class T1Path:
         self.match_by_cells = bool(match_by_cells)
         self.certify = bool(certify)
         self._cert = "inertia" if self.certify else False
-        if fallback is not None and fallback not in ("lbfgs", "fire", "newton"):
+        if fallback is not None and fallback not in ("lbfgs", "fire", "newton", "plbfgs"):
             raise ValueError(f"fallback must be a minimiser method or None, got {fallback!r}")
         self.fallback = fallback
 

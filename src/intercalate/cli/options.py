@@ -58,7 +58,7 @@ def path_args(p: argparse.ArgumentParser) -> None:
         "-K", "--steps", type=int, default=None, help="path steps from L to 0 (default: preset's)"
     )
     p.add_argument("--ftol", type=float, default=None, help="force tolerance (default: preset's)")
-    p.add_argument("--minimizer", choices=["lbfgs", "fire", "newton"], default=None)
+    p.add_argument("--minimizer", choices=["lbfgs", "fire", "newton", "plbfgs"], default=None)
     p.add_argument(
         "--passive-t1",
         action="store_true",

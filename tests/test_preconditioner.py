@@ -1,0 +1,219 @@
+import numpy as np
+import pytest
+
+from intercalate import preconditioner as pc
+from intercalate.energy import VertexModel
+from intercalate.generate import honeycomb, voronoi_tissue
+from intercalate.hessian import hessian, translation_modes
+from intercalate.minimize import Coordinates, EdgeLength, Minimizer, State
+from intercalate.tissue import Tissue
+from intercalate.transition import T1Path
+
+
+def same_up_to_translation(x1, x2, box, tol):
+    d = x1 - x2
+    d -= box * np.round(d / box)
+    d -= d.mean(axis=0)
+    return np.abs(d).max() < tol
+
+
+def jacobian(coords, z, x0, eps=1e-7):
+    """dx/dz by central differences of Coordinates.unpack (independent of the solve)."""
+    cols = []
+    for i in range(len(z)):
+        zp, zm = z.copy(), z.copy()
+        zp[i] += eps
+        zm[i] -= eps
+        cols.append((coords.unpack(zp, x0) - coords.unpack(zm, x0)).ravel() / (2 * eps))
+    return np.column_stack(cols)
+
+
+@pytest.mark.parametrize("length", [None, 0.2, 0.002])
+def test_solve_is_the_inverse_of_the_hessian_in_the_minimisers_coordinates(length):
+    model = VertexModel(p0=3.7)
+    t = Minimizer(model).relax(voronoi_tissue(16, seed=1)).tissue
+    st = State.from_tissue(t)
+    con = None
+    if length is not None:
+        a, b = (int(v) for v in t.edges[3])
+        con = EdgeLength(a, b, length)
+        d = st.edge_vector(a, b)
+        m = st.x[a] + 0.5 * d
+        u = d / np.linalg.norm(d)
+        st.x[a], st.x[b] = m - 0.5 * length * u, m + 0.5 * length * u
+        # a path state: relaxed with the edge held at its length
+        assert Minimizer(model, topology="fixed").minimize(st, constraint=con).converged
+    coords = Coordinates(st, con)
+    z = coords.pack(st)
+    x = coords.unpack(z, st.x)
+    mini = Minimizer(model, "plbfgs")
+    pre, _ = pc.preconditioner_for(mini, st, coords, x)
+    assert pre.ok
+    # independent: the dense Hessian, shifted as the factor is, carried by dx/dz
+    h = hessian(model, x, st.corners, st.box).toarray()
+    h += pre.shift * np.eye(len(h))
+    jac = jacobian(coords, z, st.x)
+    hz = jac.T @ h @ jac
+    rng = np.random.default_rng(0)
+    r = rng.standard_normal(len(z))
+    # without the translations, as every gradient (else p is ~1/shift along them)
+    modes = translation_modes(coords, len(z))
+    r -= modes @ (modes.T @ r)
+    p = pre.solve(r, coords, z, pre.layout(coords))
+    assert np.allclose(hz @ p, r, rtol=1e-6, atol=1e-6 * np.abs(r).max())
+
+
+def test_plbfgs_finds_the_lbfgs_minimum_with_fewer_evaluations():
+    model = VertexModel(p0=3.75)
+    t = voronoi_tissue(64, seed=2)
+    a = Minimizer(model, "lbfgs", ftol=1e-10).relax(t)
+    b = Minimizer(model, "plbfgs", ftol=1e-10).relax(t)
+    assert a.converged and b.converged and b.certified
+    assert abs(a.energy - b.energy) < 1e-10
+    assert same_up_to_translation(a.state.x, b.state.x, t.box, 1e-6)
+    assert b.evaluations < a.evaluations
+
+
+def test_plbfgs_keeps_the_edge_constraint_exact():
+    model = VertexModel(p0=3.7)
+    t = Minimizer(model).relax(voronoi_tissue(16, seed=1)).tissue
+    a_, b_ = (int(v) for v in t.edges[2])
+    out = []
+    for method in ("lbfgs", "plbfgs"):
+        st = State.from_tissue(t)
+        con = EdgeLength(a_, b_, 0.1)
+        d = st.edge_vector(a_, b_)
+        m = st.x[a_] + 0.5 * d
+        st.x[a_], st.x[b_] = m - 0.05 * d / np.linalg.norm(d), m + 0.05 * d / np.linalg.norm(d)
+        r = Minimizer(model, method, ftol=1e-10, topology="fixed").minimize(st, constraint=con)
+        assert r.converged
+        assert abs(np.linalg.norm(st.edge_vector(a_, b_)) - 0.1) < 1e-12
+        out.append((r.energy, st.x.copy()))
+    assert abs(out[0][0] - out[1][0]) < 1e-10
+    assert same_up_to_translation(out[0][1], out[1][1], t.box, 1e-6)
+
+
+def paths(model, method, **kw):
+    from dataclasses import replace
+
+    from intercalate.presets import PRESETS
+
+    return replace(PRESETS["default"], method=method).t1_path(model, **kw)
+
+
+@pytest.mark.parametrize("seed", [1, 3])
+def test_plbfgs_barriers_equal_lbfgs_barriers(seed):
+    model = VertexModel()
+    t = Minimizer(model, topology="fixed").relax(voronoi_tissue(16, seed=seed)).tissue
+    ref, new = paths(model, "lbfgs"), paths(model, "plbfgs")
+    for edge in range(0, t.n_edges, 7):
+        a, b = ref.run(t, edge), new.run(t, edge)
+        assert a.converged and b.converged
+        assert abs(a.barrier - b.barrier) < 1e-10
+        assert abs(a.u_c - b.u_c) < 1e-10
+        assert a.saddle_step == b.saddle_step
+
+
+def test_plbfgs_barriers_with_merges_on_the_path():
+    model = VertexModel(p0=3.6)
+    t = honeycomb(4, 4)
+    rng = np.random.default_rng(0)
+    t = Tissue(t.vertices + 0.03 * rng.standard_normal(t.vertices.shape), t.cells, t.box)
+    for edge in (0, 5):
+        a = T1Path(model, K=8).run(t, edge)
+        b = T1Path(model, K=8, minimizer=Minimizer(model, "plbfgs", topology="fixed")).run(t, edge)
+        assert a.converged and b.converged
+        assert abs(a.barrier - b.barrier) < 1e-9
+        assert abs(a.u_c - b.u_c) < 1e-9
+
+
+def test_one_factorisation_serves_every_step_of_a_path_layout(monkeypatch):
+    """Builds per path do not grow with K: the factors are reused along the path."""
+    model = VertexModel()
+    t = Minimizer(model, topology="fixed").relax(voronoi_tissue(16, seed=1)).tissue
+    builds = []
+    orig = pc.HessianPreconditioner.__init__
+
+    def counting(self, *args, **kwargs):
+        builds.append(1)
+        orig(self, *args, **kwargs)
+
+    monkeypatch.setattr(pc.HessianPreconditioner, "__init__", counting)
+    counts = {}
+    for K in (5, 40):
+        builds.clear()
+        path = T1Path(model, K=K, minimizer=Minimizer(model, "plbfgs", topology="fixed"))
+        res = path.run(t, 4)
+        assert res.converged
+        counts[K] = len(builds)
+    assert counts[40] <= counts[5] + 2
+    assert counts[40] < 40
+
+
+@pytest.mark.parametrize("kappa", [0.01, 100.0])
+def test_extreme_kappa_plbfgs_matches_lbfgs(kappa):
+    model = VertexModel(kappa=kappa, p0=3.7)
+    t = Minimizer(model, ftol=1e-4).relax(voronoi_tissue(16, seed=6)).tissue
+    a = Minimizer(model, "lbfgs", ftol=1e-10).relax(t)
+    b = Minimizer(model, "plbfgs", ftol=1e-10).relax(t)
+    assert a.converged and b.converged and b.certified
+    assert abs(a.energy - b.energy) < 1e-9 * max(1.0, a.energy)
+
+
+def test_tissue_with_a_triangle_plbfgs():
+    model = VertexModel(p0=3.7)
+    for seed in range(40):
+        t = voronoi_tissue(64, seed=seed, method="poisson")
+        if t.neighbour_counts().min() <= 3:
+            break
+    else:
+        pytest.fail("no Poisson tissue with a triangle in 40 seeds")
+    a = Minimizer(model, "lbfgs", ftol=1e-10).relax(t)
+    b = Minimizer(model, "plbfgs", ftol=1e-10).relax(t)
+    assert a.converged and b.converged and b.certified
+    if len(a.state.cells) == len(b.state.cells) and all(
+        np.array_equal(c1, c2) for c1, c2 in zip(a.state.cells, b.state.cells, strict=True)
+    ):
+        assert abs(a.energy - b.energy) < 1e-9
+
+
+def test_near_floppy_tissue_plbfgs():
+    """p0 = 3.84 (nearly floppy): the relaxation and a path converge and match Newton."""
+    model = VertexModel(p0=3.84)
+    t = voronoi_tissue(64, seed=2)
+    n = Minimizer(model, "newton").relax(t)
+    p = Minimizer(model, "plbfgs").relax(t)
+    assert n.converged and p.converged and p.certified
+    assert abs(n.energy - p.energy) < 1e-9
+    a = paths(model, "newton").run(n.tissue, 0)
+    b = paths(model, "plbfgs").run(n.tissue, 0)
+    assert a.converged and b.converged, b.reason
+    assert abs(a.barrier - b.barrier) < 1e-10
+
+
+def test_four_fold_start_and_floppy_tissue():
+    # a floppy tissue (p0 = 3.95): zero barriers, as with the other methods
+    model = VertexModel(p0=3.95)
+    r = Minimizer(model, "plbfgs", ftol=1e-10).relax(voronoi_tissue(16, seed=1))
+    assert r.converged
+    res = T1Path(model, K=5, minimizer=Minimizer(model, "plbfgs", topology="fixed")).run(
+        r.tissue, 0
+    )
+    assert res.converged and res.barrier < 1e-10
+
+
+@pytest.mark.slow
+def test_large_tissue_plbfgs_evaluations_do_not_grow_with_n():
+    model = VertexModel()
+    evals = {}
+    for n in (64, 1024):
+        t = Minimizer(model, topology="fixed").relax(voronoi_tissue(n, seed=1)).tissue
+        ref, new = paths(model, "lbfgs"), paths(model, "plbfgs")
+        edge = t.n_edges // 2
+        a, b = ref.run(t, edge), new.run(t, edge)
+        assert a.converged and b.converged
+        assert abs(a.barrier - b.barrier) < 1e-10
+        evals[n] = (a.evaluations, b.evaluations)
+    # L-BFGS needs more evaluations on the larger tissue; the preconditioned one does not
+    assert evals[1024][1] < 2 * evals[64][1]
+    assert 4 * evals[1024][1] < evals[1024][0]
