@@ -209,11 +209,13 @@ def test_large_tissue_plbfgs_evaluations_do_not_grow_with_n():
     for n in (64, 1024):
         t = Minimizer(model, topology="fixed").relax(voronoi_tissue(n, seed=1)).tissue
         ref, new = paths(model, "lbfgs"), paths(model, "plbfgs")
-        edge = t.n_edges // 2
-        a, b = ref.run(t, edge), new.run(t, edge)
-        assert a.converged and b.converged
-        assert abs(a.barrier - b.barrier) < 1e-10
-        evals[n] = (a.evaluations, b.evaluations)
+        got = []
+        for edge in np.linspace(0, t.n_edges - 1, 5).astype(int)[1:-1]:
+            a, b = ref.run(t, int(edge)), new.run(t, int(edge))
+            assert a.converged and b.converged
+            assert abs(a.barrier - b.barrier) < 1e-10
+            got.append((a.evaluations, b.evaluations))
+        evals[n] = np.median(np.array(got), axis=0)
     # L-BFGS needs more evaluations on the larger tissue; the preconditioned one does not
     assert evals[1024][1] < 2 * evals[64][1]
     assert 4 * evals[1024][1] < evals[1024][0]
