@@ -39,12 +39,17 @@ directly; the presets keep some ``K`` and bisections as a margin for paths where
 (another edge closing on the way, other parameters). Changing a preset changes the cache
 keys of every stage that uses it, so nothing stale is ever reused.
 
-The presets keep L-BFGS: at p0 = 3.722 its paths converge and cost less CPU per barrier
-than Newton's on 64 cells. Where L-BFGS does not converge (the flat landscapes near the
-rigidity transition) the ``T1Path`` of every preset computes the path again with Newton
-(``T1Path(fallback="newton")``, the default), so the method is chosen per path by need.
-``benchmarks/bench_accuracy.py`` has Newton grid points (``--methods newton``) for a new
-front.
+The presets keep L-BFGS at every N: at p0 = 3.722 its paths converge and cost the least CPU
+per barrier of the three methods from 64 to 4096 cells (``benchmarks/bench_core.py
+--scaling 64,256,1024,4096``, one run, in docs/guide/performance.md). The preconditioned
+L-BFGS (``"plbfgs"``, :mod:`intercalate.preconditioner`) needs 5-10 times fewer evaluations
+and their number does not grow with N, but each of its iterations solves with a sparse
+factor whose fill grows faster than N (SuperLU), so its CPU time per barrier is above
+L-BFGS's there; Newton factorises at every iteration and costs more still. Where L-BFGS does
+not converge (the flat landscapes near the rigidity transition) the ``T1Path`` of every
+preset computes the path again with Newton (``T1Path(fallback="newton")``, the default), so
+the method is chosen per path by need. ``benchmarks/bench_accuracy.py`` has Newton grid
+points (``--methods newton``); the front has not been re-run with ``plbfgs`` points.
 
 >>> PRESETS["default"].K, PRESETS["default"].tolerance
 (10, 1e-09)
