@@ -9,22 +9,22 @@ definite, so each iteration is a quasi-Newton step whose count does not grow wit
 
 Factorisation reuse
 -------------------
-The factor is of ``M``, the Hessian in the positions of the *movable* vertices (the free
-ones and both ends of a constrained edge), without the constraint. The minimiser's
-coordinates ``z`` (free vertices, the constrained edge's midpoint and scaled angle) map to
-positions by ``J = dx/dz``, whose range is everything but the edge's stretch ``c``; so the
-Hessian in ``z`` is ``J^T M J`` and its inverse is ``M^-1`` projected off ``c``
-(:meth:`HessianPreconditioner.solve`), one solve with the factor per iteration plus two per
-constrained edge. One factor therefore serves every constrained length of an edge and the
-free relaxations of the same cells. It is kept in a small cache on the minimiser (shared by
-its shallow copies, as :class:`~intercalate.transition.T1Path` makes them), keyed by the
-cells (the very corner arrays of the state) and the movable vertices: along a T1 path, A and
-every shrink step share one factor, the four-fold state has one, and the grow steps, C, the
-releases of the saddle test and its bisections share one (factorisation reuse along a path).
-A factor is rebuilt at the current state when a stretch has taken ``refresh_iterations``
-iterations since it was built (it has become a poor model of the current Hessian, e.g. in a
-relaxation that starts far from its minimum): the stretch restarts its history there, and
-the next stretch of that layout rebuilds it as well.
+The factor is of ``M``, the Hessian in the positions of the *movable* vertices (the free ones
+and both ends of a constrained edge), without the constraint. The minimiser's coordinates ``z``
+(free vertices, the constrained edge's midpoint and scaled angle) map to positions by
+``J = dx/dz``, whose range is everything but the edge's stretch ``c``; so the Hessian in ``z`` is
+``J^T M J`` and its inverse is ``M^-1`` projected off ``c``
+(:meth:`intercalate.preconditioner.HessianPreconditioner.solve`), one solve with the factor per
+iteration plus two per constrained edge. One factor therefore serves every constrained length
+of an edge and the free relaxations of the same cells. It is kept in a small cache on the
+minimiser (shared by its shallow copies, as :class:`~intercalate.transition.T1Path` makes
+them), keyed by the cells (the very corner arrays of the state) and the movable vertices: along
+a T1 path, A and every shrink step share one factor, the four-fold state has one, and the grow
+steps, C, the releases of the saddle test and its bisections share one (factorisation reuse
+along a path). A factor is rebuilt at the current state when a stretch has taken
+``refresh_iterations`` iterations since it was built (it has become a poor model of the current
+Hessian, e.g. in a relaxation that starts far from its minimum): the stretch restarts its
+history there, and the next stretch of that layout rebuilds it as well.
 
 The preconditioner changes the iterates, not the convergence test: a stretch ends on the
 same criteria as the other methods' (``max |g_z| < ftol``, an edge closing, the iteration
@@ -34,12 +34,13 @@ refused), so the minima, merges and splits are those of L-BFGS.
 The shift
 ---------
 ``M + lam I`` with ``lam = rel_shift * scale`` (``scale``: the largest diagonal entry) raised
-tenfold until the factorisation has no negative pivot (:func:`intercalate.newton.
-factor_with_inertia`), at most to just above the Gershgorin bound (where every symmetric
-matrix is positive definite). The two translations (exact zero modes) and floppy modes make
-the unshifted Hessian singular; the gradient has no translation component, so the shift only
-bounds the step along them. Away from a minimum (an indefinite ``M``) the larger shift makes
-the step more like steepest descent, as in a Levenberg-Marquardt method.
+tenfold until the factorisation has no negative pivot
+(:func:`intercalate.newton.factor_with_inertia`), at most to just above the Gershgorin bound
+(where every symmetric matrix is positive definite). The two translations (exact zero modes)
+and floppy modes make the unshifted Hessian singular; the gradient has no translation
+component, so the shift only bounds the step along them. Away from a minimum (an indefinite
+``M``) the larger shift makes the step more like steepest descent, as in a Levenberg-Marquardt
+method.
 """
 
 from __future__ import annotations
@@ -147,7 +148,7 @@ class HessianPreconditioner:
         z : ndarray
             Current coordinates (the constrained edge's angle).
         where : ndarray of int
-            :meth:`layout` of ``coords``.
+            :meth:`HessianPreconditioner.layout` of ``coords``.
         """
         if self.lu is None:
             return r.copy()
@@ -264,8 +265,9 @@ def plbfgs_stretch(mini, state, coords, protect):
     The same contract as the L-BFGS stretch (``Minimizer._lbfgs_python``): the two-loop
     recursion with ``H0`` the inverse shifted Hessian (see the module docstring), a cap of
     ``max_step`` on the largest coordinate move, Armijo backtracking with the approximate
-    Wolfe acceptance near the minimum, the step test of :meth:`Minimizer.trial`, refusal of
-    steps that turn an unprotected edge through zero, and closing edges reported as events.
+    Wolfe acceptance near the minimum, the step test of
+    :meth:`~intercalate.minimize.Minimizer.trial`, refusal of steps that turn an unprotected
+    edge through zero, and closing edges reported as events.
 
     Parameters
     ----------

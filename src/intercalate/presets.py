@@ -40,9 +40,10 @@ directly; the presets keep some ``K`` and bisections as a margin for paths where
 keys of every stage that uses it, so nothing stale is ever reused.
 
 The presets keep L-BFGS at every N: at p0 = 3.722 its paths converge and cost the least CPU
-per barrier of the three methods from 64 to 4096 cells (``benchmarks/bench_core.py
---scaling 64,256,1024,4096``, one run, in docs/guide/performance.md). The preconditioned
-L-BFGS (``"plbfgs"``, :mod:`intercalate.preconditioner`) needs 5-10 times fewer evaluations
+per barrier of the three methods at 64, 256 and 1024 cells (``benchmarks/bench_core.py
+--scaling 64,256,1024,4096``, one run, in docs/guide/performance.md; N = 4096 was not
+reached). The preconditioned L-BFGS (``"plbfgs"``, :mod:`intercalate.preconditioner`) needs
+5-11 times fewer evaluations
 and their number does not grow with N, but each of its iterations solves with a sparse
 factor whose fill grows faster than N (SuperLU), so its CPU time per barrier is above
 L-BFGS's there; Newton factorises at every iteration and costs more still. Where L-BFGS does
