@@ -44,7 +44,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.linalg import LinearOperator, eigsh, splu
 
-from .hessian import HessianAssembler, reduced_hessian
+from .hessian import assembler_for, reduced_hessian
 
 __all__ = ["newton_stretch", "factor_with_inertia", "is_sum_of_squares", "NEWTON_OPTIONS"]
 
@@ -110,12 +110,20 @@ def _shifted_factor(hz, lam, bound):
     return None, lam, True
 
 
+#: Largest number of Arnoldi restarts of the negative-curvature eigenpair (``eigsh``).
+NEGATIVE_MAXITER = 200
+
+
 def _negative_direction(hz, lu, lam):
     """Lowest eigenpair of ``hz`` by shift-invert with the factor of ``hz + lam I``."""
     n = hz.shape[0]
     try:
         opinv = LinearOperator((n, n), matvec=lambda y: lu.solve(np.asarray(y).ravel()))
-        mu, v = eigsh(hz, k=1, sigma=-lam, which="LM", OPinv=opinv, tol=1e-8)
+        # capped: near a cluster of (nearly) zero modes ARPACK can iterate for minutes
+        # (a floppy 64-cell tissue at p0 = 3.90 did); no convergence = no curvature step
+        mu, v = eigsh(
+            hz, k=1, sigma=-lam, which="LM", OPinv=opinv, tol=1e-8, maxiter=NEGATIVE_MAXITER
+        )
     except Exception:  # noqa: BLE001 -- ARPACK non-convergence: no curvature step
         return None
     return float(mu[0]), v[:, 0]
@@ -147,7 +155,7 @@ def newton_stretch(mini, state, coords, protect):
     nf = len(state.cells)
     coeffs = _coefficients(mini, nf)
     sos = is_sum_of_squares(coeffs)
-    asm = HessianAssembler(state.corners, len(x0))
+    asm = assembler_for(state.corners, len(x0))
     nev = 0
     opts = NEWTON_OPTIONS
 

@@ -39,12 +39,18 @@ directly; the presets keep some ``K`` and bisections as a margin for paths where
 (another edge closing on the way, other parameters). Changing a preset changes the cache
 keys of every stage that uses it, so nothing stale is ever reused.
 
-The presets keep L-BFGS: at p0 = 3.722 its paths converge and cost less CPU per barrier
-than Newton's on 64 cells. Where L-BFGS does not converge (the flat landscapes near the
-rigidity transition) the ``T1Path`` of every preset computes the path again with Newton
-(``T1Path(fallback="newton")``, the default), so the method is chosen per path by need.
-``benchmarks/bench_accuracy.py`` has Newton grid points (``--methods newton``) for a new
-front.
+The presets keep L-BFGS at every N: at p0 = 3.722 its paths converge and cost the least CPU
+per barrier of the three methods at 64, 256 and 1024 cells (``benchmarks/bench_core.py
+--scaling 64,256,1024,4096``, one run, in docs/guide/performance.md; N = 4096 was not
+reached). The preconditioned L-BFGS (``"plbfgs"``, :mod:`intercalate.preconditioner`) needs
+5-11 times fewer evaluations
+and their number does not grow with N, but each of its iterations solves with a sparse
+factor whose fill grows faster than N (SuperLU), so its CPU time per barrier is above
+L-BFGS's there; Newton factorises at every iteration and costs more still. Where L-BFGS does
+not converge (the flat landscapes near the rigidity transition) the ``T1Path`` of every
+preset computes the path again with Newton (``T1Path(fallback="newton")``, the default), so
+the method is chosen per path by need. ``benchmarks/bench_accuracy.py`` has Newton grid
+points (``--methods newton``); the front has not been re-run with ``plbfgs`` points.
 
 >>> PRESETS["default"].K, PRESETS["default"].tolerance
 (10, 1e-09)
@@ -59,7 +65,17 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 
-__all__ = ["Accuracy", "PRESETS", "DEFAULT_PRESET", "FLOPPY_ENERGY_TOL", "resolve_accuracy"]
+#: The minimiser methods an accuracy may name (those of :data:`intercalate.minimize.METHODS`).
+METHODS = ("lbfgs", "fire", "newton", "plbfgs")
+
+__all__ = [
+    "METHODS",
+    "Accuracy",
+    "PRESETS",
+    "DEFAULT_PRESET",
+    "FLOPPY_ENERGY_TOL",
+    "resolve_accuracy",
+]
 
 
 @dataclass(frozen=True)
@@ -90,8 +106,8 @@ class Accuracy:
             raise ValueError(f"K must be a positive integer, got {self.K!r}")
         if not (math.isfinite(float(self.tolerance)) and self.tolerance > 0):
             raise ValueError(f"tolerance must be a positive number, got {self.tolerance!r}")
-        if self.method not in ("lbfgs", "fire", "newton"):
-            raise ValueError(f"method must be 'lbfgs', 'fire' or 'newton', got {self.method!r}")
+        if self.method not in METHODS:
+            raise ValueError(f"method must be one of {', '.join(METHODS)}, got {self.method!r}")
         if self.warm_start not in ("previous", "linear"):
             raise ValueError(f"warm_start must be 'previous' or 'linear', got {self.warm_start!r}")
         if self.path_ftol is not None and not (
