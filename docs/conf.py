@@ -52,6 +52,10 @@ extensions = [
 # "[source]" links beside every object (tests/test_docs.py leaves them out: it checks references).
 if os.environ.get("INTERCALATE_DOCS_VIEWCODE", "1") != "0":
     extensions.append("sphinx.ext.viewcode")
+# Every name is documented in the module that defines it (autosummary_ignore_module_all), so
+# "[docs]" links need not follow imports; following them sent recipe.py's source page to
+# anchors named after the importing module (intercalate.survey.sweep.X), which do not exist.
+viewcode_follow_imported_members = False
 
 source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
 exclude_patterns = ["_build", "**.ipynb_checkpoints", "gallery/*.ipynb", "gallery/*.py"]

@@ -187,13 +187,15 @@ def newton_stretch(mini, state, coords, protect):
         lam_min = opts["rel_reg"] * scale
         lam = min(fmax, 1e-2 * scale) if lam is None else max(lam, lam_min)
         accepted = False
+        neg, neg_done = None, False  # the lowest eigenpair of hz: once per iteration
         for _ in range(opts["backtracks"]):
             lu, lam_pd, indefinite = _shifted_factor(hz, lam, bound)
             if lu is None:
                 break
             p = -lu.solve(gz)
             if indefinite:
-                neg = _negative_direction(hz, lu, lam_pd)
+                if not neg_done:
+                    neg, neg_done = _negative_direction(hz, lu, lam_pd), True
                 if neg is not None and neg[0] < 0:
                     v = neg[1] if np.dot(neg[1], gz) <= 0 else -neg[1]
                     # a move down the negative direction, as long as the Newton step (at
