@@ -104,6 +104,49 @@ def closing_edges(
     return [k for _, k in out]
 
 
+def backtrack(fg, coords, z, p, f: float, slope: float, step: float, d, mask) -> tuple:
+    """The line search of the L-BFGS stretches: halve ``step`` (at most 40 times) until the
+    Armijo condition holds, or, where the energy change is below rounding, the approximate
+    Wolfe conditions (Hager & Zhang 2005); refused steps (``fg`` gives no gradient, or an
+    unprotected edge turns through zero) are halved too.
+
+    Parameters
+    ----------
+    fg : callable
+        ``fg(z) -> (f, g, x, d, lengths)``, :meth:`~intercalate.minimize.Minimizer.trial` bound
+        to the stretch's coordinates; ``g`` is None for a refused state.
+    coords : Coordinates
+        The stretch's coordinates (``pull`` maps the gradient into them).
+    z, p : ndarray, shape (n,)
+        The current point and the search direction, in ``coords``.
+    f, slope : float
+        The energy at ``z`` and its directional derivative along ``p`` (negative).
+    step : float
+        The first step length.
+    d, mask : ndarray
+        The edge vectors at ``z`` and the unprotected-edge mask (:func:`reverses`).
+
+    Returns
+    -------
+    tuple
+        ``(accepted, zn, fn, gn, xn, dn, ln)``: the last point tried and ``fg``'s values there.
+    """
+    for _ in range(40):
+        zn = z + step * p
+        fn, gn, xn, dn, ln = fg(zn)
+        if gn is not None and not reverses(d, dn, mask):
+            if fn <= f + 1e-4 * step * slope:
+                return True, zn, fn, gn, xn, dn, ln
+            # Near the minimum the energy change drops below rounding error:
+            # accept on the approximate Wolfe conditions (Hager & Zhang 2005).
+            if fn <= f + 1e-13 * (abs(f) + 1.0):
+                dphi = np.dot(coords.pull(gn, zn), p)
+                if 0.9 * slope <= dphi <= -0.8 * slope:
+                    return True, zn, fn, gn, xn, dn, ln
+        step *= 0.5
+    return False, zn, fn, gn, xn, dn, ln
+
+
 def lbfgs_stretch(mini, state, coords, protect) -> tuple:
     """The reference L-BFGS stretch (numpy kernel) of minimiser ``mini``.
 
@@ -168,22 +211,7 @@ def lbfgs_stretch(mini, state, coords, protect) -> tuple:
         step = min(1.0, mini.max_step / pmax) if pmax > 0 else 1.0
         if not s_hist:
             step = min(step, mini.max_step / max(pmax, 1e-300))
-        accepted = False
-        for _ in range(40):
-            zn = z + step * p
-            fn, gn, xn, dn, ln = fg(zn)
-            if gn is not None and not reverses(d, dn, mask):
-                if fn <= f + 1e-4 * step * slope:
-                    accepted = True
-                    break
-                # Near the minimum the energy change drops below rounding error:
-                # accept on the approximate Wolfe conditions (Hager & Zhang 2005).
-                if fn <= f + 1e-13 * (abs(f) + 1.0):
-                    dphi = np.dot(coords.pull(gn, zn), p)
-                    if 0.9 * slope <= dphi <= -0.8 * slope:
-                        accepted = True
-                        break
-            step *= 0.5
+        accepted, zn, fn, gn, xn, dn, ln = backtrack(fg, coords, z, p, f, slope, step, d, mask)
         it += 1
         if not accepted:
             if s_hist:

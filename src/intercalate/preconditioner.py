@@ -50,6 +50,7 @@ from collections import OrderedDict
 import numpy as np
 import scipy.sparse as sp
 
+from .descent import backtrack
 from .hessian import assembler_for
 from .newton import factor_with_inertia
 
@@ -349,22 +350,7 @@ def plbfgs_stretch(mini, state, coords, protect):
                 slope = -float(np.dot(gz, gz))
         pmax = float(np.max(np.abs(p)))
         step = min(1.0, mini.max_step / pmax) if pmax > 0 else 1.0
-        accepted = False
-        for _ in range(40):
-            zn = z + step * p
-            fn, gn, xn, dn, ln = fg(zn)
-            if gn is not None and not mini.reverses(d, dn, mask):
-                if fn <= f + 1e-4 * step * slope:
-                    accepted = True
-                    break
-                # near the minimum the energy change drops below rounding: accept on the
-                # approximate Wolfe conditions (Hager & Zhang 2005), as L-BFGS does
-                if fn <= f + 1e-13 * (abs(f) + 1.0):
-                    dphi = np.dot(coords.pull(gn, zn), p)
-                    if 0.9 * slope <= dphi <= -0.8 * slope:
-                        accepted = True
-                        break
-            step *= 0.5
+        accepted, zn, fn, gn, xn, dn, ln = backtrack(fg, coords, z, p, f, slope, step, d, mask)
         it += 1
         if not accepted:
             if s_hist:
