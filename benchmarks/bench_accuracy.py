@@ -4,7 +4,7 @@ On a fixed set of barriers (3 relaxed 64-cell tissues, ``kappa = 1``, ``p0 = 3.7
 1001-1003, 10 edges each drawn with a fixed seed among the edges a T1 is allowed on), every
 setting of a grid is run and compared with a converged reference:
 
-* ``K`` (path steps), the minimiser (``lbfgs``, ``fire``, ``newton``) and its force
+* ``K`` (path steps), the minimiser (``lbfgs``, ``fire``, ``newton``, ``plbfgs``) and its force
   tolerance ``ftol``;
 * the options of :class:`intercalate.transition.T1Path`, in four families:
 
@@ -159,6 +159,12 @@ def grid(quick: bool) -> list[Setting]:
         for ftol in (1e-6, 1e-10) if quick else (1e-6, 1e-8, 1e-10):
             for fam in ("match", "fast", "fast+refine"):
                 out.append(family_setting(fam, "newton", K, ftol))
+    # L-BFGS preconditioned by the exact Hessian (compiled loop): few evaluations, each with a
+    # solve by a sparse factor
+    for K in (2, 5, 10) if quick else (2, 5, 10, 20):
+        for ftol in (1e-6, 1e-10) if quick else (1e-6, 1e-8, 1e-10):
+            for fam in ("match", "fast", "fast+refine"):
+                out.append(family_setting(fam, "plbfgs", K, ftol))
     for name in PRESETS:
         out.append(preset_setting(name))
     return out
@@ -271,6 +277,12 @@ def plot(rows, front, path: Path, floor: float) -> None:
         ("lbfgs", "fast+refine"): ("D", "C3"),
         ("fire", "plain"): ("v", "C4"),
         ("fire", "fast"): ("P", "C5"),
+        ("newton", "match"): ("x", "C6"),
+        ("newton", "fast"): ("X", "C7"),
+        ("newton", "fast+refine"): ("*", "C8"),
+        ("plbfgs", "match"): ("<", "C9"),
+        ("plbfgs", "fast"): (">", "C9"),
+        ("plbfgs", "fast+refine"): ("h", "C9"),
     }
     for (method, fam), (m, c) in styles.items():
         sel = [r for r in rows if r["method"] == method and r["family"] == fam and not r["preset"]]

@@ -13,7 +13,8 @@ Prints tables; asserts nothing.
    time and evaluations per barrier of a few edges of one relaxed tissue, the sparse
    factorisations per barrier and their CPU time (SuperLU, counted by wrapping
    ``intercalate.newton.factor_with_inertia``: certificates, Newton steps, preconditioners),
-   and the ratio to the first N (all in one run).
+   and the ratio to the first N (all in one run; every method's compiled loops are
+   compiled or loaded before the first timing).
 """
 
 from __future__ import annotations
@@ -152,6 +153,10 @@ def scaling(args):
         f"{sizes[0]} |"
     )
     print("|---:|---|---:|---:|---:|---:|---:|---:|")
+    # compile (or load from numba's cache) every method's loops before anything is timed
+    small = Minimizer(model, topology="fixed").relax(voronoi_tissue(16, seed=1)).tissue
+    for method in methods:
+        replace(PRESETS["default"], method=method).t1_path(model).run(small, 0)
     for n in sizes:
         t = voronoi_tissue(n, seed=1)
         for method in methods:

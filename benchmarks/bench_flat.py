@@ -29,6 +29,7 @@ from intercalate.energy import VertexModel
 from intercalate.generate import voronoi_tissue
 from intercalate.minimize import Minimizer
 from intercalate.presets import PRESETS
+from intercalate.recipe import TissueSpec, relax
 from intercalate.transition import T1Path
 
 CONFIGS = ("lbfgs-old", "lbfgs-t1path", "lbfgs-default", "newton-default")
@@ -43,18 +44,25 @@ def path_for(config: str, model: VertexModel) -> T1Path:
     return replace(PRESETS["default"], method=method).t1_path(model)
 
 
-def run_point(p0: float, config: str, seeds, edges):
+def run_point(p0: float, config: str, seeds, edges, paths_verbose: bool = False):
     model = VertexModel(kappa=1.0, p0=p0)
     method = config.split("-")[0]
     failed_paths, failed_relax, barriers, reasons = 0, 0, {}, []
     t0 = time.process_time()
     for seed in seeds:
-        res = Minimizer(model, method, certify=config != "lbfgs-old").relax(
-            voronoi_tissue(64, seed=seed)
-        )
-        if not res.converged:
-            failed_relax += 1
-        tissue = res.tissue
+        if config == "lbfgs-old":
+            res = Minimizer(model, method, certify=False).relax(voronoi_tissue(64, seed=seed))
+            failed_relax += not res.converged
+            tissue = res.tissue
+        else:
+            # the relaxation every entry point uses (recipe.relax: the method, then Newton)
+            spec = TissueSpec(64, seed=seed, params={"p0": p0, "kappa": 1.0})
+            try:
+                tissue = relax(spec, replace(PRESETS["default"], method=method)).tissue
+            except RuntimeError as exc:
+                failed_relax += 1
+                reasons.append(f"seed {seed} relaxation: {exc}"[:100])
+                continue
         path = path_for(config, model)
         for e in edges:
             if e >= tissue.n_edges:
@@ -64,6 +72,12 @@ def run_point(p0: float, config: str, seeds, edges):
             except Exception as exc:  # noqa: BLE001 -- a refused T1 counts as no path
                 reasons.append(f"seed {seed} edge {e}: {type(exc).__name__}")
                 continue
+            if paths_verbose:
+                print(
+                    f"       seed {seed} edge {e}: {r.barrier:.6g} "
+                    f"{'ok' if r.converged else 'FAILED'} {r.seconds:.1f} s",
+                    flush=True,
+                )
             if not r.converged:
                 failed_paths += 1
                 reasons.append(f"seed {seed} edge {e}: {r.reason[:70]}")
@@ -82,6 +96,7 @@ def main(argv=None):
     ap.add_argument("--seeds", default="1,2,3")
     ap.add_argument("--edges", default="0:177:16")
     ap.add_argument("--verbose", action="store_true")
+    ap.add_argument("--paths", action="store_true", help="print every path as it ends")
     args = ap.parse_args(argv)
     p0s = [float(v) for v in args.p0.split(",")]
     configs = args.methods.split(",")
@@ -96,7 +111,7 @@ def main(argv=None):
     for p0 in p0s:
         ref = None
         for c in configs:
-            fp, fr, bars, cpu, reasons = run_point(p0, c, seeds, edges)
+            fp, fr, bars, cpu, reasons = run_point(p0, c, seeds, edges, args.paths)
             if c == "newton-default":
                 ref = bars
             diff = ""

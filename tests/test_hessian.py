@@ -148,3 +148,21 @@ def test_lowest_eigenvalues_dense_and_sparse_agree():
     assert abs(full[0]) < 1e-9 and abs(full[1]) < 1e-9
     assert np.isclose(wd[0], full[2], atol=1e-8)
     assert wd[0] > 0  # a relaxed solid tissue: a strict minimum
+
+
+def test_pattern_cache_is_keyed_by_the_cells_not_the_arrays():
+    """Two states of one tissue (new corner arrays, the same cells) share one pattern; a
+    tissue with other cells gets its own, and both give the exact Hessian."""
+    from intercalate.hessian import assembler_for
+
+    t1, t2 = voronoi_tissue(16, seed=1), voronoi_tissue(16, seed=2)
+    s1, s1b, s2 = State.from_tissue(t1), State.from_tissue(t1), State.from_tissue(t2)
+    assert s1.corners is not s1b.corners
+    a1 = assembler_for(s1.corners, len(s1.x))
+    assert assembler_for(s1b.corners, len(s1b.x)) is a1
+    a2 = assembler_for(s2.corners, len(s2.x))
+    assert a2 is not a1
+    model = VertexModel(p0=3.7)
+    for st, asm in ((s1b, a1), (s2, a2)):
+        want = hessian(model, st.x, st.corners, st.box)
+        assert abs(asm.matrix(model, st.x, st.box) - want).max() < 1e-12

@@ -149,13 +149,25 @@ def test_near_floppy_path_converges_with_newton_and_with_the_default_fallback(ne
     a = newton.run(t, 0)
     assert a.converged, a.reason
     assert a.barrier > 0
-    # the default preset (L-BFGS) reaches the same barrier through its Newton fallback (the
-    # iteration cap lowered so that L-BFGS gives up sooner)
-    path = PRESETS["default"].t1_path(model)
-    path.minimizer.maxiter = 2000
-    b = path.run(t, 0)
-    assert b.converged, b.reason
-    assert abs(a.barrier - b.barrier) < 1e-10
+    # the default preset (L-BFGS) reaches the same barrier through its fallbacks, the
+    # preconditioned L-BFGS then Newton (the iteration cap lowered so that L-BFGS gives up
+    # sooner), and so does a path whose only fallback is Newton
+    for fallback in (("plbfgs", "newton"), "newton"):
+        path = PRESETS["default"].t1_path(model, fallback=fallback)
+        path.minimizer.maxiter = 2000
+        b = path.run(t, 0)
+        assert b.converged, b.reason
+        assert abs(a.barrier - b.barrier) < 1e-10
+
+
+def test_fallback_chain_is_validated_and_kept_in_the_options():
+    model = VertexModel(p0=3.8)
+    assert T1Path(model).fallback == ("plbfgs", "newton")
+    assert T1Path(model, fallback="newton").fallback == ("newton",)
+    assert T1Path(model, fallback=None).fallback is None
+    assert T1Path(model).settings()["fallback"] == ["plbfgs", "newton"]
+    with pytest.raises(ValueError, match="fallback must be minimiser methods"):
+        T1Path(model, fallback=("plbfgs", "newtn"))
 
 
 def test_floppy_tissue_has_zero_barriers():
@@ -219,3 +231,20 @@ def test_tissue_with_a_triangle_hessian_and_newton():
     assert b_.converged and b_.certified
     if a_.converged and same_cells(a_.state.cells, b_.state.cells):
         assert abs(a_.energy - b_.energy) < 1e-9
+
+
+def test_flat_nonconvex_landscape_newton_takes_full_steps_and_agrees_with_plbfgs():
+    # p0 = 3.90, 64 cells, seed 38: near its minimum (U ~ 0.002, not zero) the Hessian has
+    # many eigenvalues of order -1e-5. Shifted by the tenfold ladder (first rung 1e-4 of the
+    # largest row sum, ~6e-3) each step was a short gradient step and Newton ran for more
+    # than 10 minutes; shifted just past the lowest eigenvalue it converges in a few hundred.
+    model = VertexModel(p0=3.90)
+    t = voronoi_tissue(64, seed=38)
+    newton = Minimizer(model, "newton").relax(t)
+    plbfgs = Minimizer(model, "plbfgs").relax(t)
+    assert newton.converged and newton.certified
+    assert plbfgs.converged and plbfgs.certified
+    assert newton.energy > 1e-4  # a rigid state above the transition: not the zero-energy rule
+    assert newton.iterations < 1000
+    assert abs(newton.energy - plbfgs.energy) < 1e-10
+    assert newton.min_eigenvalue > -1e-8

@@ -26,3 +26,19 @@ def test_scaling_table_rows_are_lines_of_the_saved_output():
     assert len(rows) >= 10  # header and the rows of four sizes
     missing = [r for r in rows if r not in saved]
     assert not missing, missing
+
+
+def test_flat_landscape_table_is_the_saved_output_and_has_no_failure():
+    page = (ROOT / "docs" / "guide" / "accuracy.md").read_text()
+    saved = (ROOT / "docs" / "guide" / "flat_output.txt").read_text().splitlines()
+    block = section(page, "* **Flat landscapes.**").split("```")[1]
+    rows = [line[2:] for line in block.splitlines() if line.strip()]
+    assert rows and rows[0].split()[:2] == ["p0", "config"]
+    missing = [r for r in rows if r not in saved]
+    assert not missing, missing
+    points = [r.split() for r in rows[1:]]
+    # the five p0 of the issue, every path and relaxation converged
+    assert [p[0] for p in points] == ["3.80", "3.84", "3.86", "3.90", "3.95"]
+    assert all(p[3] == "0" and p[4] == "0" for p in points)
+    # every path the output lists converged ("ok"), none "FAILED"
+    assert not any("FAILED" in line for line in saved)

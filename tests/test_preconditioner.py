@@ -219,3 +219,114 @@ def test_large_tissue_plbfgs_evaluations_do_not_grow_with_n():
     # L-BFGS needs more evaluations on the larger tissue; the preconditioned one does not
     assert evals[1024][1] < 2 * evals[64][1]
     assert 4 * evals[1024][1] < evals[1024][0]
+
+
+# --------------------------------------------------------------------------- compiled loop
+def _stretch_both(model, state, con, ftol=1e-10):
+    """The compiled and the Python preconditioned stretch from the same state."""
+    out = []
+    for fn in (pc.plbfgs_stretch_compiled, pc.plbfgs_stretch_python):
+        mini = Minimizer(model, "plbfgs", ftol=ftol, topology="fixed")
+        st = state.copy()
+        coords = Coordinates(st, con)
+        prot = set() if con is None else {tuple(sorted((con.a, con.b)))}
+        out.append((fn(mini, st, coords, prot), st))
+    return out
+
+
+@pytest.mark.parametrize("length", [None, 0.05])
+def test_compiled_stretch_reaches_the_python_stretchs_point(length):
+    """Same status, energy and positions; the iterates differ only by the solves' rounding."""
+    pytest.importorskip("numba")
+    model = VertexModel(p0=3.7)
+    t = Minimizer(model).relax(voronoi_tissue(16, seed=2)).tissue
+    st = State.from_tissue(t)
+    con = None
+    if length is not None:
+        a, b = (int(v) for v in t.edges[5])
+        con = EdgeLength(a, b, length)
+        d = st.edge_vector(a, b)
+        m, u = st.x[a] + 0.5 * d, d / np.linalg.norm(d)
+        st.x[a], st.x[b] = m - 0.5 * length * u, m + 0.5 * length * u
+    (rc, sc), (rp, sp_) = _stretch_both(model, st, con)
+    assert rc[0] == rp[0] == "converged"
+    assert abs(rc[1] - rp[1]) < 1e-12
+    assert rc[2] < 1e-10
+    assert same_up_to_translation(sc.x, sp_.x, t.box, 1e-8)
+    # iteration counts equal up to a few steps where the rounding of the solves tells
+    assert abs(rc[3] - rp[3]) <= max(3, rp[3] // 5)
+
+
+def test_compiled_stretch_rebuilds_its_factor_on_a_long_relaxation(monkeypatch):
+    """A start far from the minimum runs past ``refresh_iterations``: new factors, the same
+    minimum as the Python loop."""
+    pytest.importorskip("numba")
+    monkeypatch.setitem(pc.PRECONDITIONER_OPTIONS, "refresh_iterations", 5)
+    model = VertexModel(p0=3.7)
+    st = State.from_tissue(voronoi_tissue(16, seed=4))
+    builds = []
+    orig = pc.HessianPreconditioner.__init__
+
+    def counting(self, *args, **kwargs):
+        builds.append(1)
+        orig(self, *args, **kwargs)
+
+    monkeypatch.setattr(pc.HessianPreconditioner, "__init__", counting)
+    out = []
+    for fn in (pc.plbfgs_stretch_compiled, pc.plbfgs_stretch_python):
+        builds.clear()
+        s = st.copy()
+        r = fn(Minimizer(model, "plbfgs", ftol=1e-9), s, Coordinates(s, None), set())
+        out.append((r, len(builds)))
+    (rc, nc), (rp, npy) = out
+    assert rc[3] > 10  # more than two refresh periods
+    assert nc == 1 + (rc[3] - 1) // 5  # a new factor every 5 iterations
+    assert npy == 1 + (rp[3] - 1) // 5
+    assert rc[0] == rp[0]
+    if rc[0] == "converged":
+        assert abs(rc[1] - rp[1]) < 1e-10
+    else:  # an edge closed (a merge event) on both
+        assert rc[0] == "event" and rc[5] == rp[5]
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_compiled_plbfgs_barriers_equal_the_python_loops(monkeypatch, seed):
+    """Whole T1 paths (merges, releases, saddle tests) with either loop: barriers to 1e-10."""
+    pytest.importorskip("numba")
+    model = VertexModel()
+    t = Minimizer(model, topology="fixed").relax(voronoi_tissue(16, seed=seed)).tissue
+    got = {}
+    for name in ("compiled", "python"):
+        if name == "python":
+            monkeypatch.setattr(pc, "plbfgs_stretch_compiled", pc.plbfgs_stretch_python)
+        path = paths(model, "plbfgs")
+        got[name] = [path.run(t, e) for e in range(0, t.n_edges, 5)]
+    for a, b in zip(got["compiled"], got["python"], strict=True):
+        assert a.converged and b.converged
+        assert abs(a.barrier - b.barrier) < 1e-10
+        assert abs(a.u_c - b.u_c) < 1e-10
+        assert a.saddle_step == b.saddle_step
+
+
+def test_factor_arrays_reproduce_the_factor():
+    """The arrays handed to the compiled solve rebuild the shifted Hessian: Pr^T L U Pc^T
+    (strict triangles, diagonals apart)."""
+    model = VertexModel(p0=3.7)
+    t = Minimizer(model).relax(voronoi_tissue(16, seed=1)).tissue
+    st = State.from_tissue(t)
+    h = hessian(model, st.x, st.corners, st.box)
+    movable = np.arange(len(st.x))
+    pre = pc.HessianPreconditioner(h, movable)
+    lp, li, lx, ld, up, ui, ux, ud, pr, pcol = pre.factor_arrays()
+    import scipy.sparse as sp
+
+    n = h.shape[0]
+    lo = sp.csc_matrix((lx, li, lp), shape=(n, n)).toarray() + np.diag(ld)
+    uu = sp.csc_matrix((ux, ui, up), shape=(n, n)).toarray() + np.diag(ud)
+    assert np.allclose(np.triu(lo, 1), 0) and np.allclose(np.tril(uu, -1), 0)
+    prm = np.zeros((n, n))
+    prm[pr, np.arange(n)] = 1.0
+    pcm = np.zeros((n, n))
+    pcm[np.arange(n), pcol] = 1.0
+    want = h.toarray() + pre.shift * np.eye(n)
+    assert np.allclose(prm.T @ lo @ uu @ pcm.T, want, atol=1e-10 * np.abs(want).max())

@@ -5,7 +5,14 @@ from intercalate import topology as topo
 from intercalate.energy import VertexModel
 from intercalate.generate import honeycomb, voronoi_tissue
 from intercalate.minimize import Coordinates, Minimizer, State
-from intercalate.stability import certify, escape_saddle, reduced_hessian_of
+from intercalate.stability import (
+    certify,
+    escape_saddle,
+    hessian_index,
+    hessian_scale,
+    reduced_hessian_of,
+    zero_eigenvalue_tol,
+)
 
 
 @pytest.mark.parametrize("method", ["lbfgs", "newton"])
@@ -142,7 +149,89 @@ def test_a_stalled_shift_invert_falls_back_on_dense_eigenvalues(monkeypatch):
         return real(hz, modes, k=k, dense_below=dense_below, sigma=sigma, tol=tol)
 
     monkeypatch.setattr(stab, "lowest_eigenvalues", stalled)
+    monkeypatch.setattr(stab, "_CERTIFICATES", type(stab._CERTIFICATES)())  # not the cached one
     got = certify(mini, st, coords, res.energy)
     assert len(calls) == 2 and calls[1] >= 128  # the sparse try, then the dense one
     assert got.kind == ref.kind == "minimum"
     assert np.isclose(got.min_eigenvalue, ref.min_eigenvalue, rtol=1e-6)
+
+
+def test_a_certificate_is_computed_once_per_state_not_once_per_copy(monkeypatch):
+    """Two working states of one relaxed tissue (new arrays, the same content): the second
+    certificate costs no factorisation; a state moved by 1e-9 or another ftol gets its own."""
+    import intercalate.stability as stab
+
+    model = VertexModel(p0=3.7)
+    t = Minimizer(model).relax(voronoi_tissue(16, seed=5)).tissue
+    calls = []
+    orig = stab.factor_with_inertia
+
+    def counted(a):
+        calls.append(1)
+        return orig(a)
+
+    monkeypatch.setattr(stab, "factor_with_inertia", counted)
+    mini = Minimizer(model)
+
+    def cert(st, m=mini):
+        return certify(m, st, Coordinates(st, None), float(model.energy(t)), eigenvalue=False)
+
+    first = cert(State.from_tissue(t))
+    n = len(calls)
+    assert n >= 1 and first.kind == "minimum"
+    assert cert(State.from_tissue(t)) == first and len(calls) == n
+    moved = State.from_tissue(t)
+    moved.x = moved.x + 1e-9
+    assert cert(moved).kind == "minimum" and len(calls) > n
+    n = len(calls)
+    cert(State.from_tissue(t), Minimizer(model, ftol=1e-7))
+    assert len(calls) > n
+    # a saddle stays a saddle however often it is asked
+    h = honeycomb(4, 4)
+    sad = Minimizer(VertexModel(p0=3.8))
+    for _ in range(2):
+        s = State.from_tissue(h)
+        c = certify(sad, s, Coordinates(s, None), float(VertexModel(p0=3.8).energy(h)))
+        assert c.kind == "saddle"
+
+
+def test_certificate_and_index_use_the_one_zero_eigenvalue_rule():
+    """``tol = 1e-8 * largest diagonal entry + ftol``, the band the moduli use too."""
+    model = VertexModel(p0=3.7)
+    mini = Minimizer(model, ftol=1e-9)
+    res = mini.relax(voronoi_tissue(16, seed=3))
+    st = res.state
+    coords = Coordinates(st, None)
+    hz, _, _ = reduced_hessian_of(mini, st, coords)
+    tol = zero_eigenvalue_tol(hessian_scale(hz), 1e-9)
+    assert tol == pytest.approx(1e-8 * np.abs(hz.diagonal()).max() + 1e-9, rel=1e-12)
+    cert = certify(mini, st, coords, res.energy)
+    assert cert.tol == pytest.approx(tol, rel=1e-12) and cert.kind == "minimum"
+    w = np.linalg.eigvalsh(hz.toarray())
+    assert hessian_index(mini, st) == int(np.sum(w < -tol)) == 0
+
+
+def test_escape_saddle_survives_a_stalled_lanczos(monkeypatch):
+    # the saddle's eigenvector by Lanczos can stall like the certificate's (a 64-cell T1 path
+    # at p0 = 3.88, seed 5, edge 76, failed on "ARPACK error -1: No convergence"): dense eigh
+    from scipy.sparse.linalg import ArpackNoConvergence
+
+    import intercalate.stability as stab
+
+    model = VertexModel(p0=3.8)
+    mini = Minimizer(model)
+    real = stab.lowest_eigenvalues
+    calls = []
+
+    def stalled(hz, modes=None, k=1, dense_below=64, sigma=None, tol=1e-8):
+        calls.append(dense_below)
+        if dense_below < hz.shape[0]:
+            raise ArpackNoConvergence("no convergence", np.zeros(0), np.zeros((0, 0)))
+        return real(hz, modes, k=k, dense_below=dense_below, sigma=sigma, tol=tol)
+
+    monkeypatch.setattr(stab, "lowest_eigenvalues", stalled)
+    t = honeycomb(6, 6)  # 72 vertices, 144 coordinates: above the dense cut of 64
+    st = State.from_tissue(t)
+    assert escape_saddle(mini, st, Coordinates(st, None))
+    assert len(calls) == 2 and calls[1] >= 144  # the sparse try, then the dense one
+    assert model.energy(st.to_tissue()[0]) < model.energy(t)

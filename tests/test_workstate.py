@@ -93,3 +93,30 @@ def test_a_pinned_vertex_survives_a_merge_and_two_pinned_refuse(relaxed):
     assert merge_vertices(st.copy(), a, b, pinned={a, b}) == "two pinned vertices met"
     ev = merge_vertices(st, a, b, pinned={b})
     assert ev.vertex == b
+
+
+def test_split_rate_is_the_energy_slope_of_opening_with_per_cell_parameters():
+    """The local rate (only the fan's cells are measured) against finite differences of the
+    tissue's energy, with per-cell p0 and a line tension (every coefficient per cell)."""
+    from intercalate.energy import AreaElasticity, LineTension, PerimeterElasticity
+
+    p0 = np.linspace(3.5, 3.8, 16)
+    model = VertexModel(
+        terms=(AreaElasticity(1.0, 1.0), PerimeterElasticity(1.0, p0), LineTension(0.05))
+    )
+    t = Minimizer(model).relax(voronoi_tissue(16, seed=3)).tissue
+    st = State.from_tissue(t)
+    a, b = (int(v) for v in t.edges[4])
+    assert merge_vertices(st, a, b) is not None
+    mini = Minimizer(model, kernel="numpy")
+    e0 = mini.evaluate(st.x, st)[0]
+    for rate, pair, u in split_rates(mini, st, a):
+        if u is None:
+            continue
+        slopes = []
+        for delta in (1e-6, 2e-6):
+            s = st.copy()
+            split_vertex(s, a, pair, u, delta)
+            slopes.append((mini.evaluate(s.x, s)[0] - e0) / delta)
+        # first order: (E(delta) - E0) / delta = rate + O(delta); extrapolate delta -> 0
+        assert abs((2 * slopes[0] - slopes[1]) - rate) < 1e-5 * max(1.0, abs(rate))

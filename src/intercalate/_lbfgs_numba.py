@@ -13,7 +13,7 @@ Agreement with the Python loop
 ------------------------------
 The iterates are meant to be the same to rounding error, and on this machine they are
 bitwise identical: every operation is done in the same order as in the Python loop, the
-energy is the same compiled kernel (:func:`intercalate._kernels._kernel`), and every vector
+energy is the same compiled kernel (``intercalate._kernels.kernel``), and every vector
 dot product goes through BLAS ``ddot`` as ``np.dot`` does (numba's ``np.dot`` calls scipy's
 BLAS, numpy's its own OpenBLAS build, and the two use the same kernels). A plain
 ``a[0]*b[0] + a[1]*b[1]`` would not be bitwise the same: OpenBLAS's ``ddot`` rounds
@@ -23,39 +23,40 @@ enough for OpenBLAS to split ``ddot`` over threads (thousands of free vertices).
 
 The energy is always the compiled kernel, whatever ``minimizer.kernel_name`` says (it agrees
 with the numpy kernel to about 1e-12, see ``_kernels.py``).
+
+The preconditioned loop
+-----------------------
+:func:`numba_plbfgs_segment` is the same for the preconditioned L-BFGS of
+:mod:`intercalate.preconditioner`: the two-loop recursion whose ``H0`` is a solve with a
+SuperLU factor of the shifted Hessian, done here by triangular solves with its ``L`` and
+``U`` (CSC) and permutations (``A = Pr^T L U Pc^T``). Those round differently from SuperLU's
+own solve, so its iterates agree with the Python loop's to rounding error, not bitwise. A
+segment runs until the factor is due to be rebuilt (status ``"refresh"``); the Python side
+rebuilds it and starts the next segment.
 """
 
 from __future__ import annotations
-
-import hashlib
-from pathlib import Path
 
 import numpy as np
 from numba import njit
 
 from . import _kernels
-from ._kernels import _kernel
+from ._kernels import kernel
 
-__all__ = ["numba_lbfgs", "STATUS"]
+__all__ = ["numba_lbfgs", "numba_plbfgs_segment", "STATUS"]
 
-#: Status codes of :func:`_lbfgs_loop`, by index. ``"stalled"`` at code 4 is the case of an
-#: inverted (or otherwise non-finite) starting point, where ``state.x`` is left untouched.
-STATUS = ("converged", "maxiter", "stalled", "event", "stalled")
-
-
-def _source_stamp(path) -> int:
-    """First 60 bits of the SHA-256 of a file (0 if it cannot be read)."""
-    try:
-        return int(hashlib.sha256(Path(path).read_bytes()).hexdigest()[:15], 16)
-    except OSError:
-        return 0
+#: Status codes of :func:`_lbfgs_loop` and :func:`_plbfgs_loop`, by index. ``"stalled"`` at
+#: code 4 is the case of an inverted (or otherwise non-finite) starting point, where
+#: ``state.x`` is left untouched; ``"refresh"`` (the preconditioned loop only): the factor is
+#: due to be rebuilt at the current point.
+STATUS = ("converged", "maxiter", "stalled", "event", "stalled", "refresh")
 
 
-#: Stamp of ``_kernels.py``, compiled into :func:`_lbfgs_loop` as a constant. numba's cache
-#: only notices edits to the file of the cached function itself, not to ``_kernels.py`` whose
-#: ``_kernel`` it inlines; the loop returns the stamp it was built with and the wrapper
-#: recompiles when it is stale.
-_KERNEL_STAMP = _source_stamp(_kernels.__file__)
+#: Stamp of ``_kernels.py`` (:data:`intercalate._kernels.KERNEL_STAMP`), compiled into
+#: :func:`_lbfgs_loop` as a constant. numba's cache only notices edits to the file of the
+#: cached function itself, not to ``_kernels.py`` whose ``kernel`` it inlines; the loop
+#: returns the stamp it was built with and the wrapper recompiles when it is stale.
+_KERNEL_STAMP = _kernels.KERNEL_STAMP
 
 
 # --------------------------------------------------------------------------- helpers
@@ -304,7 +305,7 @@ def _lbfgs_loop(
 
     nev += 1
     _unpack(z, x, free, has_con, ca, cb, clen, h)
-    f, g, d, length, area, _ = _kernel(x, cv, cc, cn, cp, off, box, ka, a0, kp, p0, lam)
+    f, g, d, length, area, _ = kernel(x, cv, cc, cn, cp, off, box, ka, a0, kp, p0, lam)
     if _is_bad(f, length, area):
         return _KERNEL_STAMP, 4, x, np.inf, np.inf, 0, nev, out_len[:0], out_pair[:0]
     _pull(g, z, gz, free, has_con, ca, cb, clen, h, w1, w2)
@@ -359,7 +360,7 @@ def _lbfgs_loop(
                 zn[i] = z[i] + step * p[i]
             nev += 1
             _unpack(zn, xn, free, has_con, ca, cb, clen, h)
-            fn, gn, dn, ln, an, _ = _kernel(xn, cv, cc, cn, cp, off, box, ka, a0, kp, p0, lam)
+            fn, gn, dn, ln, an, _ = kernel(xn, cv, cc, cn, cp, off, box, ka, a0, kp, p0, lam)
             if not _is_bad(fn, ln, an) and not _reverses(d, dn, mask):
                 if fn <= f + 1e-4 * step * slope:
                     accepted = True
@@ -429,33 +430,10 @@ def _coefficients(minimizer, nf: int):
     return c[2]
 
 
-def numba_lbfgs(minimizer, state, coords, protect):
-    """Drop-in replacement for ``Minimizer._lbfgs(state, coords, protect)``.
-
-    Parameters
-    ----------
-    minimizer : Minimizer
-        Supplies the model and ``ftol``, ``maxiter``, ``max_step``, ``memory``,
-        ``merge_length``.
-    state : State
-        ``state.x`` is set to the final positions (a new array), except when the starting
-        point is already invalid (an inverted cell), where it is left as it was.
-    coords : _Coords
-    protect : iterable of (int, int)
-        Vertex pairs (smaller id first, as ``Minimizer.minimize`` makes them) whose edge is
-        never merged and may turn through zero length.
-
-    Returns
-    -------
-    status : str
-        ``"converged"``, ``"maxiter"``, ``"stalled"`` or ``"event"``.
-    energy, fmax : float
-    iterations, evaluations : int
-    closing : list of (int, int)
-        With ``"event"``: the vertex pairs of the edges that closed, shortest first.
-    """
+def _loop_args(minimizer, state, coords, protect, z0) -> tuple:
+    """The arguments of :func:`_lbfgs_loop` (the first 25 of :func:`_plbfgs_loop`)."""
     x0 = np.ascontiguousarray(state.x, dtype=np.float64)
-    z0 = np.ascontiguousarray(coords.pack(state), dtype=np.float64)
+    z0 = np.ascontiguousarray(z0, dtype=np.float64)
     free = np.ascontiguousarray(coords.free, dtype=np.int64)
     con = coords.constraint
     if con is not None and con.length > 0:
@@ -465,7 +443,7 @@ def numba_lbfgs(minimizer, state, coords, protect):
     cv, cc, cn, cp, off = state.corners
     ka, a0, kp, p0, lam = _coefficients(minimizer, len(state.cells))
     prot = np.array([(int(a), int(b)) for a, b in protect], dtype=np.int64).reshape(-1, 2)
-    args = (
+    return (
         z0,
         x0,
         free,
@@ -492,6 +470,34 @@ def numba_lbfgs(minimizer, state, coords, protect):
         int(minimizer.memory),
         float(minimizer.merge_length),
     )
+
+
+def numba_lbfgs(minimizer, state, coords, protect):
+    """Drop-in replacement for ``Minimizer._lbfgs(state, coords, protect)``.
+
+    Parameters
+    ----------
+    minimizer : Minimizer
+        Supplies the model and ``ftol``, ``maxiter``, ``max_step``, ``memory``,
+        ``merge_length``.
+    state : State
+        ``state.x`` is set to the final positions (a new array), except when the starting
+        point is already invalid (an inverted cell), where it is left as it was.
+    coords : _Coords
+    protect : iterable of (int, int)
+        Vertex pairs (smaller id first, as ``Minimizer.minimize`` makes them) whose edge is
+        never merged and may turn through zero length.
+
+    Returns
+    -------
+    status : str
+        ``"converged"``, ``"maxiter"``, ``"stalled"`` or ``"event"``.
+    energy, fmax : float
+    iterations, evaluations : int
+    closing : list of (int, int)
+        With ``"event"``: the vertex pairs of the edges that closed, shortest first.
+    """
+    args = _loop_args(minimizer, state, coords, protect, coords.pack(state))
     out = _lbfgs_loop(*args)
     if out[0] != _KERNEL_STAMP:
         # cached against an older _kernels.py: rebuild (this also rewrites the cache)
@@ -507,3 +513,348 @@ def numba_lbfgs(minimizer, state, coords, protect):
         )
         closing = [k for _, k in out]
     return STATUS[status], float(f), float(fmax), int(it), int(nev), closing
+
+
+# --------------------------------------------------------------------------- preconditioned
+@njit(cache=True)
+def _lu_solve(b, lp, li, lx, ld, up, ui, ux, ud, perm_r, perm_c, work, out):
+    """``out = A^-1 b`` with SuperLU's factor ``A = Pr^T L U Pc^T``.
+
+    ``lp, li, lx`` and ``up, ui, ux``: the strict triangles of ``L`` and ``U`` in CSC form;
+    ``ld``, ``ud`` their diagonals; ``work`` is scratch of ``b``'s size.
+    """
+    n = b.shape[0]
+    for i in range(n):
+        work[perm_r[i]] = b[i]
+    for j in range(n):  # L w = Pr b, column by column
+        wj = work[j] / ld[j]
+        work[j] = wj
+        for k in range(lp[j], lp[j + 1]):
+            work[li[k]] -= lx[k] * wj
+    for j in range(n - 1, -1, -1):  # U v = w
+        vj = work[j] / ud[j]
+        work[j] = vj
+        for k in range(up[j], up[j + 1]):
+            work[ui[k]] -= ux[k] * vj
+    for i in range(n):
+        out[i] = work[perm_c[i]]
+
+
+@njit(cache=True)
+def _pre_solve(r, z, out, where, has_con, clen, h, has_lu, fac, ia, ib, mc0, mc1, w, y, work):
+    """``HessianPreconditioner.solve``: ``(J^T M J)^-1 r`` in the minimiser's coordinates.
+
+    ``fac`` is the factor's arrays (:func:`_lu_solve`); ``ia``, ``ib`` the constrained ends
+    among the movable vertices and ``mc0``, ``mc1`` the solves of the edge-stretch
+    components; ``w``, ``y``, ``work`` scratch of the factor's size.
+    """
+    lp, li, lx, ld, up, ui, ux, ud, perm_r, perm_c = fac
+    n = r.shape[0]
+    if not has_lu:
+        for i in range(n):
+            out[i] = r[i]
+        return
+    nw = where.shape[0]
+    n2 = 2 * nw
+    for i in range(w.shape[0]):
+        w[i] = 0.0
+    for i in range(nw):
+        w[2 * where[i]] = r[2 * i]
+        w[2 * where[i] + 1] = r[2 * i + 1]
+    if not has_con:
+        _lu_solve(w, lp, li, lx, ld, up, ui, ux, ud, perm_r, perm_c, work, y)
+        for i in range(nw):
+            out[2 * i] = y[2 * where[i]]
+            out[2 * i + 1] = y[2 * where[i] + 1]
+        return
+    phi = z[n2 + 2] / h
+    u0 = np.cos(phi)
+    u1 = np.sin(phi)
+    p0 = -u1
+    p1 = u0
+    k = 0.5 * clen / h
+    rm0 = 0.5 * r[n2]
+    rm1 = 0.5 * r[n2 + 1]
+    rs = r[n2 + 2] / (2.0 * k * k) * k if k > 0 else 0.0
+    w[2 * ia] = rm0 - rs * p0
+    w[2 * ia + 1] = rm1 - rs * p1
+    w[2 * ib] = rm0 + rs * p0
+    w[2 * ib + 1] = rm1 + rs * p1
+    _lu_solve(w, lp, li, lx, ld, up, ui, ux, ud, perm_r, perm_c, work, y)
+    cmc = 0.0
+    cy = 0.0
+    for c in range(2):
+        uc = u0 if c == 0 else u1
+        mb = u0 * mc0[2 * ib + c] + u1 * mc1[2 * ib + c]
+        ma = u0 * mc0[2 * ia + c] + u1 * mc1[2 * ia + c]
+        cmc += (mb - ma) * uc
+        cy += (y[2 * ib + c] - y[2 * ia + c]) * uc
+    if cmc > 0:
+        f = cy / cmc
+        for i in range(y.shape[0]):
+            y[i] -= f * (u0 * mc0[i] + u1 * mc1[i])
+    for i in range(nw):
+        out[2 * i] = y[2 * where[i]]
+        out[2 * i + 1] = y[2 * where[i] + 1]
+    out[n2] = 0.5 * (y[2 * ia] + y[2 * ib])
+    out[n2 + 1] = 0.5 * (y[2 * ia + 1] + y[2 * ib + 1])
+    if k > 0:
+        out[n2 + 2] = ((y[2 * ib] - y[2 * ia]) * p0 + (y[2 * ib + 1] - y[2 * ia + 1]) * p1) / (
+            2.0 * k
+        )
+    else:
+        out[n2 + 2] = 0.0
+
+
+@njit(cache=True)
+def _plbfgs_loop(
+    z0,
+    x0,
+    free,
+    has_con,
+    ca,
+    cb,
+    clen,
+    h,
+    cv,
+    cc,
+    cn,
+    cp,
+    off,
+    box,
+    ka,
+    a0,
+    kp,
+    p0,
+    lam,
+    protect,
+    ftol,
+    maxiter,
+    max_step,
+    memory,
+    merge_length,
+    where,
+    has_lu,
+    fac,
+    ia,
+    ib,
+    mc0,
+    mc1,
+    it0,
+    stop_at,
+):
+    """One preconditioned L-BFGS segment, as the Python loop of
+    :func:`intercalate.preconditioner.plbfgs_stretch_python`, on plain arrays.
+
+    The arguments up to ``merge_length`` are those of :func:`_lbfgs_loop`; then the
+    preconditioner (see :func:`_pre_solve`), the iteration count ``it0`` at ``z0`` and the
+    count ``stop_at`` at which the segment returns for a new factor (status 5, "refresh",
+    with the current point and an empty history).
+
+    Returns
+    -------
+    As :func:`_lbfgs_loop` (status 5 added), then the final ``z``.
+    """
+    n = z0.shape[0]
+    nc = cv.shape[0]
+    mem = memory if memory > 0 else 0
+    rows = mem if mem > 0 else 1
+    s_hist = np.empty((rows, n))
+    y_hist = np.empty((rows, n))
+    rho = np.empty(rows)
+    alphas = np.empty(rows)
+    head = 0
+    count = 0
+    z = z0.copy()
+    zn = np.empty(n)
+    q = np.empty(n)
+    p = np.empty(n)
+    gz = np.empty(n)
+    gzn = np.empty(n)
+    sk = np.empty(n)
+    yk = np.empty(n)
+    w1 = np.empty(2)
+    w2 = np.empty(2)
+    nm = fac[3].shape[0]
+    pw = np.empty(nm)
+    py = np.empty(nm)
+    pwork = np.empty(nm)
+    seen = np.empty((nc, 2), dtype=np.int64)
+    out_len = np.empty(nc)
+    out_pair = np.empty((nc, 2), dtype=np.int64)
+    x = x0.copy()
+    xn = x0.copy()
+    mask = _protect_mask(cv, cn, protect)
+    nev = 0
+
+    nev += 1
+    _unpack(z, x, free, has_con, ca, cb, clen, h)
+    f, g, d, length, area, _ = kernel(x, cv, cc, cn, cp, off, box, ka, a0, kp, p0, lam)
+    if _is_bad(f, length, area):
+        return _KERNEL_STAMP, 4, x, np.inf, np.inf, it0, nev, out_len[:0], out_pair[:0], z
+    _pull(g, z, gz, free, has_con, ca, cb, clen, h, w1, w2)
+    it = it0
+    fmax = _absmax(gz)
+    while True:
+        if fmax < ftol:
+            return _KERNEL_STAMP, 0, x, f, fmax, it, nev, out_len[:0], out_pair[:0], z
+        if it >= maxiter:
+            return _KERNEL_STAMP, 1, x, f, fmax, it, nev, out_len[:0], out_pair[:0], z
+        if it >= stop_at:
+            return _KERNEL_STAMP, 5, x, f, fmax, it, nev, out_len[:0], out_pair[:0], z
+        for i in range(n):
+            q[i] = gz[i]
+        for j in range(count):
+            idx = (head + count - 1 - j) % mem
+            a_ = rho[idx] * np.dot(s_hist[idx], q)
+            alphas[j] = a_
+            for i in range(n):
+                q[i] -= a_ * y_hist[idx, i]
+        for i in range(n):
+            sk[i] = q[i]
+        _pre_solve(sk, z, q, where, has_con, clen, h, has_lu, fac, ia, ib, mc0, mc1, pw, py, pwork)
+        for j in range(count):
+            idx = (head + j) % mem
+            a_ = alphas[count - 1 - j]
+            b_ = rho[idx] * np.dot(y_hist[idx], q)
+            c_ = a_ - b_
+            for i in range(n):
+                q[i] += c_ * s_hist[idx, i]
+        for i in range(n):
+            p[i] = -q[i]
+        slope = np.dot(p, gz)
+        if not slope < 0:
+            head = 0
+            count = 0
+            _pre_solve(
+                gz, z, q, where, has_con, clen, h, has_lu, fac, ia, ib, mc0, mc1, pw, py, pwork
+            )
+            for i in range(n):
+                p[i] = -q[i]
+            slope = np.dot(p, gz)
+            if not slope < 0:
+                for i in range(n):
+                    p[i] = -gz[i]
+                slope = -np.dot(gz, gz)
+        pmax = _absmax(p)
+        step = _py_min(1.0, max_step / pmax) if pmax > 0 else 1.0
+        accepted = False
+        fn = 0.0
+        gn = g
+        dn = d
+        ln = length
+        for _ in range(40):
+            for i in range(n):
+                zn[i] = z[i] + step * p[i]
+            nev += 1
+            _unpack(zn, xn, free, has_con, ca, cb, clen, h)
+            fn, gn, dn, ln, an, _ = kernel(xn, cv, cc, cn, cp, off, box, ka, a0, kp, p0, lam)
+            if not _is_bad(fn, ln, an) and not _reverses(d, dn, mask):
+                if fn <= f + 1e-4 * step * slope:
+                    accepted = True
+                    break
+                if fn <= f + 1e-13 * (abs(f) + 1.0):
+                    _pull(gn, zn, gzn, free, has_con, ca, cb, clen, h, w1, w2)
+                    dphi = np.dot(gzn, p)
+                    if 0.9 * slope <= dphi and dphi <= -0.8 * slope:
+                        accepted = True
+                        break
+            step *= 0.5
+        it += 1
+        if not accepted:
+            if count > 0:
+                head = 0
+                count = 0
+                continue
+            return _KERNEL_STAMP, 2, x, f, fmax, it, nev, out_len[:0], out_pair[:0], z
+        _pull(gn, zn, gzn, free, has_con, ca, cb, clen, h, w1, w2)
+        for i in range(n):
+            sk[i] = zn[i] - z[i]
+            yk[i] = gzn[i] - gz[i]
+        sy = np.dot(sk, yk)
+        if sy > 1e-16 * np.dot(sk, sk) ** 0.5 * np.dot(yk, yk) ** 0.5 and sy > 0:
+            if mem > 0:
+                if count < mem:
+                    idx = (head + count) % mem
+                    count += 1
+                else:
+                    idx = head
+                    head = (head + 1) % mem
+                for i in range(n):
+                    s_hist[idx, i] = sk[i]
+                    y_hist[idx, i] = yk[i]
+                rho[idx] = 1.0 / sy
+        nclose = _closing(cv, cn, dn, ln, gn, mask, merge_length, seen, w1, w2, out_len, out_pair)
+        z, zn = zn, z
+        gz, gzn = gzn, gz
+        x, xn = xn, x
+        f, g, d, length = fn, gn, dn, ln
+        fmax = _absmax(gz)
+        if nclose > 0:
+            return (
+                _KERNEL_STAMP,
+                3,
+                x,
+                f,
+                fmax,
+                it,
+                nev,
+                out_len[:nclose].copy(),
+                out_pair[:nclose].copy(),
+                z,
+            )
+
+
+def numba_plbfgs_segment(
+    minimizer, state, coords, protect, z0, solver, it0: int, stop_at: int
+) -> tuple:
+    """One compiled segment of the preconditioned L-BFGS stretch (:func:`_plbfgs_loop`).
+
+    Parameters
+    ----------
+    minimizer : Minimizer
+    state : State
+        ``state.x`` gives the vertices that do not move (it is not changed here).
+    coords : Coordinates
+    protect : iterable of (int, int)
+    z0 : ndarray, shape (n,)
+        Starting point in the minimiser's coordinates.
+    solver : tuple
+        ``(where, has_lu, factor_arrays, ia, ib, mc0, mc1)``:
+        :meth:`intercalate.preconditioner.HessianPreconditioner.compiled_solver`.
+    it0, stop_at : int
+        Iterations before this segment, and the count at which it returns ``"refresh"``.
+
+    Returns
+    -------
+    status : str
+        ``"converged"``, ``"maxiter"``, ``"stalled"``, ``"event"`` or ``"refresh"``.
+    x : ndarray, shape (V, 2)
+        The last accepted positions.
+    z : ndarray, shape (n,)
+    energy, fmax : float
+    iterations, evaluations : int
+        Iterations in total (from ``it0``), evaluations in this segment.
+    closing : list of (int, int)
+        With ``"event"``: the closing edges, shortest first.
+    """
+    args = (
+        _loop_args(minimizer, state, coords, protect, z0)
+        + tuple(solver)
+        + (
+            int(it0),
+            int(stop_at),
+        )
+    )
+    out = _plbfgs_loop(*args)
+    if out[0] != _KERNEL_STAMP:
+        _plbfgs_loop.recompile()
+        out = _plbfgs_loop(*args)
+    _, status, x, f, fmax, it, nev, close_len, close_pair, z = out
+    closing = []
+    if status == 3:
+        pairs = sorted(
+            zip(close_len.tolist(), [(int(a), int(b)) for a, b in close_pair], strict=True)
+        )
+        closing = [k for _, k in pairs]
+    return STATUS[status], x, z, float(f), float(fmax), int(it), int(nev), closing

@@ -21,7 +21,14 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["protect_mask", "reverses", "closing_edges", "lbfgs_stretch", "fire_stretch"]
+__all__ = [
+    "CountedTrial",
+    "protect_mask",
+    "reverses",
+    "closing_edges",
+    "lbfgs_stretch",
+    "fire_stretch",
+]
 
 
 def protect_mask(state, protect) -> np.ndarray:
@@ -147,6 +154,24 @@ def backtrack(fg, coords, z, p, f: float, slope: float, step: float, d, mask) ->
     return False, zn, fn, gn, xn, dn, ln
 
 
+class CountedTrial:
+    """``mini.trial`` at fixed ``coords`` from the stretch's start, counting its calls.
+
+    ``fg(z)`` returns what :meth:`Minimizer.trial` does; ``fg.nev`` is the number of
+    evaluations so far. The one set-up of the L-BFGS, preconditioned L-BFGS and Newton
+    stretches.
+    """
+
+    def __init__(self, mini, state, coords):
+        self.mini, self.state, self.coords = mini, state, coords
+        self.x0 = state.x
+        self.nev = 0
+
+    def __call__(self, zz):
+        self.nev += 1
+        return self.mini.trial(zz, self.coords, self.x0, self.state)
+
+
 def lbfgs_stretch(mini, state, coords, protect) -> tuple:
     """The reference L-BFGS stretch (numpy kernel) of minimiser ``mini``.
 
@@ -164,19 +189,14 @@ def lbfgs_stretch(mini, state, coords, protect) -> tuple:
     -------
     status, energy, max_force, iterations, evaluations, closing
     """
-    x0 = state.x
     z = coords.pack(state)
-    nev = 0
     mask = protect_mask(state, protect)
 
-    def fg(zz):
-        nonlocal nev
-        nev += 1
-        return mini.trial(zz, coords, x0, state)
+    fg = CountedTrial(mini, state, coords)
 
     f, g, x, d, length = fg(z)
     if g is None:
-        return "stalled", f, np.inf, 0, nev, []
+        return "stalled", f, np.inf, 0, fg.nev, []
     gz = coords.pull(g, z)
     s_hist, y_hist, rho = [], [], []
     it = 0
@@ -184,10 +204,10 @@ def lbfgs_stretch(mini, state, coords, protect) -> tuple:
     while True:
         if fmax < mini.ftol:
             state.x = x
-            return "converged", f, fmax, it, nev, []
+            return "converged", f, fmax, it, fg.nev, []
         if it >= mini.maxiter:
             state.x = x
-            return "maxiter", f, fmax, it, nev, []
+            return "maxiter", f, fmax, it, fg.nev, []
         q = gz.copy()
         alphas = []
         for s_, y_, r_ in zip(reversed(s_hist), reversed(y_hist), reversed(rho), strict=True):
@@ -218,7 +238,7 @@ def lbfgs_stretch(mini, state, coords, protect) -> tuple:
                 s_hist, y_hist, rho = [], [], []
                 continue
             state.x = x
-            return "stalled", f, fmax, it, nev, []
+            return "stalled", f, fmax, it, fg.nev, []
         gzn = coords.pull(gn, zn)
         sk = zn - z
         yk = gzn - gz
@@ -236,7 +256,7 @@ def lbfgs_stretch(mini, state, coords, protect) -> tuple:
         fmax = float(np.max(np.abs(gz)))
         if closing:
             state.x = x
-            return "event", f, fmax, it, nev, closing
+            return "event", f, fmax, it, fg.nev, closing
 
 
 def fire_stretch(mini, state, coords, protect) -> tuple:

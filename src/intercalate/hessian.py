@@ -148,8 +148,9 @@ def assembler_for(corners, n_vertices: int) -> HessianAssembler:
 
     The pattern (a sort of every coupled pair of coordinates) costs as much as several
     assemblies; the minimisers relax many states with the same cells (every step of a T1
-    path shares its corner arrays), so the last few patterns are kept, keyed by the identity
-    of the ``corners`` tuple (held, so an id is never reused while cached) and ``n_vertices``.
+    path shares its corner arrays, and every path of a survey starts from the same relaxed
+    tissue in new arrays), so the last few patterns are kept, keyed by the content of the
+    corner arrays (a hash, then an exact comparison) and ``n_vertices``.
 
     Parameters
     ----------
@@ -162,9 +163,13 @@ def assembler_for(corners, n_vertices: int) -> HessianAssembler:
     -------
     HessianAssembler
     """
-    key = (id(corners), int(n_vertices))
+    for c, asm in _PATTERNS.values():
+        if c is corners and asm.n == 2 * int(n_vertices):
+            return asm
+    arrays = [np.ascontiguousarray(a) for a in corners]
+    key = (int(n_vertices), hash(b"".join(a.tobytes() for a in arrays)))
     got = _PATTERNS.get(key)
-    if got is not None and got[0] is corners:
+    if got is not None and all(np.array_equal(a, b) for a, b in zip(got[0], corners, strict=True)):
         _PATTERNS.move_to_end(key)
         return got[1]
     asm = HessianAssembler(corners, n_vertices)

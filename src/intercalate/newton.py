@@ -18,9 +18,14 @@ Each iteration
    convergence at an isolated minimum, no blow-up along degenerate directions).
 3. Positive definite: the Newton step ``p = -(H + lam I)^-1 g``. Indefinite: ``lam`` grows
    tenfold from ``1e-4 * scale`` until the factor is positive definite, the lowest
-   eigenpair ``(mu, v)`` of ``H`` is found by shift-invert with that factor, and the step is
-   the shifted Newton step plus a move down ``v`` (sign against the gradient, largest
-   component ``max_step``): a saddle is left even where the force vanishes.
+   eigenpair ``(mu, v)`` of ``H`` is found by shift-invert with that factor, ``H`` is
+   factorised again shifted just past it, by ``-mu + lam`` (kept if positive definite), and
+   the step is that shifted Newton step plus a move down ``v`` (sign against the gradient,
+   largest component ``max_step``): a saddle is left even where the force vanishes. The
+   tight shift matters on flat landscapes near the rigidity transition, where ``|mu|`` is
+   far below the ladder's first rung (``-1e-5`` against ``6e-3`` on a 64-cell tissue at
+   ``p0 = 3.90``) and the ladder's step is a short gradient step: more than 10 minutes
+   there with the ladder, 178 iterations and 2 s with the tight shift.
 4. Backtracking line search (halving, at most 40 times), largest vertex move capped at
    ``max_step``: accepted on Armijo's condition with the curvature term of negative
    directions, or -- where the energy change is below rounding -- when the largest force
@@ -44,6 +49,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.linalg import LinearOperator, eigsh, splu
 
+from .descent import CountedTrial
 from .hessian import assembler_for, reduced_hessian
 
 __all__ = ["newton_stretch", "factor_with_inertia", "is_sum_of_squares", "NEWTON_OPTIONS"]
@@ -110,8 +116,12 @@ def _shifted_factor(hz, lam, bound):
     return None, lam, True
 
 
+#: Relative accuracy of the negative-curvature eigenvalue: a direction of negative curvature
+#: and the tight shift need no more (the shifted factor's inertia is checked anyway).
+NEGATIVE_TOL = 1e-5
+
 #: Largest number of Arnoldi restarts of the negative-curvature eigenpair (``eigsh``).
-NEGATIVE_MAXITER = 200
+NEGATIVE_MAXITER = 50
 
 
 def _negative_direction(hz, lu, lam):
@@ -122,7 +132,7 @@ def _negative_direction(hz, lu, lam):
         # capped: near a cluster of (nearly) zero modes ARPACK can iterate for minutes
         # (a floppy 64-cell tissue at p0 = 3.90 did); no convergence = no curvature step
         mu, v = eigsh(
-            hz, k=1, sigma=-lam, which="LM", OPinv=opinv, tol=1e-8, maxiter=NEGATIVE_MAXITER
+            hz, k=1, sigma=-lam, which="LM", OPinv=opinv, tol=NEGATIVE_TOL, maxiter=NEGATIVE_MAXITER
         )
     except Exception:  # noqa: BLE001 -- ARPACK non-convergence: no curvature step
         return None
@@ -156,17 +166,13 @@ def newton_stretch(mini, state, coords, protect):
     coeffs = _coefficients(mini, nf)
     sos = is_sum_of_squares(coeffs)
     asm = assembler_for(state.corners, len(x0))
-    nev = 0
     opts = NEWTON_OPTIONS
 
-    def fg(zz):
-        nonlocal nev
-        nev += 1
-        return mini.trial(zz, coords, x0, state)
+    fg = CountedTrial(mini, state, coords)
 
     f, g, x, d, length = fg(z)
     if g is None:
-        return "stalled", f, np.inf, 0, nev, []
+        return "stalled", f, np.inf, 0, fg.nev, []
     gz = coords.pull(g, z)
     fmax = float(np.max(np.abs(gz), initial=0.0))
     it = 0
@@ -174,10 +180,10 @@ def newton_stretch(mini, state, coords, protect):
     while True:
         if fmax < mini.ftol or (sos and f <= mini.ftol**2):
             state.x = x
-            return "converged", f, fmax, it, nev, []
+            return "converged", f, fmax, it, fg.nev, []
         if it >= mini.maxiter:
             state.x = x
-            return "maxiter", f, fmax, it, nev, []
+            return "maxiter", f, fmax, it, fg.nev, []
         it += 1
         hz = reduced_hessian(asm.matrix(mini.model, x, state.box, coeffs), g, coords, z)
         diag = np.abs(hz.diagonal())
@@ -187,15 +193,26 @@ def newton_stretch(mini, state, coords, protect):
         lam_min = opts["rel_reg"] * scale
         lam = min(fmax, 1e-2 * scale) if lam is None else max(lam, lam_min)
         accepted = False
+        n = hz.shape[0]
         neg, neg_done = None, False  # the lowest eigenpair of hz: once per iteration
         for _ in range(opts["backtracks"]):
             lu, lam_pd, indefinite = _shifted_factor(hz, lam, bound)
             if lu is None:
                 break
-            p = -lu.solve(gz)
             if indefinite:
                 if not neg_done:
                     neg, neg_done = _negative_direction(hz, lu, lam_pd), True
+                if neg is not None and neg[0] < 0:
+                    # the tight shift: just past the lowest eigenvalue, not the tenfold
+                    # ladder's (on a flat landscape |mu| is far below the ladder's first
+                    # rung, and the ladder's step would be a short gradient step)
+                    tight = -neg[0] * (1.0 + 1e-3) + lam
+                    if tight < lam_pd:
+                        lu_t, neg_t = factor_with_inertia(hz + tight * sp.identity(n, format="csc"))
+                        if lu_t is not None and neg_t == 0:
+                            lu, lam_pd = lu_t, tight
+            p = -lu.solve(gz)
+            if indefinite:
                 if neg is not None and neg[0] < 0:
                     v = neg[1] if np.dot(neg[1], gz) <= 0 else -neg[1]
                     # a move down the negative direction, as long as the Newton step (at
@@ -238,11 +255,11 @@ def newton_stretch(mini, state, coords, protect):
                 step *= 0.5
         if not accepted:
             state.x = x
-            return "stalled", f, fmax, it, nev, []
+            return "stalled", f, fmax, it, fg.nev, []
         gzn = coords.pull(gn, zn)
         closing = mini.closing_edges(state, dn, ln, gn, mask)
         z, f, g, gz, x, d = zn, fn, gn, gzn, xn, dn
         fmax = float(np.max(np.abs(gz)))
         if closing:
             state.x = x
-            return "event", f, fmax, it, nev, closing
+            return "event", f, fmax, it, fg.nev, closing

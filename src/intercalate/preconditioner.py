@@ -31,6 +31,14 @@ same criteria as the other methods' (``max |g_z| < ftol``, an edge closing, the 
 cap), with the same step test (inverted cells, zero-length edges, edges turned through zero
 refused), so the minima, merges and splits are those of L-BFGS.
 
+Compiled loop
+-------------
+With the numba kernel the stretch is one compiled loop per factor
+(:func:`plbfgs_stretch_compiled`, ``intercalate._lbfgs_numba.numba_plbfgs_segment``),
+the solve done by compiled triangular solves with the factor's ``L`` and ``U``
+(:meth:`HessianPreconditioner.factor_arrays`); the Python loop
+(:func:`plbfgs_stretch_python`) is the reference, the same iterates to rounding error.
+
 The shift
 ---------
 ``M + lam I`` with ``lam = rel_shift * scale`` (``scale``: the largest diagonal entry) raised
@@ -50,7 +58,7 @@ from collections import OrderedDict
 import numpy as np
 import scipy.sparse as sp
 
-from .descent import backtrack
+from .descent import CountedTrial, backtrack
 from .hessian import assembler_for
 from .newton import factor_with_inertia
 
@@ -59,6 +67,8 @@ __all__ = [
     "HessianPreconditioner",
     "preconditioner_for",
     "plbfgs_stretch",
+    "plbfgs_stretch_compiled",
+    "plbfgs_stretch_python",
 ]
 
 #: Fixed constants of the preconditioned stretch (documented in the module docstring).
@@ -114,6 +124,74 @@ class HessianPreconditioner:
                 break
             lam = min(10.0 * lam, 1.01 * bound) if lam < bound else 10.0 * lam
         self._mc: dict = {}
+        self._factor_arrays = None
+
+    def factor_arrays(self) -> tuple:
+        """The factor as plain arrays for the compiled solve (``A = Pr^T L U Pc^T``).
+
+        The strict triangles of ``L`` and ``U`` in CSC form and their diagonals apart (the
+        solve divides by those). Single-precision values and 32-bit indices were tried and
+        solve no faster here (3.5 ms against 3.0 ms at N = 1024, 4,088 unknowns).
+
+        Returns
+        -------
+        tuple
+            ``(lp, li, lx, ld, up, ui, ux, ud, perm_r, perm_c)``: CSC index pointers, row
+            indices and values of the strict triangles of ``L`` and ``U``, their diagonals,
+            and SuperLU's permutations (empty arrays without a factor).
+        """
+        if self._factor_arrays is None:
+            if self.lu is None:
+                ei, e0 = np.zeros(1, dtype=np.int64), np.zeros(0, dtype=np.int64)
+                ef = np.zeros(0)
+                self._factor_arrays = (ei, e0, ef, ef, ei, e0, ef, ef, e0, e0)
+            else:
+                out = []
+                for m, k in ((self.lu.L, -1), (self.lu.U, 1)):
+                    m = m.tocsc()
+                    strict = (sp.tril(m, k) if k < 0 else sp.triu(m, k)).tocsc()
+                    strict.sort_indices()
+                    out += [
+                        np.ascontiguousarray(strict.indptr, dtype=np.int64),
+                        np.ascontiguousarray(strict.indices, dtype=np.int64),
+                        np.ascontiguousarray(strict.data, dtype=np.float64),
+                        np.ascontiguousarray(m.diagonal(), dtype=np.float64),
+                    ]
+                perms = [
+                    np.ascontiguousarray(q, dtype=np.int64)
+                    for q in (self.lu.perm_r, self.lu.perm_c)
+                ]
+                self._factor_arrays = (*out, *perms)
+        return self._factor_arrays
+
+    def compiled_solver(self, coords) -> tuple:
+        """What the compiled stretch needs to apply :meth:`solve` in ``coords``.
+
+        Returns
+        -------
+        tuple
+            ``(where, has_lu, factor_arrays, ia, ib, mc0, mc1)``: :meth:`layout`, whether
+            there is a factor, :meth:`factor_arrays`, the constrained ends among the movable
+            vertices and ``M^-1`` of the two components of their stretch (zeros without a
+            constraint).
+        """
+        where = np.ascontiguousarray(self.layout(coords), dtype=np.int64)
+        c = coords.constraint
+        has_lu = self.lu is not None
+        if has_lu and c is not None and c.length > 0:
+            ia, ib, (mc0, mc1) = self._pair_solves((int(c.a), int(c.b)))
+        else:
+            ia, ib = 0, 0
+            mc0 = mc1 = np.zeros(2 * len(self.movable) if has_lu else 0)
+        return (
+            where,
+            has_lu,
+            self.factor_arrays(),
+            int(ia),
+            int(ib),
+            np.ascontiguousarray(mc0, dtype=np.float64),
+            np.ascontiguousarray(mc1, dtype=np.float64),
+        )
 
     def _pair_solves(self, pair):
         """``M^-1`` of the two components of the edge-length direction ``(-e_a, +e_b)``."""
@@ -261,7 +339,65 @@ def preconditioner_for(
 
 
 def plbfgs_stretch(mini, state, coords, protect):
-    """One preconditioned L-BFGS stretch of :class:`~intercalate.minimize.Minimizer`.
+    """One preconditioned L-BFGS stretch: the compiled loop with the numba kernel
+    (:func:`plbfgs_stretch_compiled`), else the Python loop (:func:`plbfgs_stretch_python`).
+
+    Parameters and returns as :func:`plbfgs_stretch_python`.
+    """
+    if mini.kernel_name == "numba":
+        return plbfgs_stretch_compiled(mini, state, coords, protect)
+    return plbfgs_stretch_python(mini, state, coords, protect)
+
+
+def plbfgs_stretch_compiled(mini, state, coords, protect):
+    """The preconditioned L-BFGS stretch in one compiled loop per factor.
+
+    The loop of :func:`plbfgs_stretch_python` in numba
+    (``intercalate._lbfgs_numba.numba_plbfgs_segment``), the solve with the factor done
+    by compiled triangular solves with SuperLU's ``L`` and ``U``: the same iterates to
+    rounding error (the solves round differently from SuperLU's own), the same
+    preconditioner cache and refresh rule. A segment returns when the factor is due to be
+    rebuilt; the next one starts at its last point (one more evaluation there).
+
+    Parameters and returns as :func:`plbfgs_stretch_python`.
+    """
+    from ._lbfgs_numba import numba_plbfgs_segment
+
+    x0 = state.x
+    z = coords.pack(state)
+    f, g, x, _, _ = mini.trial(z, coords, x0, state)
+    nev = 1
+    if g is None:
+        return "stalled", f, np.inf, 0, nev, []
+    fmax = float(np.max(np.abs(coords.pull(g, z)), initial=0.0))
+    if fmax < mini.ftol:
+        state.x = x
+        return "converged", f, fmax, 0, nev, []
+    pre, entry = preconditioner_for(mini, state, coords, x)
+    refresh = PRECONDITIONER_OPTIONS["refresh_iterations"]
+    it = built_at = 0
+    while True:
+        solver = pre.compiled_solver(coords)
+        status, xn, zn, fn, fmaxn, it, n_ev, closing = numba_plbfgs_segment(
+            mini, state, coords, protect, z, solver, it, built_at + refresh
+        )
+        nev += n_ev
+        if np.isfinite(fn):
+            z, x, f, fmax = zn, xn, fn, fmaxn
+        if status == "refresh":
+            # a long stretch (a start far from the minimum): a new factor here, a new history
+            pre, entry = preconditioner_for(mini, state, coords, x, rebuild=True)
+            built_at = it
+            continue
+        if it - built_at > refresh:
+            entry.stale = True
+        state.x = x
+        return status, f, fmax, it, nev, closing
+
+
+def plbfgs_stretch_python(mini, state, coords, protect):
+    """One preconditioned L-BFGS stretch of :class:`~intercalate.minimize.Minimizer` (the
+    reference loop, in Python).
 
     The same contract as the L-BFGS stretch (``Minimizer._lbfgs_python``): the two-loop
     recursion with ``H0`` the inverse shifted Hessian (see the module docstring), a cap of
@@ -285,24 +421,19 @@ def plbfgs_stretch(mini, state, coords, protect):
         ``(status, energy, max_force, iterations, evaluations, closing)``, status one of
         ``"converged"``, ``"maxiter"``, ``"stalled"``, ``"event"``.
     """
-    x0 = state.x
     z = coords.pack(state)
-    nev = 0
     mask = mini.protect_mask(state, protect)
 
-    def fg(zz):
-        nonlocal nev
-        nev += 1
-        return mini.trial(zz, coords, x0, state)
+    fg = CountedTrial(mini, state, coords)
 
     f, g, x, d, length = fg(z)
     if g is None:
-        return "stalled", f, np.inf, 0, nev, []
+        return "stalled", f, np.inf, 0, fg.nev, []
     gz = coords.pull(g, z)
     fmax = float(np.max(np.abs(gz), initial=0.0))
     if fmax < mini.ftol:
         state.x = x
-        return "converged", f, fmax, 0, nev, []
+        return "converged", f, fmax, 0, fg.nev, []
     pre, entry = preconditioner_for(mini, state, coords, x)
     where = pre.layout(coords)
     s_hist, y_hist, rho = [], [], []
@@ -315,7 +446,7 @@ def plbfgs_stretch(mini, state, coords, protect):
         if it - built_at > refresh:
             entry.stale = True
         state.x = x
-        return status, f, fmax, it, nev, list(closing)
+        return status, f, fmax, it, fg.nev, list(closing)
 
     while True:
         if fmax < mini.ftol:

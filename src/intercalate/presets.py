@@ -41,16 +41,20 @@ keys of every stage that uses it, so nothing stale is ever reused.
 
 The presets keep L-BFGS at every N: at p0 = 3.722 its paths converge and cost the least CPU
 per barrier of the three methods at 64, 256 and 1024 cells (``benchmarks/bench_core.py
---scaling 64,256,1024,4096``, one run, in docs/guide/performance.md; N = 4096 was not
-reached). The preconditioned L-BFGS (``"plbfgs"``, :mod:`intercalate.preconditioner`) needs
-5-11 times fewer evaluations
-and their number does not grow with N, but each of its iterations solves with a sparse
-factor whose fill grows faster than N (SuperLU), so its CPU time per barrier is above
-L-BFGS's there; Newton factorises at every iteration and costs more still. Where L-BFGS does
-not converge (the flat landscapes near the rigidity transition) the ``T1Path`` of every
-preset computes the path again with Newton (``T1Path(fallback="newton")``, the default), so
-the method is chosen per path by need. ``benchmarks/bench_accuracy.py`` has Newton grid
-points (``--methods newton``); the front has not been re-run with ``plbfgs`` points.
+--scaling 64,256,1024,4096``, one run, in docs/guide/performance.md). The preconditioned
+L-BFGS (``"plbfgs"``, :mod:`intercalate.preconditioner`, its loop compiled like L-BFGS's) needs
+5-10 times fewer evaluations, and their number does not grow with N, but each iteration
+solves with a sparse factor of the Hessian whose fill (SuperLU, MMD ordering: 94 entries per
+row of L + U at N = 64, 224 at N = 1024) makes each iteration several times dearer than an
+energy evaluation, and a path builds 7-10 factors: it stays 1.2-1.7 times slower per barrier
+than L-BFGS there (0.105 s against 0.072 s at N = 64, 2.98 s against 1.80 s at N = 1024, in
+that run). On the fixed set of ``benchmarks/bench_accuracy.py`` its 36 grid points are all
+within 3e-11 of the reference but cost 0.094-0.18 s per barrier against the presets'
+0.055-0.097 s in the same run (docs/guide/accuracy.md): none is on the front. Newton
+factorises at every iteration and costs more still. Where L-BFGS does not converge (the flat
+landscapes near the rigidity transition) the ``T1Path`` of every preset computes the path
+again with the preconditioned L-BFGS, then Newton (``T1Path(fallback=("plbfgs", "newton"))``,
+the default), so the method is chosen per path by need.
 
 >>> PRESETS["default"].K, PRESETS["default"].tolerance
 (10, 1e-09)

@@ -6,9 +6,7 @@ splitting), :func:`certify` looks at the second derivative in the minimiser's co
 
 ``index``
     the number of eigenvalues below ``-tol`` (the inertia of a factorisation of
-    ``H + tol I``, Sylvester's law), ``tol = 1e-8 * scale + ftol`` with ``scale`` the largest
-    diagonal entry: a state converged to ``ftol`` sits up to about ``ftol / stiffness`` from
-    the stationary point, and the Hessian's eigenvalues move by about that much;
+    ``H + tol I``, Sylvester's law), with ``tol`` the zero-eigenvalue rule below;
 ``min_eigenvalue``
     the lowest eigenvalue with the two rigid translations projected out (exact zero modes of
     the periodic energy), by dense ``eigh`` for small systems and shift-invert ``eigsh``
@@ -31,6 +29,19 @@ What is certified (``kind``):
     ``index > 0``: not a minimum. By default the minimiser steps down the lowest eigenvector
     and goes on (:func:`escape_saddle`); it reports ``converged`` only at a certified state.
 
+**The zero-eigenvalue rule** (one rule for the whole package: the relaxation's certificate
+here and the moduli of :mod:`intercalate.elasticity`): an eigenvalue ``lambda`` of a Hessian
+is *zero* when ``|lambda| <= tol``, *negative* when ``lambda < -tol``, with
+:func:`zero_eigenvalue_tol`, ``tol = ZERO_EIGENVALUE_RTOL * scale + ftol``,
+``ZERO_EIGENVALUE_RTOL = 1e-8``, ``scale`` the largest diagonal entry of the Hessian
+(:func:`hessian_scale`; energy per length squared) and ``ftol`` the force tolerance the
+state was converged to. A state converged to ``ftol`` sits up to about
+``ftol / stiffness`` from the stationary point, and the Hessian's eigenvalues move by about
+that much: below ``tol`` the sign of an eigenvalue is not resolved. So a state the
+relaxation certified (no eigenvalue below ``-tol``) is never "not a minimum" for the
+modulus, and a mode the relaxation counts as floppy is a zero mode of the modulus
+(``tests/test_stability.py`` and ``tests/test_elasticity.py`` check both).
+
 Multi-fold vertices are kinks of the energy. The minimiser works on the manifold where they
 stay merged, where the energy is smooth; the certificate is then that of a minimum **on the
 merged manifold**, and together with the split test (every way of opening each unpinned
@@ -41,6 +52,7 @@ merged manifold, and ``note`` says so.
 
 from __future__ import annotations
 
+from collections import OrderedDict
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -51,7 +63,62 @@ from . import topology as topo
 from .hessian import assembler_for, lowest_eigenvalues, reduced_hessian, translation_modes
 from .newton import factor_with_inertia, is_sum_of_squares
 
-__all__ = ["Certificate", "certify", "escape_saddle", "reduced_hessian_of", "hessian_index"]
+__all__ = [
+    "ZERO_EIGENVALUE_RTOL",
+    "Certificate",
+    "certify",
+    "escape_saddle",
+    "hessian_index",
+    "hessian_scale",
+    "reduced_hessian_of",
+    "zero_eigenvalue_tol",
+]
+
+#: Relative part of the zero-eigenvalue rule (times :func:`hessian_scale`).
+ZERO_EIGENVALUE_RTOL = 1e-8
+
+
+def hessian_scale(h, index=None) -> float:
+    """The scale of a Hessian in the zero-eigenvalue rule: its largest ``|diagonal entry|``.
+
+    Parameters
+    ----------
+    h : sparse matrix or ndarray, shape (n, n)
+    index : array of int, optional
+        Only these rows (the degrees of freedom in use, e.g. the live vertices').
+
+    Returns
+    -------
+    float
+        Energy per length squared (0 for an empty matrix).
+    """
+    d = np.abs(np.asarray(h.diagonal(), dtype=float))
+    if index is not None:
+        d = d[np.asarray(index, dtype=int)]
+    return float(d.max()) if d.size else 0.0
+
+
+def zero_eigenvalue_tol(scale: float, ftol: float) -> float:
+    """The zero-eigenvalue rule: ``|lambda| <= ZERO_EIGENVALUE_RTOL * scale + ftol`` is zero.
+
+    Parameters
+    ----------
+    scale : float
+        :func:`hessian_scale` of the Hessian (energy per length squared).
+    ftol : float
+        The force tolerance the state was converged to (largest gradient component).
+
+    Returns
+    -------
+    float
+        ``tol``: eigenvalues in ``[-tol, tol]`` are zero modes, below ``-tol`` negative.
+
+    Examples
+    --------
+    >>> round(zero_eigenvalue_tol(10.0, 1e-9), 12)
+    1.01e-07
+    """
+    return ZERO_EIGENVALUE_RTOL * max(float(scale), 1e-300) + float(ftol)
 
 
 @dataclass(frozen=True)
@@ -96,8 +163,37 @@ def reduced_hessian_of(mini, state, coords):
     return reduced_hessian(h, g, coords, z), z, coeffs
 
 
+#: The last few certificates, by everything they depend on (see :func:`certify`).
+_CERTIFICATES: OrderedDict = OrderedDict()
+_CERTIFICATE_CACHE_SIZE = 8
+
+
+def _certificate_key(mini, state, coords, energy, pinned, eigenvalue) -> tuple:
+    """Everything a certificate depends on, exactly (bytes of the arrays, not a digest)."""
+    c = coords.constraint
+    con = None if c is None else (int(c.a), int(c.b), float(c.length))
+    return (
+        id(mini.model),
+        mini.kernel_name,
+        float(mini.ftol),
+        bool(eigenvalue),
+        float(energy),
+        tuple(sorted(int(v) for v in pinned)),
+        con,
+        np.ascontiguousarray(coords.free).tobytes(),
+        np.ascontiguousarray(state.x).tobytes(),
+        np.ascontiguousarray(state.box).tobytes(),
+        *(np.ascontiguousarray(a).tobytes() for a in state.corners),
+    )
+
+
 def certify(mini, state, coords, energy: float, pinned=(), eigenvalue: bool = True) -> Certificate:
     """The :class:`Certificate` of a converged state.
+
+    The last few certificates are kept, keyed by every input they depend on (the model,
+    ``ftol``, the positions, cells, box, coordinates, constraint, pinned vertices, energy):
+    every T1 path of a survey starts by relaxing the same tissue, already at its minimum,
+    and certifies it once, not once per edge.
 
     Parameters
     ----------
@@ -117,6 +213,20 @@ def certify(mini, state, coords, energy: float, pinned=(), eigenvalue: bool = Tr
         zero besides the translations); a
         saddle's eigenvector (for :func:`escape_saddle`) is then computed only when needed.
     """
+    key = _certificate_key(mini, state, coords, energy, pinned, eigenvalue)
+    got = _CERTIFICATES.get(key)
+    if got is not None and got[0] is mini.model:
+        _CERTIFICATES.move_to_end(key)
+        return got[1]
+    cert = _certify(mini, state, coords, energy, pinned, eigenvalue)
+    _CERTIFICATES[key] = (mini.model, cert)
+    while len(_CERTIFICATES) > _CERTIFICATE_CACHE_SIZE:
+        _CERTIFICATES.popitem(last=False)
+    return cert
+
+
+def _certify(mini, state, coords, energy, pinned, eigenvalue) -> Certificate:
+    """:func:`certify` without the cache."""
     deg = topo.vertex_degrees(state.cells, len(state.x))
     pinned = [v for v in pinned if 0 <= v < len(deg) and deg[v] > 3]
     free_multi = int(np.count_nonzero(deg > 3)) - len(pinned)
@@ -135,9 +245,8 @@ def certify(mini, state, coords, energy: float, pinned=(), eigenvalue: bool = Tr
     note = "; ".join(notes)
     hz, z, coeffs = reduced_hessian_of(mini, state, coords)
     n = hz.shape[0]
-    diag = np.abs(hz.diagonal())
-    scale = float(diag.max()) if n else 1.0
-    tol = 1e-8 * max(scale, 1e-300) + mini.ftol
+    scale = hessian_scale(hz) if n else 1.0
+    tol = zero_eigenvalue_tol(scale, mini.ftol)
     if is_sum_of_squares(coeffs) and energy <= mini.ftol**2:
         return Certificate("global minimum", -1, float("nan"), tol, note)
     if n == 0:
@@ -189,7 +298,13 @@ def escape_saddle(mini, state, coords, protect=(), vector=None) -> bool:
     z = coords.pack(state)
     if vector is None:
         hz, z, _ = reduced_hessian_of(mini, state, coords)
-        w, vv = lowest_eigenvalues(hz, translation_modes(coords, hz.shape[0]), k=1)
+        modes = translation_modes(coords, hz.shape[0])
+        try:
+            w, vv = lowest_eigenvalues(hz, modes, k=1)
+        except ArpackNoConvergence:
+            # as in certify: a cluster of near-zero eigenvalues can stall Lanczos (a 64-cell
+            # T1 path at p0 = 3.88 failed on it); dense eigh instead
+            w, vv = lowest_eigenvalues(hz, modes, k=1, dense_below=hz.shape[0])
         if not w[0] < 0:
             return False
         vector = vv[:, 0]
@@ -230,6 +345,6 @@ def hessian_index(mini, state, constraint=None) -> int:
     n = hz.shape[0]
     if n == 0:
         return 0
-    tol = 1e-8 * max(float(np.abs(hz.diagonal()).max()), 1e-300) + mini.ftol
+    tol = zero_eigenvalue_tol(hessian_scale(hz), mini.ftol)
     _, neg = factor_with_inertia(hz + tol * sp.identity(n, format="csc"))
     return neg

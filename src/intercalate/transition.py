@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import copy
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -44,7 +45,14 @@ from . import pathsteps as steps
 from . import topology as topo
 from .energy import VertexModel
 from .minimize import EdgeLength, Minimizer, MinimizeResult, State
-from .presets import DEFAULT_PRESET, FLOPPY_ENERGY_TOL, PRESETS, Accuracy, resolve_accuracy
+from .presets import (
+    DEFAULT_PRESET,
+    FLOPPY_ENERGY_TOL,
+    METHODS,
+    PRESETS,
+    Accuracy,
+    resolve_accuracy,
+)
 from .tissue import Tissue
 
 __all__ = ["FLOPPY_ENERGY_TOL", "T1Path", "T1Result", "check_relaxed", "floppy_zero"]
@@ -250,10 +258,14 @@ class T1Path:
         its negative direction, so ``u_a`` and ``u_c`` are those of minima. The saddle test
         of a loose minimiser (``ftol > 1e-7``) relaxes its released states and C on by a
         tight certified Newton before it compares them, whatever this option.
-    fallback : {"newton", "lbfgs", "fire"} or None, default "newton"
-        A path on which a relaxation fails is computed again with this minimiser (same
-        tolerance and options), before the reference-protocol retry of the speed options;
-        the evaluations and time of every attempt count.
+    fallback : method name, sequence of them, or None, default ("plbfgs", "newton")
+        A path on which a relaxation fails is computed again with these minimisers in turn
+        (same tolerance and options; a method equal to the path's own is skipped) until one
+        converges, before the reference-protocol retry of the speed options; the
+        evaluations and time of every attempt count. The preconditioned L-BFGS comes first:
+        on the flat landscapes of floppy tissues (``p0 = 3.90``) it converges where L-BFGS
+        crawls, about 5 times faster than Newton, whose steps there are held short by a
+        curved valley of near-zero modes; Newton, which follows negative curvature, is last.
 
     Examples
     --------
@@ -278,7 +290,7 @@ class T1Path:
         refine_saddle: int | None = None,
         match_by_cells: bool | None = None,
         certify: bool = True,
-        fallback: str | None = "newton",
+        fallback: str | Sequence[str] | None = ("plbfgs", "newton"),
     ):
         if not isinstance(model, VertexModel):
             raise ValueError(f"model must be a VertexModel, got {type(model).__name__}")
@@ -316,9 +328,14 @@ class T1Path:
         self.match_by_cells = bool(match_by_cells)
         self.certify = bool(certify)
         self._cert = "inertia" if self.certify else False
-        if fallback is not None and fallback not in ("lbfgs", "fire", "newton", "plbfgs"):
-            raise ValueError(f"fallback must be a minimiser method or None, got {fallback!r}")
-        self.fallback = fallback
+        chain = () if fallback is None else (fallback,) if isinstance(fallback, str) else fallback
+        for m in chain:
+            if m not in METHODS:
+                raise ValueError(
+                    f"fallback must be minimiser methods ({', '.join(METHODS)}) or None, "
+                    f"got {fallback!r}"
+                )
+        self.fallback = tuple(chain) or None
 
     @classmethod
     def from_accuracy(
@@ -390,16 +407,16 @@ class T1Path:
         if self.certify:
             out["certify"] = True
         if self.fallback is not None:
-            out["fallback"] = self.fallback
+            out["fallback"] = list(self.fallback)
         return out
 
     # ---------------------------------------------------------------------------------
     def run(self, tissue: Tissue, edge) -> T1Result:
         """Run the protocol on one edge (an index or the pair of cells sharing it).
 
-        A path on which a relaxation fails is computed again with the ``fallback`` minimiser;
-        with the speed options (``warm_start="linear"``, ``path_ftol``), one that still fails
-        is computed again by the reference protocol (warm start from the
+        A path on which a relaxation fails is computed again with the ``fallback`` minimisers
+        in turn; with the speed options (``warm_start="linear"``, ``path_ftol``), one that
+        still fails is computed again by the reference protocol (warm start from the
         previous state, every step at the minimiser's tolerance); the evaluations and time of
         both count.
 
@@ -414,18 +431,21 @@ class T1Path:
         fast = self.warm_start == "linear" or self._step_minimizer() is not None
         res = self._run(tissue, edge, self.warm_start == "linear", self.path_ftol)
         tried = [res]
-        if not res.converged and self.fallback is not None:
-            if self.fallback != self.minimizer.method:
-                # the same path with the fallback minimiser (Newton converges on the flat
-                # landscapes near the rigidity transition where L-BFGS crawls)
-                keep = self.minimizer
-                self.minimizer = copy.copy(keep)
-                self.minimizer.method = self.fallback
-                try:
-                    res = self._run(tissue, edge, self.warm_start == "linear", self.path_ftol)
-                finally:
-                    self.minimizer = keep
-                tried.append(res)
+        for method in self.fallback or ():
+            if res.converged:
+                break
+            if method == self.minimizer.method:
+                continue
+            # the same path with a fallback minimiser (the preconditioned L-BFGS and Newton
+            # converge on the flat landscapes near the rigidity transition where L-BFGS crawls)
+            keep = self.minimizer
+            self.minimizer = copy.copy(keep)
+            self.minimizer.method = method
+            try:
+                res = self._run(tissue, edge, self.warm_start == "linear", self.path_ftol)
+            finally:
+                self.minimizer = keep
+            tried.append(res)
         if not res.converged and fast:
             res = self._run(tissue, edge, False, None)
             tried.append(res)

@@ -266,6 +266,32 @@ def merge_vertices(
     return Event("merge", shared, a, iteration=it)
 
 
+def _fan_coefficients(mini, state: State, fan_cells) -> tuple[dict, dict]:
+    """``dU/dA`` and ``dU/dP`` of the cells ``fan_cells`` only (the geometry of those cells,
+    not of the tissue: a split test is local), as dicts by cell."""
+    cv, _, cn, _, off = state.corners
+    cells = np.asarray(fan_cells, dtype=np.int64)
+    sizes = off[cells + 1] - off[cells]
+    starts = np.cumsum(sizes) - sizes
+    k = np.repeat(off[cells] - starts, sizes) + np.arange(int(sizes.sum()))
+    d = state.x[cv[cn[k]]] - state.x[cv[k]]
+    d -= state.box * np.round(d / state.box)
+    cs = np.cumsum(d, axis=0) - d
+    r = cs - np.repeat(cs[starts], sizes, axis=0)  # from each cell's first corner
+    area = 0.5 * np.add.reduceat(r[:, 0] * d[:, 1] - r[:, 1] * d[:, 0], starts)
+    perim = np.add.reduceat(np.sqrt(d[:, 0] ** 2 + d[:, 1] ** 2), starts)
+    nf = len(off) - 1
+    ka, a0, kp, p0, lam = (
+        np.broadcast_to(np.asarray(q, dtype=np.float64), (nf,))[cells]
+        for q in mini.model.quadratic_form(nf)
+    )
+    ua = 2.0 * ka * (area - a0)
+    up = 2.0 * kp * (perim - p0) + lam
+    return dict(zip(fan_cells, ua.tolist(), strict=True)), dict(
+        zip(fan_cells, up.tolist(), strict=True)
+    )
+
+
 def split_rates(mini, state: State, v: int, constraint: EdgeLength | None = None) -> list:
     """For each way of splitting multi-fold vertex ``v``: ``(rate, pair, direction A->B)``.
 
@@ -283,10 +309,9 @@ def split_rates(mini, state: State, v: int, constraint: EdgeLength | None = None
     v : int
     constraint : EdgeLength, optional
     """
-    _, length, area, perim = cell_geometry(state.x, state.corners, state.box)
-    _, ua, up = mini.model.coefficients(area, perim)
     fan = topo.ring(state.cells, v, cells_at(state, v))
     order = [c for c, _, _ in fan]
+    ua, up = _fan_coefficients(mini, state, order)
     reaction, w_cell = None, None
     if constraint is not None and v in (constraint.a, constraint.b) and constraint.length > 0:
         w = constraint.b if v == constraint.a else constraint.a
