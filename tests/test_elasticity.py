@@ -227,5 +227,72 @@ def test_shear_response_row():
     assert row["G"] == pytest.approx(g.modulus, rel=1e-12) and row["G_certified"]
     assert row["tension"] == pytest.approx(el.residual_stress(t, m).tension)
     assert row["G_zero_modes"] == 2 and row["G_solver"] == "dense"
+    assert row["G_zero_tol"] == pytest.approx(g.extra["zero_tol"]) and row["G_zero_tol"] > 0
     floppy = el.shear_response(t, m, floppy=True)
     assert floppy["G"] == 0.0 and floppy["G_solver"] == "floppy" and floppy["G_certified"]
+
+
+def _with_one_eigenvalue(h, dof, xi, value):
+    """``h`` with the one eigenvector of least overlap with ``xi`` moved to ``value``.
+
+    The eigenvector is taken among the non-translation ones, so the modulus must not
+    change whether the mode is projected out (zero) or kept; only the sign rule decides.
+    """
+    hl = h[np.ix_(dof, dof)]
+    w, v = np.linalg.eigh(hl)
+    b = xi / np.linalg.norm(xi)
+    keep = np.flatnonzero(np.abs(w) > 1e-6)  # not the translations
+    k = keep[np.argmin(np.abs(v[:, keep].T @ b))]
+    assert abs(v[:, k] @ b) < 1e-10  # a mode the shear does not push along (symmetry)
+    out = h.copy()
+    out[np.ix_(dof, dof)] += (value - w[k]) * np.outer(v[:, k], v[:, k])
+    return out
+
+
+def test_one_zero_eigenvalue_rule_with_the_relaxation_certificate():
+    """The modulus's zero band is the relaxation certificate's (``stability``).
+
+    A Hessian eigenvalue inside ``[-tol, tol]`` (``tol = 1e-8 * max diag + ftol``) is a
+    zero mode of the modulus, as the relaxation counts it floppy (a degenerate minimum),
+    not a reason to reject the state; below ``-tol`` the state is not a minimum for both.
+    Before, the modulus used ``1e-9`` of the largest eigenvalue: the -0.5 tol case failed.
+    """
+    from intercalate.minimize import Coordinates, State
+    from intercalate.stability import certify, hessian_scale, zero_eigenvalue_tol
+
+    t, m = honeycomb(4, 4), VertexModel(1.0, 3.6)
+    ftol = 1e-9
+    h = m.hessian(t).toarray()
+    live = np.unique(np.concatenate(t.cells))
+    dof = np.column_stack([2 * live, 2 * live + 1]).ravel()
+    tol = zero_eigenvalue_tol(hessian_scale(h, dof), ftol)
+    # the relaxation's certificate computes the same band on the same state
+    mini = Minimizer(m, ftol=ftol)
+    st = State.from_tissue(t)
+    cert = certify(mini, st, Coordinates(st, None), m.energy(t))
+    assert cert.kind == "minimum"
+    assert cert.tol == pytest.approx(tol, rel=1e-12)
+    _, _, xi = el.strain_derivatives(m, t, *el.STRAIN_PATHS["pure_shear"][:2])
+    ref = el.shear_modulus(t, m, ftol=ftol)
+    assert ref.certified and ref.n_zero_modes == 2
+    inside = el.shear_modulus(
+        t, m, ftol=ftol, hessian=_with_one_eigenvalue(h, dof, xi[live].ravel(), -0.5 * tol)
+    )
+    assert inside.certified, inside.message
+    assert inside.n_zero_modes == 3
+    assert inside.modulus == pytest.approx(ref.modulus, rel=1e-9)
+    below = el.shear_modulus(
+        t, m, ftol=ftol, hessian=_with_one_eigenvalue(h, dof, xi[live].ravel(), -2 * tol)
+    )
+    assert not below.certified and "not a minimum: Hessian eigenvalue" in below.message
+    # the sparse route applies the same band: the inertia test sends the mode to dense
+    sp_inside = el.shear_modulus(
+        t,
+        m,
+        ftol=ftol,
+        solver="sparse",
+        hessian=_with_one_eigenvalue(h, dof, xi[live].ravel(), 0.5 * tol),
+    )
+    assert sp_inside.extra["solver"] == "dense" and sp_inside.n_zero_modes == 3
+    assert sp_inside.certified and sp_inside.modulus == pytest.approx(ref.modulus, rel=1e-9)
+    assert inside.extra["zero_tol"] == pytest.approx(tol)

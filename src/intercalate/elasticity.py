@@ -30,6 +30,14 @@ With a residual stress the second derivative carries a prestress term ``A sigma 
 of the definition above (it makes, for the honeycomb, the whole of the foam modulus).
 The residual stress is ``sigma_ab = (1/A) dE/dF_ab`` at ``F = I`` (the virial):
 ``sigma = (1/A) sum_cells [u_A A I + u_P sum_edges l t t^T]``; positive is tension.
+
+Zero modes are the eigenvalues inside the package's one zero-eigenvalue rule,
+``|lambda| <= 1e-8 * scale + ftol`` (:func:`intercalate.stability.zero_eigenvalue_tol`,
+``scale`` the Hessian's largest diagonal entry, ``ftol`` the force tolerance of the
+relaxation), the rule the relaxation certifies minima with: an eigenvalue below ``-tol``
+makes the state "not a minimum", one inside the band is projected out of ``H^+``, and the
+strain must then not push along it (``null_overlap``). A state the relaxation certified is
+never rejected here for its curvature.
 """
 
 from __future__ import annotations
@@ -40,6 +48,8 @@ import numpy as np
 
 from . import topology as topo
 from .energy import VertexModel, cell_geometry
+from .presets import DEFAULT_PRESET, PRESETS
+from .stability import hessian_scale, zero_eigenvalue_tol
 from .tissue import Tissue
 
 __all__ = [
@@ -298,8 +308,8 @@ class ModulusResult:
         ``dE/deps`` at ``eps = 0`` (``A sigma : S``).
     box_area : float
     n_zero_modes : int
-        Eigenvalues of ``H`` with ``|lambda| <= zero_tol * max|lambda|`` (two translations,
-        plus the floppy modes).
+        Eigenvalues of ``H`` with ``|lambda| <= tol`` (two translations, plus the floppy
+        modes; ``tol``: :func:`intercalate.stability.zero_eigenvalue_tol`).
     null_overlap : float
         ``|Xi|`` in the zero modes over ``|Xi|``: the strain must not push along a zero mode
         for the linear response to exist (rounding level when all is well).
@@ -308,7 +318,7 @@ class ModulusResult:
     max_force : float
         Largest gradient component of the state (it should be a minimum).
     certified : bool
-        ``max_force <= force_tol``, no eigenvalue below ``-zero_tol * max|lambda|`` and
+        ``max_force <= force_tol``, no eigenvalue below ``-tol`` and
         ``null_overlap <= 1e-6``.
     message : str
     """
@@ -340,7 +350,7 @@ def modulus(
     model: VertexModel,
     kind: str = "pure_shear",
     *,
-    zero_tol: float = 1e-9,
+    ftol: float = PRESETS[DEFAULT_PRESET].tolerance,
     force_tol: float = 1e-7,
     hessian=None,
     solver: str = "auto",
@@ -353,8 +363,12 @@ def modulus(
         A relaxed state (a local minimum at fixed box).
     model : VertexModel
     kind : {"pure_shear", "simple_shear", "bulk"}
-    zero_tol : float, default 1e-9
-        Eigenvalues below ``zero_tol`` times the largest count as zero modes (pseudo-inverse).
+    ftol : float, default the default preset's tolerance (1e-9)
+        The force tolerance the state was relaxed to; with the Hessian's largest diagonal
+        entry it sets the zero-eigenvalue band ``|lambda| <= tol``,
+        ``tol = zero_eigenvalue_tol(scale, ftol)`` (:mod:`intercalate.stability`: the
+        relaxation's own rule). Eigenvalues in the band are zero modes (pseudo-inverse),
+        below ``-tol`` the state is not a minimum.
     force_tol : float, default 1e-7
         Largest gradient component for the state to count as a minimum.
     hessian : sparse or dense matrix (2V, 2V), optional
@@ -363,7 +377,7 @@ def modulus(
         ``"dense"``: ``eigh`` of the whole Hessian (every zero mode found and projected out;
         ``O(V**3)``: about a minute at 1024 cells). ``"sparse"``: one vertex pinned (which
         removes the two translations exactly, since ``Xi`` has no net force), a sparse
-        inertia test that every other eigenvalue exceeds ``zero_tol`` times the largest,
+        inertia test that every other eigenvalue exceeds ``tol``,
         then one sparse solve; if the test fails (floppy modes, or a saddle) it falls back
         on the dense route, and ``extra["solver"]`` says which was used. Its
         ``min_eigenvalue`` is the lowest eigenvalue of the pinned Hessian, which lies between
@@ -396,8 +410,9 @@ def modulus(
     g = model.gradient(tissue)
     fmax = float(np.abs(g[live]).max())
     box_area = float(np.prod(tissue.box))
+    tol = zero_eigenvalue_tol(hessian_scale(h, dof), ftol)
     if solver == "sparse" or (solver == "auto" and len(live) > 500):
-        sparse = _sparse_response(h, dof, b, zero_tol)
+        sparse = _sparse_response(h, dof, b, tol)
         if sparse is not None:
             nonaffine, overlap, min_eig = sparse
             problems = []
@@ -418,13 +433,12 @@ def modulus(
                 max_force=fmax,
                 certified=not problems,
                 message="; ".join(problems) if problems else "certified minimum",
-                extra={"solver": "sparse"},
+                extra={"solver": "sparse", "zero_tol": tol},
             )
     h = h.toarray() if hasattr(h, "toarray") else np.asarray(h, float)
     hl = h[np.ix_(dof, dof)]
     w, v = np.linalg.eigh(0.5 * (hl + hl.T))
-    scale = max(float(np.abs(w).max()), 1e-300)
-    zero = np.abs(w) <= zero_tol * scale
+    zero = np.abs(w) <= tol
     bv = v.T @ b
     nonaffine = float(np.sum(bv[~zero] ** 2 / w[~zero]))
     bnorm = float(np.linalg.norm(b))
@@ -434,7 +448,7 @@ def modulus(
     problems = []
     if fmax > force_tol:
         problems.append(f"not a minimum: max force {fmax:.3g} > {force_tol:.3g}")
-    if min_eig < -zero_tol * scale:
+    if min_eig < -tol:
         problems.append(f"not a minimum: Hessian eigenvalue {min_eig:.3g} < 0")
     if overlap > 1e-6:
         problems.append(f"the strain pushes along zero modes (overlap {overlap:.3g})")
@@ -451,15 +465,15 @@ def modulus(
         max_force=fmax,
         certified=not problems,
         message="; ".join(problems) if problems else "certified minimum",
-        extra={"solver": "dense"},
+        extra={"solver": "dense", "zero_tol": tol},
     )
 
 
-def _sparse_response(h, dof, b, zero_tol: float):
+def _sparse_response(h, dof, b, tol: float):
     """``(Xi^T H^+ Xi, overlap with the translations, lowest pinned eigenvalue)`` or None.
 
-    None when the pinned Hessian has an eigenvalue at or below ``zero_tol`` times the
-    largest eigenvalue of ``H`` (floppy modes or a saddle: the dense route decides).
+    None when the pinned Hessian has an eigenvalue at or below ``tol`` (the zero-eigenvalue
+    rule: floppy modes or a saddle; the dense route decides).
     """
     import scipy.sparse as sp
     from scipy.sparse.linalg import eigsh
@@ -468,14 +482,10 @@ def _sparse_response(h, dof, b, zero_tol: float):
 
     hl = sp.csr_matrix(h)[dof][:, dof]
     hl = (0.5 * (hl + hl.T)).tocsc()
-    try:
-        scale = float(abs(eigsh(hl, k=1, which="LM", return_eigenvectors=False, tol=1e-6)[0]))
-    except Exception:  # noqa: BLE001 -- ARPACK did not converge: let the dense route decide
-        return None
     keep = np.arange(2, hl.shape[0])  # pin the first live vertex: no translations left
     hr = hl[keep][:, keep].tocsc()
     eye = sp.identity(hr.shape[0], format="csc")
-    _, neg = factor_with_inertia(hr - zero_tol * scale * eye)
+    _, neg = factor_with_inertia(hr - tol * eye)
     if neg != 0:
         return None
     lu, neg = factor_with_inertia(hr)
@@ -684,7 +694,9 @@ def shear_response(
     dict
         ``G`` (energy per area), ``G_affine``, ``G_certified``, ``G_message``,
         ``G_zero_modes``, ``G_min_eigenvalue``, ``G_solver`` (``"dense"``, ``"sparse"`` or
-        ``"floppy"``) and ``tension`` (``tr(sigma) / 2``).
+        ``"floppy"``), ``G_zero_tol`` (the zero-eigenvalue band used, see
+        :func:`intercalate.stability.zero_eigenvalue_tol`; NaN when floppy) and ``tension``
+        (``tr(sigma) / 2``).
     """
     if floppy:
         return {
@@ -695,6 +707,7 @@ def shear_response(
             "G_zero_modes": -1,
             "G_min_eigenvalue": float("nan"),
             "G_solver": "floppy",
+            "G_zero_tol": float("nan"),
             "tension": 0.0,
         }
     r = modulus(tissue, model, "pure_shear", solver=solver)
@@ -706,5 +719,6 @@ def shear_response(
         "G_zero_modes": int(r.n_zero_modes),
         "G_min_eigenvalue": float(r.min_eigenvalue),
         "G_solver": r.extra.get("solver", ""),
+        "G_zero_tol": float(r.extra.get("zero_tol", float("nan"))),
         "tension": float(residual_stress(tissue, model).tension),
     }

@@ -61,7 +61,11 @@ if TYPE_CHECKING:  # only for annotations: the fits read a SweepResult's attribu
 
 #: A relaxed tissue is rigid when its pure-shear modulus exceeds this (energy per area): the
 #: sweeps' summaries and the finite-size analysis (:mod:`intercalate.analysis.rigidity_sizes`).
-RIGID_G_TOL = 1e-8
+#: The certified ``G`` of the three-size study are bimodal: near-floppy states at rounding
+#: level (up to about ``1.5e-8`` with the zero-eigenvalue band of :mod:`intercalate.stability`),
+#: rigid ones from about ``1e-6`` up, none between ``1e-7`` and ``1e-6`` (the report's
+#: ``G_gap``); the threshold sits in that gap (it was ``1e-8``, inside the noise's tail).
+RIGID_G_TOL = 1e-7
 
 #: The default fit window of :func:`p0_report`: the rigid side, where fewer than half of the
 #: barriers vanish (above it <du> is the small residue of floppy and frustrated tissues).

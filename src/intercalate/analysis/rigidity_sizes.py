@@ -3,7 +3,7 @@ and their scaling collapse.
 
 Input: for each system size, one observable per tissue at every ``p0`` of a grid (a
 :class:`SizeSeries`, e.g. from a sweep's result with :func:`size_series`): the shear modulus
-``G``, whether a tissue is rigid (``G > 1e-8``), a tissue's mean barrier ``<du>`` or its
+``G``, whether a tissue is rigid (``G > RIGID_G_TOL``), a tissue's mean barrier ``<du>`` or its
 fraction of vanishing barriers. Tissues are the independent units; every interval is a
 percentile bootstrap over tissues, each size resampled on its own.
 
@@ -461,9 +461,14 @@ def _point_rows(g_result, b_result) -> list[dict]:
     bpts = {round(p.p0, 6): p for p in b_result} if b_result is not None else {}
     for p in sorted(g_result.points, key=lambda q: q.p0):
         b = bpts.get(round(p.p0, 6))
+        relaxed = [t for t in p.tissues if np.isfinite(t.energy_per_cell)]
+        failed_relax = sum("failed" in t.info for t in p.tissues)
         row = {
             "p0": p.p0,
             "n_tissues": p.n_tissues,
+            "n_uncertified": sum(not np.isfinite(t.shear_modulus) for t in relaxed),
+            "n_relax_failed": int(failed_relax),
+            "n_not_computed": p.n_tissues - len(relaxed) - int(failed_relax),
             "n_G": p.n_G,
             "n_rigid": p.n_rigid,
             "frac_rigid": p.n_rigid / p.n_G if p.n_G else None,
@@ -488,6 +493,28 @@ def _point_rows(g_result, b_result) -> list[dict]:
     return rows
 
 
+def _g_gap(g_result) -> dict:
+    """The certified ``G`` of the non-floppy tissues around the rigidity threshold."""
+    g = np.array(
+        [
+            t.shear_modulus
+            for p in g_result
+            for t in p.tissues
+            if not t.floppy and t.info.get("G_solver") != "floppy"
+        ],
+        dtype=float,
+    )
+    g = g[np.isfinite(g)]
+    below, above = g[g <= RIGID_G_TOL], g[g > RIGID_G_TOL]
+    return {
+        "n": int(g.size),
+        "n_below": int(below.size),
+        "max_below": float(below.max()) if below.size else None,
+        "min_above": float(above.min()) if above.size else None,
+        "n_decade_above": int(np.count_nonzero(above < 10 * RIGID_G_TOL)),
+    }
+
+
 def sizes_report(results, *, n_boot: int = 500, seed: int = 0, sizes=(64, 256, 1024)) -> dict:
     """Every number of the three-size rigidity study, as plain JSON data.
 
@@ -504,11 +531,16 @@ def sizes_report(results, *, n_boot: int = 500, seed: int = 0, sizes=(64, 256, 1
     -------
     dict
         ``points``: per size, a row per ``p0`` (``frac_rigid``, ``mean_G``, ``se_G``,
-        ``n_G``, ``n_unrelaxed``; with barriers ``mean_du``, ``se_du``, ``frac_zero``,
+        ``n_G``, ``n_unrelaxed``, and the tissues left out of ``G``: ``n_uncertified``
+        (relaxed, ``G`` not certified), ``n_relax_failed`` (the relaxation failed),
+        ``n_not_computed`` (no row yet); with barriers ``mean_du``, ``se_du``, ``frac_zero``,
         ``failed``, ``refused``, ``missing``); ``p0_star``: per size the estimates (fraction
         rigid = 1/2, median of the tissues' ``G -> 0``, fit of ``<du>``, fraction of
         vanishing barriers = 1/2); ``crossings`` of consecutive sizes; ``collapses``;
-        ``published``.
+        ``published``; ``rigid_G_tol``; ``G_gap``: per size, among the certified ``G`` of
+        non-floppy tissues, how many are at or below the threshold (``n_below``), the largest
+        of them and the smallest above (``max_below``, ``min_above``) and how many lie within
+        a decade above it (``n_decade_above``): the threshold should sit in a gap.
     """
     from .rigidity import rigidity_estimate
     from .rigidity_barriers import P0_FIT_WINDOW, estimate_p0_star
@@ -520,6 +552,8 @@ def sizes_report(results, *, n_boot: int = 500, seed: int = 0, sizes=(64, 256, 1
         "crossings": [],
         "collapses": [],
         "n_boot": n_boot,
+        "rigid_G_tol": RIGID_G_TOL,
+        "G_gap": {},
     }
     series: dict[str, dict[int, SizeSeries]] = {k: {} for k in OBSERVABLES}
     for n in sizes:
@@ -530,14 +564,18 @@ def sizes_report(results, *, n_boot: int = 500, seed: int = 0, sizes=(64, 256, 1
         if b_res is not None and not any(p.n_valid for p in b_res):
             b_res = None
         out["points"][str(n)] = _point_rows(g_res, b_res)
+        out["G_gap"][str(n)] = _g_gap(g_res)
         est: dict = {}
         g = _with_data(size_series(g_res, "G"))
         series["G"][n] = g
         series["rigid"][n] = _with_data(size_series(g_res, "rigid"))
         if g.p0.size >= 2:
-            r = rigidity_estimate(g.p0, g.values, n_boot=n_boot, seed=seed)
+            r = rigidity_estimate(g.p0, g.values, floppy_tol=RIGID_G_TOL, n_boot=n_boot, seed=seed)
             est["G_half"] = _estimate(
-                "fraction rigid (G > 1e-8) = 1/2", r.p0_half, r.p0_half_ci, n_tissues=g.n_tissues
+                f"fraction rigid (G > {RIGID_G_TOL:g}) = 1/2",
+                r.p0_half,
+                r.p0_half_ci,
+                n_tissues=g.n_tissues,
             )
             est["G_median"] = _estimate(
                 "median of the tissues' G -> 0", r.p0_median, r.p0_median_ci, n_tissues=g.n_tissues

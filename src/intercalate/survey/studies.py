@@ -6,15 +6,20 @@ and the robustness of ``c`` (kappa, p0, A0 spread, generation method, passive T1
 
 from __future__ import annotations
 
-from .sweep import Sweep, parse_values
+import json
+import os
+
+from .sweep import Sweep, parse_values, tissue_task
 
 __all__ = [
+    "STALE_EIGENVALUE_BOUND",
     "P0_VALUES_PROTOCOL",
     "P0_VALUES_SIZES",
     "p0_protocol_study",
     "p0_sizes_study",
     "p0_study",
     "robustness_study",
+    "stale_modulus_rows",
 ]
 
 
@@ -207,3 +212,76 @@ def robustness_study(n_tissues: int = 6, edges_per_tissue: int | None = 24) -> d
         "method": Sweep({"method": ["rsa", "poisson"]}, params=base, name="method", **kw),
         "passive_t1": Sweep({"passive_t1": [False, True]}, params=base, name="passive_t1", **kw),
     }
+
+
+# --------------------------------------------------------------------------------------------
+# tissue rows made before the one zero-eigenvalue rule
+# --------------------------------------------------------------------------------------------
+
+#: A stored ``G`` whose lowest eigenvalue is below this (in absolute value) may depend on the
+#: zero-eigenvalue band (:func:`intercalate.stability.zero_eigenvalue_tol` is about
+#: ``5e-8 .. 2e-7`` on these tissues): ten times the largest band seen.
+STALE_EIGENVALUE_BOUND = 1e-6
+
+
+def stale_modulus_rows(store: str | os.PathLike, *, delete: bool = False) -> list[dict]:
+    """Tissue rows whose ``G`` was computed before the one zero-eigenvalue rule and may change.
+
+    Rows of :func:`intercalate.survey.sweep.tissue_task` carry ``G_zero_tol`` since the modulus
+    uses the relaxation certificate's band (:mod:`intercalate.stability`). An older row is
+    *stale* when its verdict may depend on the band: ``G`` not certified, or certified with a
+    lowest eigenvalue below :data:`STALE_EIGENVALUE_BOUND` (or none recorded), except floppy
+    tissues (``G = 0`` by definition). Every other older row is the same under both bands.
+    With ``delete=True`` they are removed, so that re-running the sweep recomputes exactly
+    them (the store is resumable).
+
+    Parameters
+    ----------
+    store : path
+        A sweep's SQLite store.
+    delete : bool, default False
+
+    Returns
+    -------
+    list of dict
+        ``n_cells``, ``seed``, ``p0``, ``G``, ``G_certified``, ``G_min_eigenvalue`` of each
+        stale row.
+    """
+    import sqlite3
+
+    con = sqlite3.connect(os.fspath(store))
+    try:
+        rows = con.execute(
+            "SELECT tissue_key, settings_key, edge_id, n_cells, seed, params, extra "
+            "FROM transitions WHERE task = ?",
+            (tissue_task.task_name,),
+        ).fetchall()
+        stale, ids = [], []
+        for tkey, skey, edge, n, seed, params, extra in rows:
+            e = json.loads(extra) if extra else {}
+            if "G" not in e or "G_zero_tol" in e or e.get("G_solver") == "floppy":
+                continue
+            low = e.get("G_min_eigenvalue")
+            near = low is None or not abs(low) >= STALE_EIGENVALUE_BOUND  # NaN counts as near
+            if not e.get("G_certified") or near:
+                ids.append((tissue_task.task_name, tkey, skey, edge))
+                stale.append(
+                    {
+                        "n_cells": n,
+                        "seed": seed,
+                        "p0": json.loads(params).get("p0") if params else None,
+                        "G": e.get("G"),
+                        "G_certified": bool(e.get("G_certified")),
+                        "G_min_eigenvalue": low,
+                    }
+                )
+        if delete and ids:
+            with con:
+                con.executemany(
+                    "DELETE FROM transitions WHERE task = ? AND tissue_key = ? "
+                    "AND settings_key = ? AND edge_id = ?",
+                    ids,
+                )
+    finally:
+        con.close()
+    return stale

@@ -18,6 +18,15 @@ def _col(rows, key):
     return np.array([np.nan if r.get(key) is None else r[key] for r in rows], dtype=float)
 
 
+def _positive_errorbar(ax, x, y, err, color, label: str) -> bool:
+    """Plot the finite, positive points of ``y`` with error bars (log axes); whether any."""
+    ok = np.isfinite(y) & (y > 0)
+    if np.any(ok):
+        ax.errorbar(x[ok], y[ok], yerr=np.nan_to_num(err[ok]), fmt="o-", ms=3, lw=1,
+                    capsize=2, color=color, label=label)  # fmt: skip
+    return bool(np.any(ok))
+
+
 def figure_rigidity_sizes(report: Mapping) -> Figure:
     """Four panels: ``G(p0)``, the fraction rigid, ``<du>(p0)`` and the collapse.
 
@@ -29,8 +38,10 @@ def figure_rigidity_sizes(report: Mapping) -> Figure:
     Returns
     -------
     Figure
-        (a) mean pure-shear modulus per size (error bars: s.e. over tissues; log scale);
-        (b) fraction of rigid tissues (``G > 1e-8``) with each size's half point;
+        (a) mean pure-shear modulus per size (error bars: s.e. over tissues; log scale; the
+        legend counts the tissues left out: ``G`` uncertified or relaxation failed);
+        (b) fraction of rigid tissues (``G > report["rigid_G_tol"]``) with each size's half
+        point;
         (c) mean barrier ``<du>`` per size, with the failed paths counted in the legend;
         (d) the fraction rigid against ``(p0 - p0*) N**a`` at the best collapse.
     """
@@ -44,19 +55,9 @@ def figure_rigidity_sizes(report: Mapping) -> Figure:
     for n, rows in pts.items():
         x, g, e = _col(rows, "p0"), _col(rows, "mean_G"), _col(rows, "se_G")
         nt = max(int(r["n_G"] or 0) for r in rows)
-        ok = np.isfinite(g) & (g > 0)
-        if np.any(ok):
-            ax.errorbar(
-                x[ok],
-                g[ok],
-                yerr=np.nan_to_num(e[ok]),
-                fmt="o-",
-                ms=3,
-                lw=1,
-                capsize=2,
-                color=COLORS.get(n),
-                label=f"N = {n} (up to {nt} tissues)",
-            )
+        bad = int(np.nansum(_col(rows, "n_uncertified")) + np.nansum(_col(rows, "n_relax_failed")))
+        label = f"N = {n} (up to {nt} tissues; {bad} uncertified or failed)"
+        _positive_errorbar(ax, x, g, e, COLORS.get(n), label)
     ax.set_yscale("log")
     ax.set_xlabel(r"$p_0$")
     ax.set_ylabel(r"mean shear modulus $\langle G\rangle$")
@@ -74,7 +75,8 @@ def figure_rigidity_sizes(report: Mapping) -> Figure:
             ax.axvline(half["value"], color=COLORS.get(n), lw=0.8, ls="--")
     ax.axhline(0.5, color="0.7", lw=0.8)
     ax.set_xlabel(r"$p_0$")
-    ax.set_ylabel("fraction of rigid tissues ($G > 10^{-8}$)")
+    tol = float(report.get("rigid_G_tol", 1e-8))
+    ax.set_ylabel(rf"fraction of rigid tissues ($G > 10^{{{int(np.round(np.log10(tol)))}}}$)")
     ax.set_title("(b) fraction rigid; dashed: half points", fontsize=9)
     ax.legend(fontsize=7, frameon=False, loc="lower left")
 
@@ -82,23 +84,10 @@ def figure_rigidity_sizes(report: Mapping) -> Figure:
     any_du = False
     for n, rows in pts.items():
         x, d, e = _col(rows, "p0"), _col(rows, "mean_du"), _col(rows, "se_du")
-        ok = np.isfinite(d) & (d > 0)
-        if not np.any(ok):
-            continue
-        any_du = True
         failed = int(np.nansum(_col(rows, "failed")))
         nb = int(np.nansum(_col(rows, "n_barriers")))
-        ax.errorbar(
-            x[ok],
-            d[ok],
-            yerr=np.nan_to_num(e[ok]),
-            fmt="o-",
-            ms=3,
-            lw=1,
-            capsize=2,
-            color=COLORS.get(n),
-            label=f"N = {n}: {nb} barriers, {failed} failed paths",
-        )
+        label = f"N = {n}: {nb} barriers, {failed} failed paths"
+        any_du |= _positive_errorbar(ax, x, d, e, COLORS.get(n), label)
     if any_du:
         ax.set_yscale("log")
     ax.set_xlim(axes[0, 0].get_xlim())
