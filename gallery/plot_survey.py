@@ -15,8 +15,8 @@ processes re-import the main module)::
     table = survey(specs, None, settings, store="mine.sqlite", n_jobs=2)
 
 A gallery script has no such guard, so it goes through
-:func:`intercalate.analysis.paper.survey_table`, which runs the same survey in a child process
-(the ``intercalate survey`` command) and reads the table from the store.
+:func:`intercalate.analysis.paper.survey_table`, which reads the table from the store and
+computes what the store lacks with the same survey, in this process (``executor="serial"``).
 """
 
 # %%
@@ -43,7 +43,7 @@ settings = SurveySettings(K=5, tolerance=1e-7)  # the steps and tolerance of the
 # The second call finds every row in the store and starts no worker.
 for attempt in ("first", "second"):
     t0 = time.perf_counter()
-    table = survey_table(specs, store, settings, executor=2, progress=False)
+    table = survey_table(specs, store, settings, progress=False)
     print(f"{attempt} call: {len(table['barrier'])} rows in {time.perf_counter() - t0:.1f} s")
 
 # %%

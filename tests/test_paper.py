@@ -165,7 +165,7 @@ def test_passive_comparison_builds_the_three_sets():
 
 
 def test_survey_table_computes_a_missing_store_once(tmp_path, monkeypatch):
-    """A missing store is computed in a child process; a complete one is only read."""
+    """A missing store is computed (in this process); a complete one is only read."""
     from intercalate.analysis import paper
     from intercalate.survey import SurveySettings, TissueSpec, comparable, survey
 
@@ -178,7 +178,7 @@ def test_survey_table_computes_a_missing_store_once(tmp_path, monkeypatch):
     def refuse(*args, **kwargs):
         raise AssertionError("a complete store was computed again")
 
-    monkeypatch.setattr(paper, "_survey_in_subprocess", refuse)
+    monkeypatch.setattr("intercalate.survey.survey", refuse)
     again = paper.survey_table(specs, store, settings)
     ref = survey(specs, settings=settings, executor="serial", progress=False)
     assert comparable(again.records()) == comparable(first.records()) == comparable(ref.records())

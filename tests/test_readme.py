@@ -91,7 +91,8 @@ def _synthetic_report():
     row = {
         "p0": 3.8, "n_tissues": 4, "n_G": 4, "n_rigid": 3, "frac_rigid": 0.75, "mean_G": 0.01,
         "se_G": 0.002, "n_barriers": 8, "mean_du": 0.02, "se_du": 0.003, "frac_zero": 0.125,
-        "failed": 1, "refused": 0, "missing": 2,
+        "failed": 1, "refused": 0, "missing": 2, "n_uncertified": 1, "n_relax_failed": 0,
+        "n_not_computed": 0,
     }  # fmt: skip
     return {
         "published": 3.81,
@@ -124,7 +125,8 @@ def _synthetic_report():
 def test_rigidity_tables_show_counts_failures_and_missing_estimates():
     report = _synthetic_report()
     table = readme.render_rigidity(report)
-    assert "| 3.80 | 3/4 | 0.01 (0.002) | 3/4 | 0.01 (0.002) |" in table
+    # the tissues left out of G are counted: uncertified / relaxation failed / not computed
+    assert "| 3.80 | 3/4 | 0.01 (0.002) | 1/0/0 | 3/4 | 0.01 (0.002) | 1/0/0 |" in table
     assert "| 0.02 (0.003, n=8) | 0.12 | 1/0/2 |" in table  # failed paths are counted
     assert "| fraction rigid (G > 1e-8) = 1/2 | 256 | 3.830 | 3.820 .. 3.845 |" in table
     assert "| crossing of rigid(p0) | 64 and 256 | - |  (10% of replicates cross) |" in table
@@ -207,3 +209,28 @@ def test_readme_docs_build_time_is_the_measured_one():
     assert bench.generated_block((ROOT / "README.md").read_text()) == bench.render(n)
     assert n["scripts"] and n["wall_s"] >= max(n["scripts"].values())
     assert bench.minutes(372.4) == "6 min 12 s" and bench.minutes(41.2) == "41 s"
+
+
+def test_the_scene_guide_presets_table_is_generated_from_presets():
+    from intercalate.presets import PRESETS
+    from intercalate.scene.schema import PRESETS_BEGIN, PRESETS_END, presets_markdown
+
+    page = (ROOT / "docs" / "guide" / "scenes.md").read_text()
+    block = readme.generated_block(page, PRESETS_BEGIN, PRESETS_END)
+    assert block == presets_markdown()
+    for name, acc in PRESETS.items():  # each preset's K and tolerance, as the code has them
+        assert f"| `{name}` | {acc.K} | {acc.tolerance:g} |" in block
+
+
+def test_the_presets_option_rewrites_only_the_block(tmp_path, capsys):
+    from intercalate.scene.schema import PRESETS_BEGIN, PRESETS_END
+
+    page = tmp_path / "p.md"
+    page.write_text(f"before\n{PRESETS_BEGIN}\n| stale |\n{PRESETS_END}\nafter\n")
+    assert readme.main(["--presets", str(page)]) == 0
+    text = page.read_text()
+    assert "| stale |" not in text and text.startswith("before\n") and text.endswith("after\n")
+    from intercalate.presets import PRESETS
+
+    assert f"| `default` | {PRESETS['default'].K} |" in text
+    assert readme.main(["--presets", str(page)]) == 0 and "unchanged" in capsys.readouterr().out

@@ -1,23 +1,66 @@
-"""Compiled (numba) energy-and-gradient kernel.
+"""Compiled (numba) energy-and-gradient kernel, written once for every compiled caller.
 
 Same formulas, same order of operations per corner as
 :func:`intercalate.energy.energy_and_gradient`; results agree with the numpy kernel to
 rounding error (tested to 1e-12). Imported only when numba is installed.
+
+The two pieces, :func:`corner_geometry` (edge vectors, lengths, areas, perimeters) and
+:func:`energy_gradient_into` (energy and gradient from them), write into arrays the caller
+owns, so the minimiser's kernel (:func:`kernel`, inlined by the compiled L-BFGS loop of
+:mod:`intercalate._lbfgs_numba`) and the integrator's step loop
+(:mod:`intercalate.dynamics.kernels`) run the same code.
+
+numba's on-disk cache (``cache=True``) notices edits to the file of a cached function only,
+not to this file whose functions it calls: a compiled caller elsewhere returns
+:data:`KERNEL_STAMP` as it was when it was compiled, and its Python wrapper recompiles it
+when the stamp is stale (:func:`source_stamp`).
 """
 
 from __future__ import annotations
 
+import hashlib
+from pathlib import Path
+
 import numpy as np
 from numba import njit
 
+__all__ = [
+    "KERNEL_STAMP",
+    "corner_geometry",
+    "energy_gradient_into",
+    "kernel",
+    "numba_energy_gradient_geometry",
+    "source_stamp",
+]
+
+
+def source_stamp(path: str | Path) -> int:
+    """First 60 bits of the SHA-256 of a file's bytes (0 if it cannot be read).
+
+    Parameters
+    ----------
+    path : str or Path
+
+    Returns
+    -------
+    int
+    """
+    try:
+        return int(hashlib.sha256(Path(path).read_bytes()).hexdigest()[:15], 16)
+    except OSError:
+        return 0
+
+
+#: :func:`source_stamp` of this file: compiled callers elsewhere build it in as a constant.
+KERNEL_STAMP = source_stamp(__file__)
+
 
 @njit(cache=True, fastmath=False, error_model="numpy")
-def _kernel(x, cv, cc, cn, cp, off, box, ka, a0, kp, p0, lam):
+def corner_geometry(x, cv, cn, off, box, d, length, area, perim):
+    """Edge vectors ``d`` (C, 2) and lengths (C,) of every corner's outgoing edge (minimum
+    image in the periodic ``box``), and cell areas and perimeters (F,), written in place."""
     nc = cv.shape[0]
     nf = off.shape[0] - 1
-    nv = x.shape[0]
-    d = np.empty((nc, 2))
-    length = np.empty(nc)
     lx, ly = box[0], box[1]
     for k in range(nc):
         i = cv[k]
@@ -29,8 +72,6 @@ def _kernel(x, cv, cc, cn, cp, off, box, ka, a0, kp, p0, lam):
         d[k, 0] = dx
         d[k, 1] = dy
         length[k] = np.sqrt(dx * dx + dy * dy)
-    area = np.zeros(nf)
-    perim = np.zeros(nf)
     for c in range(nf):
         rx = 0.0
         ry = 0.0
@@ -43,16 +84,22 @@ def _kernel(x, cv, cc, cn, cp, off, box, ka, a0, kp, p0, lam):
             p += length[k]
         area[c] = 0.5 * a
         perim[c] = p
+
+
+@njit(cache=True, fastmath=False, error_model="numpy")
+def energy_gradient_into(cv, cc, cp, d, length, area, perim, ka, a0, kp, p0, lam, ua, up, g):
+    """The energy of the quadratic form ``(ka, a0, kp, p0, lam)`` (per cell), returned, and
+    its gradient, written into ``g`` (V, 2); ``ua``, ``up`` (F,) are scratch space."""
+    nc = cv.shape[0]
+    nf = area.shape[0]
     e = 0.0
-    ua = np.empty(nf)
-    up = np.empty(nf)
     for c in range(nf):
         da = area[c] - a0[c]
         dp = perim[c] - p0[c]
         e += ka[c] * da * da + kp[c] * dp * dp + lam[c] * perim[c]
         ua[c] = 2.0 * ka[c] * da
         up[c] = 2.0 * kp[c] * dp + lam[c]
-    g = np.zeros((nv, 2))
+    g[:, :] = 0.0
     for k in range(nc):
         c = cc[k]
         q = cp[k]
@@ -67,6 +114,24 @@ def _kernel(x, cv, cc, cn, cp, off, box, ka, a0, kp, p0, lam):
         v = cv[k]
         g[v, 0] += wa * sy + wp * (tqx - tkx)
         g[v, 1] += -wa * sx + wp * (tqy - tky)
+    return e
+
+
+@njit(cache=True, fastmath=False, error_model="numpy")
+def kernel(x, cv, cc, cn, cp, off, box, ka, a0, kp, p0, lam):
+    """Energy, gradient (V, 2), edge vectors (C, 2), lengths (C,), areas and perimeters (F,)
+    of positions ``x``, for the quadratic form ``(ka, a0, kp, p0, lam)`` (per cell)."""
+    nc = cv.shape[0]
+    nf = off.shape[0] - 1
+    d = np.empty((nc, 2))
+    length = np.empty(nc)
+    area = np.empty(nf)
+    perim = np.empty(nf)
+    ua = np.empty(nf)
+    up = np.empty(nf)
+    g = np.empty((x.shape[0], 2))
+    corner_geometry(x, cv, cn, off, box, d, length, area, perim)
+    e = energy_gradient_into(cv, cc, cp, d, length, area, perim, ka, a0, kp, p0, lam, ua, up, g)
     return e, g, d, length, area, perim
 
 
@@ -78,7 +143,7 @@ def numba_energy_gradient_geometry(coeffs, x, corners, box):
     """
     cv, cc, cn, cp, off = corners
     ka, a0, kp, p0, lam = coeffs
-    return _kernel(
+    return kernel(
         np.ascontiguousarray(x, dtype=np.float64),
         cv,
         cc,

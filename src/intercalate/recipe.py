@@ -11,28 +11,28 @@ scenes, the command line and the gallery alike:
 :class:`~intercalate.presets.Accuracy`
     the one carrier of K, the tolerance, the minimiser and the path options (its presets and
     :func:`resolve_accuracy` live in :mod:`intercalate.presets` and are re-exported here);
-:class:`SurveySettings`
-    an accuracy plus what a barrier computation adds (passive T1s, their threshold, the
-    iteration cap, whether rows keep the energy trace);
 :func:`relax`
     the relaxed tissue of a spec at an accuracy (cached per process);
-:func:`barrier_task`
+:class:`~intercalate.task.SurveySettings`
+    an accuracy plus what a barrier computation adds (passive T1s, their threshold, the
+    iteration cap, whether rows keep the energy trace);
+:func:`~intercalate.task.barrier_task`
     the survey task: one row per edge (``task_name`` ``"barrier/v3"``).
+
+The last two live in :mod:`intercalate.task` and are importable from here as well
+(``from intercalate.recipe import SurveySettings, barrier_task``).
 
 >>> spec = TissueSpec(16, seed=2)
 >>> r = relax(spec)
 >>> r.tissue.n_cells, r.converged
 (16, True)
->>> row = next(barrier_task(spec, [0], SurveySettings()))
->>> row["status"], row["barrier"] > 0
-('ok', True)
 """
 
 from __future__ import annotations
 
 import hashlib
 import os
-from collections.abc import Iterable, Iterator, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass, field, fields, replace
 from functools import cached_property, lru_cache
 from typing import Any
@@ -43,8 +43,6 @@ from .energy import AreaElasticity, LineTension, PerimeterElasticity, VertexMode
 from .keys import canonical_json, check_keys, plain, stable_key
 from .presets import DEFAULT_PRESET, PRESETS, Accuracy, resolve_accuracy
 from .tissue import Tissue
-from .topology import TopologyError
-from .transition import T1Path
 
 __all__ = [
     "ACCURACY_KEYS",
@@ -54,18 +52,12 @@ __all__ = [
     "Accuracy",
     "ModelSpec",
     "RelaxedTissue",
-    "SurveySettings",
     "TissueSpec",
-    "barrier_row",
-    "barrier_task",
-    "enumerate_edges",
-    "failed_row",
     "file_sha256",
     "initial_tissue",
     "model_for",
     "relax",
     "resolve_accuracy",
-    "check_spec",
     "select_edges",
     "tissue_moduli",
     "with_accuracy_options",
@@ -597,322 +589,16 @@ def select_edges(tissue: Tissue, edges: Any, *, single: bool = False) -> list[in
     return out
 
 
-# ------------------------------------------------------------------------------------------
-# settings of a barrier computation
-# ------------------------------------------------------------------------------------------
-
-_OWN_SETTINGS = ("passive_t1", "threshold", "max_iterations", "trace", "extra")
-
-
-@dataclass(frozen=True, init=False, eq=False)
-class SurveySettings:
-    """What a barrier computation needs beyond the tissue: an accuracy and the path's options.
-
-    Every field goes into :attr:`key`, so rows computed with other settings are never taken
-    for these.
-
-    Parameters
-    ----------
-    accuracy : Accuracy, preset name, mapping or None
-        K, tolerance, minimiser and path options (``None``: the default preset).
-    passive_t1 : bool
-        Whether other edges that close along the path may reopen the other way.
-    threshold : float
-        Length below which another edge closes (the minimiser's ``merge_length``).
-    max_iterations : int
-        Iteration cap of one minimisation stretch.
-    trace : bool
-        Whether rows keep the path's signed lengths and energies.
-    extra : dict
-        Anything else a custom task reads (JSON-able; the barrier task reads nothing there).
-    **options
-        Fields of the accuracy to change (``K``, ``tolerance``, ``method`` or ``minimizer``,
-        ``warm_start``, ``path_ftol``, ``refine_saddle``, ``match_by_cells``).
-
-    Raises
-    ------
-    ValueError
-        For an unknown option (naming it and the nearest known one) or a bad value
-        (``K = 2.5``).
-
-    Examples
-    --------
-    >>> s = SurveySettings()
-    >>> s.K, s.accuracy.name, s.accuracy.refine_saddle
-    (10, 'default', 8)
-    >>> SurveySettings(K=20).accuracy.name
-    'default+custom'
-    >>> SurveySettings(K=2.5)
-    Traceback (most recent call last):
-    ...
-    ValueError: K must be a positive integer, got 2.5
-    """
-
-    accuracy: Accuracy
-    passive_t1: bool
-    threshold: float
-    max_iterations: int
-    trace: bool
-    extra: dict
-
-    def __init__(
-        self,
-        accuracy: Accuracy | str | Mapping | None = None,
-        *,
-        passive_t1: bool = False,
-        threshold: float = 1e-6,
-        max_iterations: int = 20_000,
-        trace: bool = True,
-        extra: Mapping | None = None,
-        **options: Any,
-    ):
-        for k in options:
-            if k not in ACCURACY_KEYS and k != "minimizer":
-                raise ValueError(_settings_message(k))
-        acc = with_accuracy_options(resolve_accuracy(accuracy), options)
-        mi = max_iterations
-        if isinstance(mi, bool) or int(mi) != mi or mi < 1:
-            raise ValueError(f"max_iterations must be a positive integer, got {mi!r}")
-        if not (np.isfinite(float(threshold)) and float(threshold) > 0):
-            raise ValueError(f"threshold must be a positive number, got {threshold!r}")
-        object.__setattr__(self, "accuracy", acc)
-        object.__setattr__(self, "passive_t1", bool(passive_t1))
-        object.__setattr__(self, "threshold", float(threshold))
-        object.__setattr__(self, "max_iterations", int(mi))
-        object.__setattr__(self, "trace", bool(trace))
-        object.__setattr__(self, "extra", plain(dict(extra or {})))
-        canonical_json(self.to_dict())
-
-    # the accuracy's numbers, for readers
-    @property
-    def K(self) -> int:
-        """Path steps from ``L`` to 0 (the accuracy's)."""
-        return self.accuracy.K
-
-    @property
-    def tolerance(self) -> float:
-        """Force tolerance of the minimiser (the accuracy's)."""
-        return self.accuracy.tolerance
-
-    @property
-    def minimizer(self) -> str:
-        """The minimiser (the accuracy's ``method``)."""
-        return self.accuracy.method
-
-    def to_dict(self) -> dict:
-        """Plain JSON-able data (the inverse of :meth:`from_dict`)."""
-        return {
-            "accuracy": self.accuracy.to_dict(),
-            "passive_t1": self.passive_t1,
-            "threshold": self.threshold,
-            "max_iterations": self.max_iterations,
-            "trace": self.trace,
-            "extra": dict(self.extra),
-        }
-
-    @classmethod
-    def from_dict(cls, d: Mapping | None) -> SurveySettings:
-        """Settings from :meth:`to_dict` output or a flat mapping (``{"K": 20, ...}``).
-
-        An ``accuracy`` may be a preset name or a table; the flat accuracy keys change it.
-
-        Raises
-        ------
-        ValueError
-            For an unknown key (naming it and the nearest known one).
-        """
-        d = dict(d or {})
-        known = ("accuracy", *_OWN_SETTINGS, *ACCURACY_KEYS, "minimizer")
-        for k in d:
-            if k not in known:
-                raise ValueError(_settings_message(k))
-        acc = d.pop("accuracy", None)
-        if isinstance(acc, Mapping) and "preset" not in acc:
-            acc = _as_preset(acc)
-        return cls(acc, **d)
-
-    def path(self, model: VertexModel, **kwargs: Any) -> T1Path:
-        """The :class:`~intercalate.transition.T1Path` of these settings for ``model``."""
-        return T1Path.from_accuracy(
-            model,
-            self.accuracy,
-            passive_t1=self.passive_t1,
-            threshold=self.threshold,
-            max_iterations=self.max_iterations,
-            **kwargs,
-        )
-
-    @cached_property
-    def key(self) -> str:
-        """A stable hash of the settings' canonical JSON."""
-        return stable_key({"settings": self.to_dict()})
-
-    def __hash__(self) -> int:
-        return hash(self.key)
-
-    def __eq__(self, other):
-        if not isinstance(other, SurveySettings):
-            return NotImplemented
-        return self.key == other.key
-
-    def __repr__(self) -> str:
-        a = self.accuracy
-        return (
-            f"SurveySettings(accuracy={a.name!r} K={a.K} tolerance={a.tolerance:g}, "
-            f"passive_t1={self.passive_t1}, threshold={self.threshold:g}, "
-            f"max_iterations={self.max_iterations}, trace={self.trace}, extra={self.extra})"
-        )
+#: Names of :mod:`intercalate.task` that the recipe also offers (the survey's task is named
+#: ``"intercalate.recipe:barrier_task"``); imported on first use, since that module imports
+#: this one.
+TASK_NAMES = ("SurveySettings", "barrier_row", "barrier_task", "check_spec",
+              "enumerate_edges", "failed_row")  # fmt: skip
 
 
-def _settings_message(key: str) -> str:
-    from .keys import unknown_key_message
+def __getattr__(name: str) -> Any:
+    if name in TASK_NAMES:
+        from . import task
 
-    return unknown_key_message(
-        key, ("accuracy", *_OWN_SETTINGS, *ACCURACY_KEYS, "minimizer"), "survey setting"
-    )
-
-
-def _as_preset(d: Mapping) -> Accuracy:
-    """An accuracy table; the preset itself when it equals one (so its name survives)."""
-    acc = resolve_accuracy(dict(d))
-    for p in PRESETS.values():
-        if p.to_dict() == acc.to_dict():
-            return p
-    return acc
-
-
-# ------------------------------------------------------------------------------------------
-# the barrier task
-# ------------------------------------------------------------------------------------------
-
-
-def failed_row(edge_id: int, reason: str, **fields: Any) -> dict:
-    """A row for a transition that failed, with its reason (for task authors).
-
-    Examples
-    --------
-    >>> failed_row(3, "refused")
-    {'edge_id': 3, 'status': 'failed', 'reason': 'refused'}
-    """
-    return {"edge_id": int(edge_id), "status": "failed", "reason": str(reason), **fields}
-
-
-_SUMMARY_FIELDS = (
-    "E1", "E2", "S1", "S2", "Z_E1", "Z_E2", "Z_S1", "Z_S2", "Q_S", "L", "barrier", "U_A",
-    "U_C", "converged", "iterations", "protocol_barrier", "protocol_length", "c_stable",
-    "flagged", "floppy", "n_collapsed", "passive_t1", "evaluations",
-)  # fmt: skip
-
-
-def barrier_row(tissue: Tissue, path: T1Path, e: int, trace: bool = True) -> dict:
-    """One survey row for edge ``e`` (a failed row with the reason if the T1 is refused).
-
-    Parameters
-    ----------
-    tissue : Tissue
-        The relaxed tissue.
-    path : T1Path
-    e : int
-        Edge id.
-    trace : bool
-        Keep the signed lengths and energies along the path.
-
-    Returns
-    -------
-    dict
-    """
-    try:
-        r = path.run(tissue, e)
-    except TopologyError as exc:
-        return failed_row(e, f"refused: {exc}", L=float(tissue.edge_lengths()[e]))
-    s = r.summary()
-    row = {
-        "edge_id": int(e),
-        **{k: s[k] for k in _SUMMARY_FIELDS},
-        "L_peak": s["barrier_length"],
-        "status": "ok" if r.converged else "failed",
-        "reason": "" if r.converged else r.reason,
-        "saddle_step": -1 if r.saddle_step is None else int(r.saddle_step),
-        "flip_index": int(r.flip_index),
-        "collapsed": [[int(c[0]), int(c[1]), float(length)] for c, length in r.collapsed],
-    }
-    if trace:
-        row["signed_length"] = [float(v) for v in r.lengths]
-        row["energy"] = [float(v) for v in r.energies]
-    return row
-
-
-def barrier_task(
-    spec: TissueSpec, edge_ids: Iterable[int] | None, settings: SurveySettings
-) -> Iterator[dict]:
-    """The survey task: one row per requested edge of the spec's relaxed tissue.
-
-    The tissue is :func:`relax` of the spec at the settings' accuracy; every edge runs through
-    ``settings.path(model_for(spec))``.
-
-    Parameters
-    ----------
-    spec : TissueSpec
-    edge_ids : iterable of int or None
-        ``None``: every edge.
-    settings : SurveySettings
-
-    Yields
-    ------
-    dict
-        One row per edge (see :func:`barrier_row`).
-    """
-    tissue = relax(spec, settings.accuracy).tissue
-    path = settings.path(model_for(spec))
-    ids = range(tissue.n_edges) if edge_ids is None else edge_ids
-    for e in ids:
-        e = int(e)
-        if not 0 <= e < tissue.n_edges:
-            yield failed_row(e, f"edge {e} is not in the tissue (0..{tissue.n_edges - 1})")
-            continue
-        yield barrier_row(tissue, path, e, settings.trace)
-
-
-def check_spec(spec: TissueSpec, settings: SurveySettings | None = None) -> None:
-    """Refuse a spec the barrier task cannot build, cheaply (nothing is generated).
-
-    Raises
-    ------
-    ValueError
-        Invalid model parameters, a cell count out of range, a honeycomb that does not
-        exist, or an RSA packing fraction at or above jamming.
-    """
-    from .generate import RSA_JAMMING, check_cell_count, honeycomb_shape
-
-    model = spec.model_spec.model(spec.n_cells, spec.seed)  # the terms check their values
-    if settings is not None:
-        try:
-            settings.path(model)  # the minimiser checks its method and tolerances
-        except ValueError as exc:
-            raise ValueError(f"survey settings: {exc}") from None
-    if spec.mesh is not None:
-        return
-    if spec.method == "honeycomb":
-        honeycomb_shape(spec.n_cells)
-        return
-    check_cell_count(spec.n_cells, minimum=2)
-    pf = spec.packing_fraction
-    if spec.method == "rsa" and pf is not None and not 0 <= pf < RSA_JAMMING:
-        raise ValueError(
-            f"packing fraction {pf} is out of range: random sequential addition jams at "
-            f"{RSA_JAMMING}"
-        )
-
-
-def enumerate_edges(spec: TissueSpec, settings: SurveySettings) -> range:
-    """The edge ids of the spec's relaxed tissue (the survey splits them into chunks)."""
-    return range(relax(spec, settings.accuracy).tissue.n_edges)
-
-
-barrier_task.enumerate_edges = enumerate_edges
-barrier_task.check_spec = check_spec  # the survey refuses a bad spec before storing anything
-# The one versioned name of the barrier task, in stores and (through the stage keys) caches.
-# v3: one recipe for surveys and scenes (the default preset; relaxation at the accuracy's
-# tolerance; every path option reaches the path). v2: the saddle test recognises C when
-# merges renumbered its vertices; v1 rows overestimated some barriers.
-barrier_task.task_name = "barrier/v3"
+        return getattr(task, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -25,6 +25,7 @@ import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -72,7 +73,7 @@ PAPER = {
 # --------------------------------------------------------------------------------------------
 
 
-def paper_specs(n_tissues: int = 6, n_cells: int = 64, first_seed: int = 1, **params):
+def paper_specs(n_tissues: int = 6, n_cells: int = 64, first_seed: int = 1, **params: Any) -> list:
     """The paper's tissues: RSA Voronoi tissues of ``n_cells`` cells, seeds ``first_seed ..``.
 
     ``params`` (e.g. ``p0=3.8``) go to the spec; without them the task's defaults hold
@@ -87,31 +88,42 @@ def paper_specs(n_tissues: int = 6, n_cells: int = 64, first_seed: int = 1, **pa
     ]
 
 
-def paper_store(n_tissues: int = 6, *, passive: bool = False, root="out/surveys") -> Path:
+def paper_store(
+    n_tissues: int = 6, *, passive: bool = False, root: str | os.PathLike = "out/surveys"
+) -> Path:
     """The conventional store of a paper survey: ``out/surveys/paper6.sqlite`` and so on."""
     return Path(root) / f"paper{int(n_tissues)}{'_passive' if passive else ''}.sqlite"
 
 
 def survey_table(
-    specs, store, settings=None, *, executor=None, progress: bool = True, subprocess: bool = True
-):
+    specs: Sequence,
+    store: str | os.PathLike,
+    settings: Any = None,
+    *,
+    executor: int | str | None = "serial",
+    progress: bool = True,
+) -> Any:
     """The survey table of ``specs`` from ``store``, computing whatever it lacks first.
 
     When the store file exists and holds a row for every edge of every spec (with these
-    settings and the default barrier task), its rows are returned without starting any
-    worker. Otherwise the survey runs into the store, which computes only the missing rows.
-    Do not point two surveys at one store at the same time.
+    settings and the default barrier task), its rows are returned without computing
+    anything. Otherwise :func:`intercalate.survey.survey` runs into the store, in this
+    process, which computes only the missing rows. Do not point two surveys at one store at
+    the same time.
 
     Parameters
     ----------
-    executor : int, str or None
-        Worker processes (an int), ``"serial"``, or None for all cores.
-    subprocess : bool
-        Run the survey in a child ``python`` process (the survey command line), so that the
-        caller needs no ``if __name__ == "__main__":`` guard. A script without that guard (a
-        gallery script, say) must not start local worker processes itself: they re-import the
-        script's ``__main__``, which would start the survey again. ``False`` calls
-        :func:`intercalate.survey.survey` in this process.
+    specs : sequence of TissueSpec
+    store : path
+        The SQLite store (created with its folder when missing).
+    settings : SurveySettings, mapping or None
+        Default: the default preset.
+    executor : int, str or None, default "serial"
+        As :func:`intercalate.survey.survey`. The default computes in this process: a
+        script without an ``if __name__ == "__main__":`` guard (a gallery script) must not
+        start local worker processes, which re-import its ``__main__`` and would start it
+        again; a guarded script may pass a number of processes.
+    progress : bool
 
     Returns
     -------
@@ -125,53 +137,13 @@ def survey_table(
     specs = list(specs)
     store = Path(store)
     _, task = resolve_task(None)
-
-    def complete():
-        if not store.exists():
-            return None
+    if store.exists():
         with SurveyStore(store) as st:
             missing = st.missing(task, specs, settings)
             if all(m == [] for m in missing.values()):
                 return st.table(task=task, tissue_keys=specs, settings_key=settings)
-        return None
-
-    table = complete()
-    if table is not None:
-        return table
     store.parent.mkdir(parents=True, exist_ok=True)
-    if not subprocess:
-        return survey(specs, settings=settings, store=store, executor=executor, progress=progress)
-    _survey_in_subprocess(specs, store, settings, executor=executor, progress=progress)
-    table = complete()
-    if table is None:
-        raise RuntimeError(f"the survey into {store} finished but rows are missing")
-    return table
-
-
-def _survey_in_subprocess(specs, store: Path, settings, *, executor=None, progress=True) -> None:
-    """Run the survey command line in a child process (see :func:`survey_table`)."""
-    import json
-    import subprocess
-    import sys
-    import tempfile
-
-    spec = {"specs": [s.to_dict() for s in specs], "settings": settings.to_dict()}
-    code = "import sys; from intercalate.cli.survey import main; sys.exit(main(sys.argv[1:]))"
-    with tempfile.TemporaryDirectory() as d:
-        path = Path(d) / "survey.json"
-        path.write_text(json.dumps(spec))
-        cmd = [sys.executable, "-c", code, str(path), "--store", str(store)]
-        if isinstance(executor, int):
-            cmd += ["--jobs", str(executor)]
-        elif isinstance(executor, str):
-            cmd += ["--executor", executor]
-        elif executor is not None:
-            raise TypeError("in a subprocess, executor must be an int, a string or None")
-        if not progress:
-            cmd.append("--quiet")
-        rc = subprocess.run(cmd).returncode
-    if rc != 0:
-        raise RuntimeError(f"the survey into {store} stopped with exit code {rc}")
+    return survey(specs, settings=settings, store=store, executor=executor, progress=progress)
 
 
 @dataclass(frozen=True)
@@ -183,9 +155,11 @@ class GalleryConfig:
     ``INTERCALATE_TISSUES`` (default 6): number of paper tissues (seeds 1, 2, ...).
     ``INTERCALATE_SURVEYS`` (default ``out/surveys``): the folder of the paper stores.
     ``INTERCALATE_STORE`` (default :func:`paper_store` of that number, in that folder): the
-    survey store; it is
-    computed there when it is missing, which takes about a minute for 6 tissues on 2 cores.
-    ``INTERCALATE_JOBS`` (default: all cores): worker processes of that survey.
+    survey store; it is computed there, in the script's process, when it is missing (the
+    gallery reads the scene cache of ``make run`` first:
+    :func:`intercalate.scene.lookup.gallery_survey_table`).
+    ``INTERCALATE_JOBS`` (default: none, serial): worker processes of that survey, for a
+    script with an ``if __name__ == "__main__":`` guard only.
     """
 
     out: Path
@@ -195,6 +169,7 @@ class GalleryConfig:
 
     @classmethod
     def from_env(cls, environ: Mapping[str, str] | None = None) -> GalleryConfig:
+        """The configuration the environment variables describe (see the class docstring)."""
         env = os.environ if environ is None else environ
         n = int(env.get("INTERCALATE_TISSUES", "6"))
         if n < 1:
@@ -210,12 +185,15 @@ class GalleryConfig:
         return cls(Path(out), n, store, jobs)
 
     @property
-    def specs(self):
+    def specs(self) -> list:
+        """The specs of the paper tissues (:func:`paper_specs` of ``n_tissues``)."""
         return paper_specs(self.n_tissues)
 
-    def table(self, settings=None):
-        """The survey table (computed into ``store`` if it is missing)."""
-        return survey_table(self.specs, self.store, settings, executor=self.jobs)
+    def table(self, settings: Any = None) -> Any:
+        """The survey table (computed into ``store``, in this process, if it is missing)."""
+        return survey_table(
+            self.specs, self.store, settings, executor="serial" if self.jobs is None else self.jobs
+        )
 
     def path(self, name: str) -> Path:
         """``out / name``, with the directory created."""
@@ -228,21 +206,21 @@ class GalleryConfig:
 # --------------------------------------------------------------------------------------------
 
 
-def relaxed_tissues(specs) -> list:
+def relaxed_tissues(specs: Sequence) -> list:
     """The relaxed tissue of each spec, as the barrier task builds it (recipe, cached)."""
     from intercalate.recipe import relax
 
     return [relax(s).tissue for s in specs]
 
 
-def tissue_topology(tissues) -> tuple[list[np.ndarray], list[np.ndarray]]:
+def tissue_topology(tissues: Sequence) -> tuple[list[np.ndarray], list[np.ndarray]]:
     """Cell pairs of every edge and side numbers of every cell, tissue by tissue."""
     edges = [np.asarray(t.edge_cells, dtype=np.int64) for t in tissues]
     sides = [np.asarray(t.neighbour_counts(), dtype=np.int64) for t in tissues]
     return edges, sides
 
 
-def aboav_weaire_of(tissues, *, per_tissue: bool = False):
+def aboav_weaire_of(tissues: Sequence, *, per_tissue: bool = False) -> Any:
     """Aboav-Weaire statistics of the pooled tissues (and, optionally, of each one).
 
     Returns
@@ -289,6 +267,7 @@ class PathSetSummary:
 
     @property
     def flagged_fraction(self) -> float:
+        """Fraction of the paths with the passive-T1 flag set (NaN without paths)."""
         return self.n_flagged / self.n if self.n else math.nan
 
     def mean_at(self, q: int) -> tuple[float, float, int]:
@@ -302,13 +281,13 @@ class PathSetSummary:
 
 def summarize_paths(
     name: str,
-    du,
-    q_s,
+    du: Any,
+    q_s: Any,
     *,
-    mask=None,
-    flagged=None,
+    mask: Any = None,
+    flagged: Any = None,
     n_boot: int = 2000,
-    seed=1,
+    seed: int | None = 1,
 ) -> PathSetSummary:
     """:class:`PathSetSummary` of the paths where ``mask`` holds (default: finite ``du``)."""
     du = np.asarray(du, dtype=float)
@@ -457,7 +436,9 @@ class PathComparison:
         return "\n".join(rows)
 
 
-def paired_difference(keys_a, du_a, keys_b, du_b, *, tol: float = 1e-6) -> dict:
+def paired_difference(
+    keys_a: Sequence, du_a: Any, keys_b: Sequence, du_b: Any, *, tol: float = 1e-6
+) -> dict:
     """Per-edge differences ``du_b - du_a`` over the edges present (and finite) in both.
 
     ``keys_*`` identify edges (e.g. ``(tissue_key, edge_id)`` tuples). Returns ``n_common``,
@@ -484,7 +465,7 @@ def compare_path_sets(
     sets: Mapping[str, Mapping],
     *,
     n_boot: int = 2000,
-    seed=1,
+    seed: int | None = 1,
     min_count: int = 10,
     n_sigma: float = 2.0,
 ) -> PathComparison:
@@ -542,12 +523,14 @@ def _masked_keys(d):
     return [k for k, ok in zip(keys, m, strict=True) if ok], du[m]
 
 
-def edge_keys(table) -> list[tuple[str, int]]:
+def edge_keys(table: Mapping) -> list[tuple[str, int]]:
     """``(tissue_key, edge_id)`` of every row of a survey table."""
     return [(str(k), int(e)) for k, e in zip(table["tissue_key"], table["edge_id"], strict=True)]
 
 
-def passive_comparison(fixed, passive, *, n_boot: int = 2000, seed=1) -> PathComparison:
+def passive_comparison(
+    fixed: Mapping, passive: Mapping, *, n_boot: int = 2000, seed: int | None = 1
+) -> PathComparison:
     """The three sets of the passive-T1 question, from two surveys of the same tissues.
 
     ``fixed`` is a survey table at fixed topology (``SurveySettings(passive_t1=False)``),
@@ -579,7 +562,14 @@ def passive_comparison(fixed, passive, *, n_boot: int = 2000, seed=1) -> PathCom
 # --------------------------------------------------------------------------------------------
 
 
-def paper_numbers(table, tissues=None, *, n_boot: int = 2000, n_sim: int = 500, seed=1) -> dict:
+def paper_numbers(
+    table: Mapping,
+    tissues: Sequence | None = None,
+    *,
+    n_boot: int = 2000,
+    n_sim: int = 500,
+    seed: int | None = 1,
+) -> dict:
     """The numbers of the "Paper vs intercalate" table for one survey.
 
     Parameters

@@ -11,13 +11,14 @@ import time
 from pathlib import Path
 
 from ..io.csv import write as write_trace
-from ..recipe import SurveySettings, model_for, relax, select_edges
+from ..recipe import model_for, relax, select_edges
+from ..task import SurveySettings
 from .options import accuracy_of, model_args, path_args, spec_of, tissue_args
 
 __all__ = ["register", "run"]
 
 
-def register(sub) -> None:
+def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``barrier`` subcommand to an ``argparse`` subparsers object."""
     p = sub.add_parser("barrier", help="the T1 barrier of one edge of one tissue")
     tissue_args(p)

@@ -31,7 +31,7 @@ __all__ = [
 ]
 
 
-def register(sub) -> None:
+def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``export`` subcommand to an ``argparse`` subparsers object."""
     p = sub.add_parser("export", help="a tissue or a T1 path to files ParaView opens")
     add_arguments(p)

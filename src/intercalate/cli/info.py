@@ -12,7 +12,7 @@ from .. import __version__
 __all__ = ["register", "run"]
 
 
-def register(sub) -> None:
+def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``info`` subcommand to an ``argparse`` subparsers object."""
     p = sub.add_parser("info", help="versions, energy kernel, render back end, cores")
     p.set_defaults(func=run)

@@ -22,7 +22,7 @@ from ..survey import SurveyStore
 __all__ = ["add_arguments", "main", "register", "run_from_args"]
 
 
-def register(sub) -> None:
+def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``paper`` subcommand to an ``argparse`` subparsers object."""
     p = sub.add_parser("paper", help="the paper-vs-intercalate numbers of survey stores")
     add_arguments(p)

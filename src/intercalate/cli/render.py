@@ -15,7 +15,7 @@ from ..render import FIGURE_EXTS, MOVIE_EXTS, backend
 __all__ = ["add_arguments", "check_main", "main", "register", "run_from_args"]
 
 
-def register(sub) -> None:
+def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``render`` subcommand to an ``argparse`` subparsers object."""
     p = sub.add_parser("render", help="render tissues and T1 paths")
     add_arguments(p)

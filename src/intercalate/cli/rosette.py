@@ -16,7 +16,7 @@ from ..pathways import rosette_table
 __all__ = ["add_arguments", "main", "register", "run_from_args"]
 
 
-def register(sub) -> None:
+def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``rosette`` subcommand to an ``argparse`` subparsers object."""
     p = sub.add_parser("rosette", help="rosette against T1 barriers, as a table")
     add_arguments(p)

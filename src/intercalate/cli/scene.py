@@ -9,7 +9,7 @@ import sys
 __all__ = ["register", "run", "run_plan", "scene_args"]
 
 
-def register(sub) -> None:
+def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``run`` and ``plan`` subcommands to an ``argparse`` subparsers object."""
     p = sub.add_parser(
         "run",

@@ -19,7 +19,7 @@ from .options import int_list, key_values
 __all__ = ["add_arguments", "main", "register", "run_from_args", "specs_from_args"]
 
 
-def register(sub) -> None:
+def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``survey`` subcommand to an ``argparse`` subparsers object."""
     p = sub.add_parser("survey", help="every T1 barrier of many tissues (parallel, resumable)")
     add_arguments(p)

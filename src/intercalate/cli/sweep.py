@@ -19,7 +19,7 @@ from ..survey.sweep import Sweep, SweepResult, parse_values
 __all__ = ["add_arguments", "main", "register", "run_from_args"]
 
 
-def register(sub) -> None:
+def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``sweep`` subcommand to an ``argparse`` subparsers object."""
     p = sub.add_parser("sweep", help="parameter sweeps over many tissues (p0 rigidity, robustness)")
     add_arguments(p)

@@ -8,7 +8,12 @@ Euler-Maruyama steps of::
 
 where ``nbar_v`` is the mean of ``(cos theta_c, sin theta_c)`` over the cells ``c`` that meet
 at vertex ``v``. The energy and gradient are computed with the same formulas and the same
-order of operations per corner as ``intercalate._kernels`` (the minimiser's kernel).
+order of operations per corner as the minimiser's: they are the functions of
+``intercalate._kernels`` (``corner_geometry``,
+``energy_gradient_into``), compiled into these loops. numba's cache
+does not notice edits to that file, so each compiled function here returns the
+``KERNEL_STAMP`` it was built with, and its wrapper recompiles it
+when the stamp is stale (as ``intercalate._lbfgs_numba`` does).
 
 The kernel returns early, with a status code, when a step
 
@@ -23,8 +28,12 @@ stream is independent of how the run is cut into calls (the basis of bitwise res
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from numba import njit
+
+from .._kernels import KERNEL_STAMP, corner_geometry, energy_gradient_into, kernel
 
 OK = 0
 EVENT = 1
@@ -35,82 +44,58 @@ __all__ = ["OK", "EVENT", "UNSTABLE", "NOISE", "run_steps", "energy_gradient", "
 
 
 @njit(cache=True, fastmath=False, error_model="numpy")
-def _geometry(x, cv, cn, off, box, d, length, area, perim):
-    nc = cv.shape[0]
-    nf = off.shape[0] - 1
-    lx, ly = box[0], box[1]
-    for k in range(nc):
-        i = cv[k]
-        j = cv[cn[k]]
-        dx = x[j, 0] - x[i, 0]
-        dy = x[j, 1] - x[i, 1]
-        dx -= lx * np.round(dx / lx)
-        dy -= ly * np.round(dy / ly)
-        d[k, 0] = dx
-        d[k, 1] = dy
-        length[k] = np.sqrt(dx * dx + dy * dy)
-    for c in range(nf):
-        rx = 0.0
-        ry = 0.0
-        a = 0.0
-        p = 0.0
-        for k in range(off[c], off[c + 1]):
-            a += rx * d[k, 1] - ry * d[k, 0]
-            rx += d[k, 0]
-            ry += d[k, 1]
-            p += length[k]
-        area[c] = 0.5 * a
-        perim[c] = p
+def _energy_gradient(x, cv, cc, cn, cp, off, box, ka, a0, kp, p0, lam):
+    e, g, _, _, _, _ = kernel(x, cv, cc, cn, cp, off, box, ka, a0, kp, p0, lam)
+    return KERNEL_STAMP, e, g
+
+
+def _fresh(fn, args):
+    """``fn(*args)`` without its stamp, recompiled first if it was built against an older
+    ``_kernels.py`` (the stamp it returns is not the current one)."""
+    out = fn(*args)
+    if out[0] != KERNEL_STAMP:
+        fn.recompile()
+        out = fn(*args)
+    return out[1:]
+
+
+def energy_gradient(
+    x: np.ndarray,
+    cv: np.ndarray,
+    cc: np.ndarray,
+    cn: np.ndarray,
+    cp: np.ndarray,
+    off: np.ndarray,
+    box: np.ndarray,
+    ka: np.ndarray,
+    a0: np.ndarray,
+    kp: np.ndarray,
+    p0: np.ndarray,
+    lam: np.ndarray,
+) -> tuple[float, np.ndarray]:
+    """Energy and gradient (V, 2) of positions ``x`` (the integrator's own evaluation).
+
+    Parameters
+    ----------
+    x : ndarray of shape (V, 2)
+        Vertex positions.
+    cv, cc, cn, cp, off : ndarray of int
+        The corner arrays of the tissue (vertex, cell, next and previous corner, cell
+        offsets).
+    box : ndarray of shape (2,)
+    ka, a0, kp, p0, lam : ndarray of shape (F,)
+        The per-cell quadratic form (:meth:`intercalate.energy.VertexModel.quadratic_form`).
+
+    Returns
+    -------
+    energy : float
+    gradient : ndarray of shape (V, 2)
+    """
+    return _fresh(_energy_gradient, (x, cv, cc, cn, cp, off, box, ka, a0, kp, p0, lam))
 
 
 @njit(cache=True, fastmath=False, error_model="numpy")
-def _energy_gradient(cv, cc, cp, d, length, area, perim, ka, a0, kp, p0, lam, ua, up, g):
-    nc = cv.shape[0]
-    nf = area.shape[0]
-    e = 0.0
-    for c in range(nf):
-        da = area[c] - a0[c]
-        dp = perim[c] - p0[c]
-        e += ka[c] * da * da + kp[c] * dp * dp + lam[c] * perim[c]
-        ua[c] = 2.0 * ka[c] * da
-        up[c] = 2.0 * kp[c] * dp + lam[c]
-    g[:, :] = 0.0
-    for k in range(nc):
-        c = cc[k]
-        q = cp[k]
-        sx = d[q, 0] + d[k, 0]
-        sy = d[q, 1] + d[k, 1]
-        wa = 0.5 * ua[c]
-        wp = up[c]
-        tqx = d[q, 0] / length[q]
-        tqy = d[q, 1] / length[q]
-        tkx = d[k, 0] / length[k]
-        tky = d[k, 1] / length[k]
-        v = cv[k]
-        g[v, 0] += wa * sy + wp * (tqx - tkx)
-        g[v, 1] += -wa * sx + wp * (tqy - tky)
-    return e
-
-
-@njit(cache=True, fastmath=False, error_model="numpy")
-def energy_gradient(x, cv, cc, cn, cp, off, box, ka, a0, kp, p0, lam):
-    """Energy and gradient (V, 2) of positions ``x`` (the integrator's own evaluation)."""
-    nc = cv.shape[0]
-    nf = off.shape[0] - 1
-    d = np.empty((nc, 2))
-    length = np.empty(nc)
-    area = np.empty(nf)
-    perim = np.empty(nf)
-    ua = np.empty(nf)
-    up = np.empty(nf)
-    g = np.empty_like(x)
-    _geometry(x, cv, cn, off, box, d, length, area, perim)
-    e = _energy_gradient(cv, cc, cp, d, length, area, perim, ka, a0, kp, p0, lam, ua, up, g)
-    return e, g
-
-
-@njit(cache=True, fastmath=False, error_model="numpy")
-def run_steps(
+def _run_steps(
     x,
     theta,
     cv,
@@ -139,27 +124,7 @@ def run_steps(
     max_drift,
     flags,
 ):
-    """Advance ``x`` (V, 2) and ``theta`` (F,) in place by up to ``n_steps`` steps.
-
-    ``flags`` (C,) int8 is set to 1 at the corners of every edge that closed in the last
-    step (status ``EVENT``); the caller zeroes it.
-
-    Returns
-    -------
-    status : int
-        ``OK`` (all steps done), ``EVENT`` (an edge closed in the last step, kept),
-        ``UNSTABLE`` (the last attempted step was undone) or ``NOISE`` (the noise arrays ran
-        out before the step; nothing done for it).
-    steps : int
-        Steps taken (kept).
-    pos_x, pos_th : int
-        Noise cursors after the kept steps.
-    energy : float
-        Energy of the final positions.
-    bad : int
-        ``EVENT``: the corner of the shortest closing edge; ``UNSTABLE``: the inverted cell,
-        or ``-1`` for a non-finite energy, ``-2 - v`` for a too-large drift of vertex ``v``.
-    """
+    """The compiled loop of :func:`run_steps`; its stamp first (see ``_fresh``)."""
     nc = cv.shape[0]
     nf = off.shape[0] - 1
     nv = x.shape[0]
@@ -177,12 +142,12 @@ def run_steps(
     xold = np.empty((nv, 2))
     nx = np.empty(nf)
     ny = np.empty(nf)
-    _geometry(x, cv, cn, off, box, d, length, area, perim)
-    e = _energy_gradient(cv, cc, cp, d, length, area, perim, ka, a0, kp, p0, lam, ua, up, g)
+    corner_geometry(x, cv, cn, off, box, d, length, area, perim)
+    e = energy_gradient_into(cv, cc, cp, d, length, area, perim, ka, a0, kp, p0, lam, ua, up, g)
     active = v0 != 0.0
     for step in range(n_steps):
         if pos_x + 2 * nv > noise_x.shape[0] or pos_th + nf > noise_th.shape[0]:
-            return NOISE, step, pos_x, pos_th, e, 0
+            return KERNEL_STAMP, NOISE, step, pos_x, pos_th, e, 0
         for v in range(nv):
             xold[v, 0] = x[v, 0]
             xold[v, 1] = x[v, 1]
@@ -197,7 +162,7 @@ def run_steps(
                 worst = s
                 wv = v
         if np.sqrt(worst) > max_drift:
-            return UNSTABLE, step, pos_x, pos_th, e, -2 - wv
+            return KERNEL_STAMP, UNSTABLE, step, pos_x, pos_th, e, -2 - wv
         if active:
             for c in range(nf):
                 nx[c] = np.cos(theta[c])
@@ -217,8 +182,8 @@ def run_steps(
             for v in range(nv):
                 x[v, 0] += dt * (-mu * g[v, 0]) + amp_x * noise_x[pos_x + 2 * v]
                 x[v, 1] += dt * (-mu * g[v, 1]) + amp_x * noise_x[pos_x + 2 * v + 1]
-        _geometry(x, cv, cn, off, box, d2, length2, area2, perim2)
-        e2 = _energy_gradient(
+        corner_geometry(x, cv, cn, off, box, d2, length2, area2, perim2)
+        e2 = energy_gradient_into(
             cv, cc, cp, d2, length2, area2, perim2, ka, a0, kp, p0, lam, ua, up, g
         )
         bad = -3
@@ -232,7 +197,7 @@ def run_steps(
             for v in range(nv):
                 x[v, 0] = xold[v, 0]
                 x[v, 1] = xold[v, 1]
-            return UNSTABLE, step, pos_x, pos_th, e, bad
+            return KERNEL_STAMP, UNSTABLE, step, pos_x, pos_th, e, bad
         # the step is kept
         pos_x += 2 * nv
         for c in range(nf):
@@ -253,8 +218,36 @@ def run_steps(
         area, area2 = area2, area
         perim, perim2 = perim2, perim
         if closing >= 0:
-            return EVENT, step + 1, pos_x, pos_th, e, closing
-    return OK, n_steps, pos_x, pos_th, e, 0
+            return KERNEL_STAMP, EVENT, step + 1, pos_x, pos_th, e, closing
+    return KERNEL_STAMP, OK, n_steps, pos_x, pos_th, e, 0
+
+
+def run_steps(*args: Any) -> tuple:
+    """Advance ``x`` (V, 2) and ``theta`` (F,) in place by up to ``n_steps`` steps.
+
+    The arguments, in order: ``x, theta, cv, cc, cn, cp, off, box, ka, a0, kp, p0, lam,
+    inv_deg, mu, dt, amp_x, v0, amp_th, noise_x, pos_x, noise_th, pos_th, n_steps,
+    merge_length, max_drift, flags`` (as ``Dynamics`` passes them).
+    ``flags`` (C,) int8 is set to 1 at the corners of every edge that closed in the last
+    step (status ``EVENT``); the caller zeroes it.
+
+    Returns
+    -------
+    status : int
+        ``OK`` (all steps done), ``EVENT`` (an edge closed in the last step, kept),
+        ``UNSTABLE`` (the last attempted step was undone) or ``NOISE`` (the noise arrays ran
+        out before the step; nothing done for it).
+    steps : int
+        Steps taken (kept).
+    pos_x, pos_th : int
+        Noise cursors after the kept steps.
+    energy : float
+        Energy of the final positions.
+    bad : int
+        ``EVENT``: the corner of the shortest closing edge; ``UNSTABLE``: the inverted cell,
+        or ``-1`` for a non-finite energy, ``-2 - v`` for a too-large drift of vertex ``v``.
+    """
+    return _fresh(_run_steps, args)
 
 
 @njit(cache=True, fastmath=False, error_model="numpy")

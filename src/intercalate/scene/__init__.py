@@ -11,15 +11,17 @@ the outputs wanted (see :mod:`.schema` and ``docs/guide/scenes.md``)::
     run.stats.ran("survey"), run.stats.hits()           # counted by stage kind
 
 The pieces: :mod:`.schema` (the schema table), :mod:`.validators` (value checks),
-:mod:`.reading` (loading and validation, with line numbers), ``.plan`` (the stage graph
-and the plan, :func:`plan`), :mod:`.run` (the runner), :mod:`.stages` (the stage functions),
-:mod:`.cache` (the content-addressed cache) and :mod:`.report` (Markdown and HTML).
+:mod:`.reading` (loading and validation, with line numbers), :mod:`.planner` (the stage graph
+and the plan, :func:`~intercalate.scene.planner.plan`), :mod:`.run` (the runner),
+:mod:`.sweeps` (a ``[sweep]`` as a survey sweep), :mod:`.stages` (the stage functions),
+:mod:`.cache` (the content-addressed cache), :mod:`.lookup` (cached results for the gallery)
+and :mod:`.report` (Markdown and HTML).
 """
 
 from __future__ import annotations
 
 from .cache import Cache, NullCache, default_cache_dir, stage_key
-from .plan import Plan, Stage, build_stages, plan
+from .planner import Plan, Stage, build_stages, plan
 from .reading import (
     builtin_scene_path,
     builtin_scenes,

@@ -6,6 +6,7 @@ Layout under the cache root (default ``$INTERCALATE_CACHE``, else
     objects/ab/abcdef....npz     one entry per stage result (plain data, never a pickle)
     locks/abcdef....lock         one lock file per key (fcntl.flock)
     surveys/abcdef....sqlite     the survey store of a survey stage (resumable on its own)
+    surveys/sweep.sqlite         the store of scene sweeps (one, rows keyed as a survey's)
 
 **Keys.** :func:`stage_key` hashes (SHA-256 of canonical JSON) the stage's kind and code
 version, its parameters, the keys of its upstream stages, ``intercalate.__version__`` and a
@@ -190,6 +191,11 @@ class Cache:
         _check_key(key)
         return self.objects / key[:2] / f"{key}.npz"
 
+    def sweep_store(self) -> Path:
+        """The SQLite store of scene sweeps: one for the cache, rows keyed as a survey's
+        (task, tissue, settings), so sweeps that share a point share its rows."""
+        return self.surveys / "sweep.sqlite"
+
     def survey_store(self, key: str) -> Path:
         """The SQLite store of the survey stage ``key`` (lets a killed survey resume)."""
         _check_key(key)
@@ -350,7 +356,9 @@ class NullCache(Cache):
     def store(self, key: str, value: Any, meta: Mapping | None = None) -> Path:
         return self.path(key)
 
-    def get_or_compute(self, key, compute, meta=None):
+    def get_or_compute(
+        self, key: str, compute: Callable[[], Any], meta: Mapping | None = None
+    ) -> tuple[Any, str]:
         return compute(), "computed"
 
 

@@ -13,7 +13,7 @@ import os
 from collections.abc import Mapping
 from typing import Any
 
-from .plan import plan
+from .planner import plan
 from .stages import Result
 
 __all__ = ["cached_results", "gallery_survey_table", "paper_result", "paper_survey_table"]
@@ -21,8 +21,8 @@ __all__ = ["cached_results", "gallery_survey_table", "paper_result", "paper_surv
 
 def cached_results(
     kind: str,
-    scene=None,
-    cache=None,
+    scene: Any = None,
+    cache: Any = None,
     *,
     overrides: Mapping[str, Any] | None = None,
 ) -> list[Result]:
@@ -33,7 +33,7 @@ def cached_results(
     kind : str
         A stage kind (a key of :data:`intercalate.scene.stages.STAGES`), e.g. ``"survey"``.
     scene : Scene, path, built-in name or None
-        As :func:`intercalate.scene.plan`; ``None`` is the paper scene.
+        As :func:`intercalate.scene.planner.plan`; ``None`` is the paper scene.
     cache : Cache, path or None
         ``None``: the default cache folder.
     overrides : mapping, optional
@@ -62,7 +62,7 @@ def cached_results(
     return found
 
 
-def paper_result(kind: str, cache=None, *, say: bool = True) -> Result | None:
+def paper_result(kind: str, cache: Any = None, *, say: bool = True) -> Result | None:
     """The paper scene's cached result of the first stage of one kind, or ``None``.
 
     What a gallery script reads after ``make run`` instead of computing it again (the
@@ -98,7 +98,7 @@ def paper_result(kind: str, cache=None, *, say: bool = True) -> Result | None:
     return found[0] if found else None
 
 
-def paper_survey_table(n_tissues: int = 6, cache=None) -> dict | None:
+def paper_survey_table(n_tissues: int = 6, cache: Any = None) -> dict | None:
     """The barrier table of the paper scene's survey of ``n_tissues`` tissues, if cached.
 
     Parameters
@@ -121,7 +121,7 @@ def paper_survey_table(n_tissues: int = 6, cache=None) -> dict | None:
     return dict(results[0].value["table"]) if results else None
 
 
-def gallery_survey_table(cfg, environ: Mapping[str, str] | None = None) -> dict:
+def gallery_survey_table(cfg: Any, environ: Mapping[str, str] | None = None) -> dict:
     """The survey table of a gallery script: from the scene cache, else from its own store.
 
     The paper scene's cached survey is used unless ``INTERCALATE_STORE`` names a store

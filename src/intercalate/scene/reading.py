@@ -17,7 +17,7 @@ import difflib
 import math
 import os
 import re
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -374,14 +374,14 @@ class SceneReader:
         else:
             self.problems.append(Problem(".".join(path), msg, self.line(path), self.source))
 
-    def unknown(self, path: tuple, key: str, known) -> None:
+    def unknown(self, path: tuple, key: str, known: Iterable[str]) -> None:
         """Record an unknown ``key`` in table ``path``, with the nearest known key."""
         hint = difflib.get_close_matches(key, list(known), n=1)
         extra = f" (did you mean {hint[0]!r}?)" if hint else ""
         where = f"[{'.'.join(path)}]" if path else "the top level"
         self.err(path + (key,), f"unknown key {key!r} in {where}{extra}; known: {', '.join(known)}")
 
-    def table(self, path: tuple, raw, schema: dict) -> dict:
+    def table(self, path: tuple, raw: Any, schema: dict) -> dict:
         """Validate a table of plain keys; returns every key (defaults filled in)."""
         if raw is None:
             raw = {}
@@ -406,7 +406,7 @@ class SceneReader:
                 out[k] = copy.deepcopy(spec.default)
         return out
 
-    def switches(self, path: tuple, raw, schema: dict) -> dict:
+    def switches(self, path: tuple, raw: Any, schema: dict) -> dict:
         """Validate a table of switches; returns the enabled ones with their parameters."""
         if raw is None:
             raw = {}
@@ -701,4 +701,10 @@ class SceneReader:
                 self.err(("sweep", "values"), f"entry {i + 1} for {param}: {exc}")
         if "sweep" not in s.outputs:
             s.outputs["sweep"] = {}
-        return {"parameter": path, "values": out}
+        per = sweep.get("edges_per_tissue")
+        if per == 0 and "barrier_statistics" in s.outputs:
+            self.err(
+                ("sweep", "edges_per_tissue"),
+                "0 computes no barriers, but outputs.barrier_statistics asks for them",
+            )
+        return {"parameter": path, "values": out, "edges_per_tissue": per}

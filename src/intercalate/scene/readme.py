@@ -296,24 +296,59 @@ def _ci(e: Mapping | None, spec: str = ".3f") -> tuple[str, str]:
     return fmt(e["value"], spec), f"{fmt(lo, spec)} .. {fmt(hi, spec)}"
 
 
+def _sci(x: float) -> str:
+    return f"{float(x):.0e}".replace("e-0", "e-").replace("e+0", "e")
+
+
+def _left_out(r: Mapping) -> str:
+    keys = ("n_uncertified", "n_relax_failed", "n_not_computed")
+    if not any(k in r for k in keys):
+        return ""
+    return "/".join(str(int(r.get(k) or 0)) for k in keys)
+
+
 def render_rigidity(report: Mapping) -> str:
     """The Markdown tables of the rigidity study from its report (``sizes_report`` JSON)."""
     pts = report["points"]
     sizes = list(pts)
     grid = sorted({r["p0"] for rows in pts.values() for r in rows})
     by = {n: {r["p0"]: r for r in rows} for n, rows in pts.items()}
-    out = ["Shear modulus: rigid tissues / tissues with a certified `G`, and `<G>` (s.e.).", ""]
-    out.append("| p0 | " + " | ".join(f"rigid N={n} | <G> N={n}" for n in sizes) + " |")
-    out.append("|---|" + "---|---|" * len(sizes))
+    out = [
+        "Shear modulus: rigid tissues / tissues with a certified `G`, `<G>` (s.e.), and the "
+        "tissues left out: `G` not certified / relaxation failed / not yet computed.",
+        "",
+    ]
+    out.append("| p0 | " + " | ".join(f"rigid N={n} | <G> N={n} | left out" for n in sizes) + " |")
+    out.append("|---|" + "---|---|---|" * len(sizes))
     for p in grid:
         cells = []
         for n in sizes:
             r = by[n].get(p)
+            left = "" if r is None else _left_out(r)
             if r is None or not r.get("n_G"):
-                cells += ["", ""]
+                cells += ["", "", left]
                 continue
-            cells += [f"{r['n_rigid']}/{r['n_G']}", f"{fmt(r['mean_G'])} ({fmt(r['se_G'], '.1g')})"]
+            cells += [
+                f"{r['n_rigid']}/{r['n_G']}",
+                f"{fmt(r['mean_G'])} ({fmt(r['se_G'], '.1g')})",
+                left,
+            ]
         out.append(f"| {p:.2f} | " + " | ".join(cells) + " |")
+    gaps = report.get("G_gap") or {}
+    if gaps:
+        tol = _sci(report.get("rigid_G_tol", 1e-8))
+        parts = [
+            f"N = {n}: {g['n_below']} of {g['n']} at or below {tol} (largest "
+            f"{fmt(g['max_below'], '.2g')}), smallest above {fmt(g['min_above'], '.2g')}, "
+            f"{g['n_decade_above']} within a decade above"
+            for n, g in gaps.items()
+        ]
+        out += [
+            "",
+            f"Rigid means `G > {tol}`. The certified `G` of non-floppy tissues around it: "
+            + "; ".join(parts)
+            + ".",
+        ]
     bsizes = [n for n in sizes if any(r.get("n_barriers") for r in pts[n])]
     if bsizes:
         out += [
@@ -343,7 +378,7 @@ def render_rigidity(report: Mapping) -> str:
     out += ["", "| estimate of p0* | N | p0* | 95% interval |", "|---|---|---|---|"]
     out.append(f"| Bi, Lopez, Schwarz & Manning, Nat. Phys. 2015 | | {report['published']} | |")
     names = {
-        "G_half": "fraction rigid (G > 1e-8) = 1/2",
+        "G_half": f"fraction rigid (G > {_sci(report.get('rigid_G_tol', 1e-8))}) = 1/2",
         "G_median": "median over tissues of where G -> 0",
         "du_fit": "fit `<du> = A (p0* - p0)^beta`, p0 in [3.70, 3.84]",
         "zero_half": "fraction of vanishing barriers = 1/2",
@@ -489,8 +524,23 @@ def main(argv: Sequence[str] | None = None) -> int:
         help="instead: the dynamics sentence of README.md from DIR/kramers.json and "
         "DIR/trap.json (benchmarks/check_dynamics.py's output)",
     )
+    p.add_argument(
+        "--presets",
+        metavar="PAGE",
+        help="instead: rewrite the accuracy presets table of PAGE (docs/guide/scenes.md) "
+        "from intercalate.presets.PRESETS",
+    )
     args = p.parse_args(argv)
     try:
+        if args.presets:
+            from .schema import PRESETS_BEGIN, PRESETS_END, presets_markdown
+
+            page = Path(args.presets)
+            text = page.read_text()
+            new = replace_block(text, presets_markdown(), PRESETS_BEGIN, PRESETS_END)
+            page.write_text(new)
+            print(f"{page}: {'updated' if new != text else 'unchanged'}")
+            return 0
         if args.dynamics:
             block = render_dynamics(load_dynamics(args.dynamics))
             if args.write:

@@ -1,4 +1,4 @@
-"""Running a scene: compute exactly what :func:`~intercalate.scene.plan` marks to run
+"""Running a scene: compute exactly what :func:`~intercalate.scene.planner.plan` marks to run
 (a damaged cache entry is detected and recomputed), write every output's files into the output
 folder, and return a :class:`SceneRun` whose :class:`RunStats` count what ran, stage kind by
 stage kind. Long stages report a heartbeat (:func:`heartbeat`).
@@ -13,14 +13,14 @@ import sys
 import threading
 import time
 from collections import Counter
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from .. import __version__
 from .cache import Cache
-from .plan import Plan, as_cache, as_scene, plan
+from .planner import Plan, as_cache, as_scene, plan
 from .schema import Scene
 from .stages import STAGES, Context, Result
 
@@ -219,6 +219,7 @@ def run_scene(
             inputs = [_placeholder(x, p.stages) if isinstance(x, _Failed) else x for x in inputs]
         ctx = Context(
             survey_store=lambda: str(cache.survey_store(st.key)),
+            sweep_store=lambda: str(scene.run.get("store") or cache.sweep_store()),
             executor=executor,
             jobs=n_jobs,
             chunk_size=scene.run["chunk_size"],
@@ -306,11 +307,11 @@ def _placeholder(f: _Failed, stages: dict) -> Result:
 
 
 #: Stage kinds that show progress of their own (no heartbeat lines over their bars).
-OWN_PROGRESS = frozenset({"survey", "sweep", "render"})
+OWN_PROGRESS = frozenset({"survey", "sweep_run", "sweep_point", "render"})
 
 
 @contextlib.contextmanager
-def heartbeat(log: Callable[[str], None] | None, name: str, every: float = 10.0):
+def heartbeat(log: Callable[[str], None] | None, name: str, every: float = 10.0) -> Iterator[None]:
     """While the block runs, log ``"  NAME: still running, T s"`` every ``every`` seconds.
 
     Stages without progress bars of their own (statistics, caging times) then still show

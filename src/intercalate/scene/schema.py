@@ -1,7 +1,7 @@
 """Scene files: TOML in, a validated :class:`Scene` out, or a clear error naming key and line.
 
 A scene names a tissue, the physics effects to include, the transitions to study and the
-outputs wanted; :mod:`intercalate.scene.plan` works out what to compute. The sections::
+outputs wanted; :mod:`intercalate.scene.planner` works out what to compute. The sections::
 
     [scene]        name, description, accuracy ("fast" | "default" | "precise" | {K, tolerance})
     [run]          jobs, scheduler, chunk_size (how, never what: not part of any cache key)
@@ -11,7 +11,7 @@ outputs wanted; :mod:`intercalate.scene.plan` works out what to compute. The sec
     [transitions]  edges, path, path_seed
     [outputs]      trace, render, paraview, barrier_statistics, meanfield, aboav_weaire,
                    trap_correlation, caging_time, walks, tau_contour, sweep, report
-    [sweep]        parameter, values
+    [sweep]        parameter, values, edges_per_tissue
 
 Every effect and output is a switch: ``true`` (its defaults), a table of its parameters, or
 ``false`` / absent (off). ``SCHEMA`` holds every key with its check, default and meaning;
@@ -30,6 +30,7 @@ from __future__ import annotations
 import copy
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from ..presets import Accuracy
 from .validators import (  # noqa: F401  (the table's names, importable from here as before)
@@ -57,6 +58,9 @@ __all__ = [
     "SceneError",
     "schema_markdown",
     "sweepable_key",
+    "presets_markdown",
+    "PRESETS_BEGIN",
+    "PRESETS_END",
     "Key",
     "Switch",
     "Problem",
@@ -105,6 +109,12 @@ SCHEMA: dict[str, dict] = {
             'Dask scheduler for surveys: "dask" (a local cluster) or an address "tcp://host:8786"',
         ),
         "chunk_size": Key(v_int(1, 10_000), 8, "edges per survey task"),
+        "store": Key(
+            v_str(),
+            None,
+            "SQLite store of the scene's sweep (default: sweep.sqlite in the cache); "
+            "intercalate sweep --store with the same grid shares its rows",
+        ),
     },
     "tissue": {
         "cells": Key(v_int(4, 1_000_000), 64, "number of cells (mean area 1)"),
@@ -360,6 +370,12 @@ SCHEMA: dict[str, dict] = {
             v_str(), REQUIRED, 'the swept key, e.g. "effects.perimeter_elasticity.p0"'
         ),
         "values": Key(v_list(lambda v: v, unique=True), REQUIRED, "its values"),
+        "edges_per_tissue": Key(
+            v_int(0),
+            None,
+            "only this many edges of each tissue, as intercalate sweep --edges-per-tissue "
+            "(nested subsets; 0: only the relaxed tissues); default: transitions.edges",
+        ),
     },
 }
 
@@ -435,7 +451,7 @@ class Scene:
         migr = any(o in self.outputs for o in MIGRATION_OUTPUTS)
         return bool(noise and noise["barriers"] == "measured" and migr)
 
-    def with_value(self, path: tuple[str, ...], value) -> Scene:
+    def with_value(self, path: tuple[str, ...], value: Any) -> Scene:
         """A copy with one (already validated) value replaced, e.g. a sweep point."""
         s = copy.deepcopy(self)
         sec = path[0]
@@ -469,6 +485,8 @@ class Scene:
                 "parameter": ".".join(self.sweep["parameter"]),
                 "values": list(self.sweep["values"]),
             }
+            if self.sweep.get("edges_per_tissue") is not None:
+                d["sweep"]["edges_per_tissue"] = self.sweep["edges_per_tissue"]
         return d
 
 
@@ -501,6 +519,54 @@ def _default_text(k: Key) -> str:
     if isinstance(k.default, str):
         return f'"{k.default}"'
     return str(k.default).replace("'", '"')
+
+
+#: The markers of the presets table in ``docs/guide/scenes.md`` (:func:`presets_markdown`).
+PRESETS_BEGIN = (
+    "<!-- generated: presets (python -m intercalate.scene.readme --presets "
+    "docs/guide/scenes.md) -->"
+)
+PRESETS_END = "<!-- end: presets -->"
+
+
+def presets_markdown() -> str:
+    """The accuracy presets as a Markdown table, from :data:`intercalate.presets.PRESETS`.
+
+    Returns
+    -------
+    str
+        One row per preset: ``K``, the tolerance, the minimiser and the path options.
+
+    Examples
+    --------
+    >>> print(presets_markdown().splitlines()[0])
+    | preset | `K` | tolerance | method | warm_start | path_ftol | refine_saddle | match_by_cells |
+    """
+    from ..presets import PRESETS
+
+    cols = [
+        "K",
+        "tolerance",
+        "method",
+        "warm_start",
+        "path_ftol",
+        "refine_saddle",
+        "match_by_cells",
+    ]
+    head = ["preset", "`K`", *cols[1:]]
+    lines = ["| " + " | ".join(head) + " |", "|---|" + "---:|" * 2 + "---|" * (len(cols) - 2)]
+    for name, acc in PRESETS.items():
+        d = acc.to_dict()
+        cells = [f"`{name}`"] + [
+            ("true" if d[c] else "false")
+            if isinstance(d[c], bool)
+            else f"{d[c]:g}"
+            if isinstance(d[c], float)
+            else str(d[c])
+            for c in cols
+        ]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
 
 
 def schema_markdown() -> str:

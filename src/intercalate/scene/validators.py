@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import difflib
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from typing import Any
 
@@ -197,7 +197,7 @@ def v_choice(*choices: str) -> Callable:
     return check
 
 
-def choices_text(choices) -> str:
+def choices_text(choices: Iterable) -> str:
     """``"a", "b"``: the choices as a message lists them."""
     return ", ".join(f'"{c}"' for c in choices)
 
@@ -289,7 +289,7 @@ def v_accuracy() -> Callable:
     return check
 
 
-def edge_item(v) -> int | list[int]:
+def edge_item(v: Any) -> int | list[int]:
     """One edge: an index >= 0 or a pair ``[i, j]`` of two different cells."""
     if isinstance(v, bool):
         raise Invalid(f"an edge is an index or a pair [i, j] of cells, got {describe(v)}")

@@ -7,7 +7,7 @@
 The pieces: :mod:`.store` (specs, settings, keys and the SQLite store), :mod:`.executors`
 (serial, local processes, Dask), :mod:`.runner` (the resumable runner and its command line)
 and :mod:`.progress` (the progress bar). The barrier task is the recipe's
-(:func:`intercalate.recipe.barrier_task`).
+(:func:`intercalate.task.barrier_task`).
 See docs/guide/survey.md.
 """
 

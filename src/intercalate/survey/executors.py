@@ -501,7 +501,7 @@ class DaskExecutor(Executor):
 # --------------------------------------------------------------------------------------------
 
 
-def make_executor(spec: Executor | str | int | None = None, **kwargs) -> tuple[Executor, bool]:
+def make_executor(spec: Executor | str | int | None = None, **kwargs: Any) -> tuple[Executor, bool]:
     """An executor from a short description; returns ``(executor, owned)``.
 
     ``None`` or ``"processes"``: :class:`ProcessExecutor` on all cores (or ``n_jobs``);

@@ -59,7 +59,8 @@ from collections import deque
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 
-from ..recipe import SurveySettings, TissueSpec, failed_row
+from ..recipe import TissueSpec
+from ..task import SurveySettings, failed_row
 from .executors import Executor, WorkerCrashed, make_executor
 from .progress import Progress, format_duration
 from .store import STATUSES, StoreError, SurveyStore, Table
@@ -106,7 +107,7 @@ def resolve_task(task_fn: Callable | str | None = None) -> tuple[Callable, str]:
 
 
 def _default_task() -> Callable:
-    from ..recipe import barrier_task
+    from ..task import barrier_task
 
     return barrier_task
 
@@ -117,7 +118,7 @@ def check_inputs(task_fn: Callable, specs: Sequence[TissueSpec], settings: Surve
     A task may have ``task_fn.check_settings(settings)`` and
     ``task_fn.check_spec(spec, settings)``, each raising a ValueError naming what is wrong
     (a tissue that cannot be generated, say). Unknown settings are refused by
-    :class:`~intercalate.recipe.SurveySettings` itself.
+    :class:`~intercalate.task.SurveySettings` itself.
 
     Raises
     ------
@@ -199,7 +200,12 @@ def _call(task_fn, spec, edge_ids, settings) -> tuple[dict[int, dict], BaseExcep
     return rows, None
 
 
-def run_chunk(task_fn, spec, edge_ids, settings) -> list[dict]:
+def run_chunk(
+    task_fn: Callable,
+    spec: TissueSpec,
+    edge_ids: Sequence[int] | None,
+    settings: SurveySettings,
+) -> list[dict]:
     """The rows of one chunk, never raising for a failure of the task."""
     rows, exc = _call(task_fn, spec, edge_ids, settings)
     if edge_ids is None:  # whole tissue: the task chose the edges
@@ -366,7 +372,7 @@ def survey(
         spec returning either.
     settings : SurveySettings or dict
         Settings of the barrier computation (default: the default accuracy preset); a dict
-        as :meth:`intercalate.recipe.SurveySettings.from_dict` (an unknown key is an error
+        as :meth:`intercalate.task.SurveySettings.from_dict` (an unknown key is an error
         naming it).
     store : SurveyStore, path or None
         Where rows go as they finish; a path opens (or creates) that SQLite file, ``None`` an

@@ -39,7 +39,8 @@ from typing import Any
 import numpy as np
 
 from ..keys import canonical_json, plain, stable_key
-from ..recipe import METHODS, SurveySettings, TissueSpec
+from ..recipe import METHODS, TissueSpec
+from ..task import SurveySettings
 
 __all__ = [
     "METHODS",
@@ -640,12 +641,12 @@ class SurveyStore:
         names = [d[0] for d in cur.description]
         return [{n: _from_sql(n, v) for n, v in zip(names, r, strict=True)} for r in cur.fetchall()]
 
-    def count(self, **filters) -> int:
+    def count(self, **filters: Any) -> int:
         """Number of stored rows matching the filters of :meth:`rows`."""
         where, args = self._where(**filters)
         return self._conn.execute(f"SELECT COUNT(*) FROM transitions{where}", args).fetchone()[0]
 
-    def counts(self, **filters) -> dict[str, int]:
+    def counts(self, **filters: Any) -> dict[str, int]:
         """Number of stored rows of each status, and ``flagged``: rows with the flag set
         (another edge closed on the path), of any status."""
         where, args = self._where(**filters)
@@ -660,15 +661,15 @@ class SurveyStore:
         ).fetchone()[0]
         return out
 
-    def table(self, **filters) -> Table:
+    def table(self, **filters: Any) -> Table:
         """Stored rows as a :class:`Table` (dict of numpy arrays)."""
         return Table.from_rows(self.rows(**filters))
 
-    def to_csv(self, path: str | os.PathLike, **filters) -> None:
+    def to_csv(self, path: str | os.PathLike, **filters: Any) -> None:
         """Export rows (all, or those matching :meth:`rows` filters) to CSV."""
         self.table(**filters).to_csv(path)
 
-    def to_parquet(self, path: str | os.PathLike, **filters) -> None:
+    def to_parquet(self, path: str | os.PathLike, **filters: Any) -> None:
         """Export rows to Parquet; needs ``pyarrow``."""
         self.table(**filters).to_parquet(path)
 

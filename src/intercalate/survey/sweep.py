@@ -3,9 +3,10 @@
 A :class:`Sweep` turns parameter names and values into tissue specs (and survey settings) and
 runs them through :func:`intercalate.survey.survey`, into one resumable SQLite store, in
 parallel on local processes or Dask. Each point of the grid gets a summary
-(:class:`PointSummary`): the mean barrier ``<du>`` with its standard error over tissues, the
-fraction of vanishing barriers, the relaxed energy per cell and mean shape index, and the
-number of floppy tissues.
+(:class:`~intercalate.survey.sweep_results.PointSummary`): the mean barrier ``<du>`` with its
+standard error over tissues, the fraction of vanishing barriers, the relaxed energy per cell
+and mean shape index, and the number of floppy tissues. A scene's ``[sweep]`` is one
+:class:`Sweep` (:mod:`intercalate.scene.sweeps`), so the two share their rows.
 
 >>> from intercalate.survey.sweep import Sweep
 >>> sw = Sweep({"p0": [3.70, 3.80]}, n_cells=16, seeds=3, edges_per_tissue=4)
@@ -42,35 +43,40 @@ import itertools
 import json
 import math
 import os
-from collections.abc import Callable, Iterable, Mapping, Sequence
-from dataclasses import dataclass, field, replace
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 
 from ..analysis.rigidity_barriers import (
     FLOPPY_ENERGY_TOL,
-    RIGID_G_TOL,
-    cluster_mean,
     is_floppy,
-    mean_se,
     regular_polygon_shape_index,
 )
+from ..keys import plain
 from ..recipe import (
     ACCURACY_KEYS,
     DEFAULT_PRESET,
     PRESETS,
-    SurveySettings,
     TissueSpec,
-    failed_row,
     with_accuracy_options,
 )
+from ..task import SurveySettings, failed_row
 from .executors import Executor, make_executor
 from .runner import check_inputs, resolve_task, survey
 from .store import SurveyStore
+from .sweep_results import (
+    ROW_KINDS,
+    PointSummary,
+    TissueResult,
+    summarise_point,
+    tissue_result,
+)
 
 __all__ = [
     "FLOPPY_ENERGY_TOL",
+    "ROW_KINDS",
     "PointSummary",
     "Sweep",
     "SweepPoint",
@@ -91,6 +97,12 @@ SETTINGS_FIELDS = (
 MODEL_PARAMS = ("kappa", "p0", "a0_spread", "area_k", "a0", "gamma")
 
 BARRIER_TASK = "intercalate.recipe:barrier_task"
+
+#: The keys of :meth:`Sweep.to_dict`.
+SWEEP_KEYS = (
+    "axes", "n_cells", "seeds", "method", "packing_fraction", "relax", "params", "extra",
+    "settings", "edges_per_tissue", "edges", "edge_seed", "zip_axes", "task_fn", "name",
+)  # fmt: skip
 
 
 def tissue_settings(settings: SurveySettings) -> SurveySettings:
@@ -135,7 +147,9 @@ def zero_tolerance(settings: SurveySettings | None = None) -> float:
 # --------------------------------------------------------------------------------------------
 
 
-def tissue_task(spec: TissueSpec, edge_ids, settings: SurveySettings):
+def tissue_task(
+    spec: TissueSpec, edge_ids: Iterable[int] | None, settings: SurveySettings
+) -> Iterator[dict]:
     """Survey task: one row (``edge_id`` 0) with the relaxed tissue's energy and shape.
 
     The tissue is the barrier task's (:func:`intercalate.recipe.relax` at the settings'
@@ -290,6 +304,7 @@ class SweepPoint:
 
     @property
     def label(self) -> str:
+        """``name=value, ...`` of the swept values (``base`` without any)."""
         return ", ".join(f"{k}={_fmt(v)}" for k, v in self.values.items()) or "base"
 
 
@@ -323,10 +338,17 @@ class Sweep:
         store). An id beyond a tissue with fewer edges (a four-fold vertex) gives an
         ``absent`` row, excluded from the statistics. ``None``: every edge; ``0``: no
         barriers, only the relaxed tissues (energy, shape index, floppiness).
+    edges : str, int or list, optional
+        Instead of ``edges_per_tissue``: the same edges of every tissue, named as
+        :func:`intercalate.recipe.select_edges` names them (``"all"``, a list of ids, or a
+        rule such as ``"shortest"``, read on the tissue relaxed at the settings' accuracy).
+        A scene's ``[transitions] edges`` compiles to this.
+    relax : {"passive", "fixed"}, default "passive"
+        How the tissues are relaxed (unless swept), as ``TissueSpec.relax``.
     edge_seed : int, default 0
     zip_axes : bool, default False
     task_fn : callable or str, optional
-        Barrier task (default :func:`intercalate.recipe.barrier_task`).
+        Barrier task (default :func:`intercalate.task.barrier_task`).
     name : str, optional
         A name for reports.
 
@@ -349,6 +371,8 @@ class Sweep:
         extra: Mapping | None = None,
         settings: SurveySettings | Mapping | None = None,
         edges_per_tissue: int | None = None,
+        edges: str | int | Sequence | None = None,
+        relax: str = "passive",
         edge_seed: int = 0,
         zip_axes: bool = False,
         task_fn: Callable | str | None = None,
@@ -375,6 +399,12 @@ class Sweep:
         if edges_per_tissue is not None and int(edges_per_tissue) < 0:
             raise ValueError(f"edges_per_tissue must be >= 0, got {edges_per_tissue}")
         self.edges_per_tissue = None if edges_per_tissue is None else int(edges_per_tissue)
+        if edges is not None and edges_per_tissue is not None:
+            raise ValueError("give edges or edges_per_tissue, not both")
+        if isinstance(edges, int) and not isinstance(edges, bool):
+            edges = [edges]
+        self.edges = None if edges in (None, "all") else plain(edges)
+        self.relax = relax
         self.edge_seed = int(edge_seed)
         self.zip_axes = bool(zip_axes)
         self.task_fn = task_fn
@@ -392,7 +422,7 @@ class Sweep:
         points = []
         for combo in combos:
             values = dict(zip(names, combo, strict=True))
-            spec_kw = {"n_cells": self.n_cells, "method": self.method}
+            spec_kw = {"n_cells": self.n_cells, "method": self.method, "relax": self.relax}
             if self.packing_fraction is not None:
                 spec_kw["packing_fraction"] = self.packing_fraction
             params, extra = dict(self.params), dict(self.extra)
@@ -423,7 +453,22 @@ class Sweep:
         return list(dict.fromkeys(s for p in self.points for s in p.specs))
 
     def edges_for(self, spec: TissueSpec) -> list[int] | None:
-        """The edge ids computed for a tissue (``None``: all of them)."""
+        """The edge ids computed for a tissue (``None``: all of them).
+
+        Parameters
+        ----------
+        spec : TissueSpec
+
+        Returns
+        -------
+        list of int or None
+        """
+        if self.edges is not None:
+            if isinstance(self.edges, list) and all(isinstance(e, int) for e in self.edges):
+                return list(self.edges)  # ids beyond the tissue give failed rows
+            from ..recipe import relax, select_edges
+
+            return select_edges(relax(spec, self.settings.accuracy).tissue, self.edges)
         if self.edges_per_tissue is None:
             return None
         n_e = 3 * spec.n_cells
@@ -433,14 +478,75 @@ class Sweep:
 
     def n_transitions(self) -> int | None:
         """Number of barriers the sweep asks for (``None`` when all edges are asked)."""
-        if self.edges_per_tissue is None:
+        if self.edges_per_tissue is None and self.edges is None:
             return None
         per = {s.key: len(self.edges_for(s)) for s in self.specs}
         return sum(per[s.key] for p in self.points for s in p.specs)
 
+    @property
+    def selects_edges(self) -> bool:
+        """Whether only some edges are computed (``edges`` or ``edges_per_tissue``)."""
+        return self.edges is not None or self.edges_per_tissue is not None
+
+    def to_dict(self) -> dict:
+        """The sweep as plain JSON-able data (the inverse of :meth:`from_dict`).
+
+        A scene's sweep stage hashes it into its cache key.
+
+        Raises
+        ------
+        TypeError
+            When the task is a function object (give it as ``"module:function"``).
+        """
+        if self.task_fn is not None and not isinstance(self.task_fn, str):
+            raise TypeError("a sweep with a task function object has no plain form")
+        return {
+            "axes": {k: list(v) for k, v in self.axes.items()},
+            "n_cells": self.n_cells,
+            "seeds": list(self.seeds),
+            "method": self.method,
+            "packing_fraction": self.packing_fraction,
+            "relax": self.relax,
+            "params": dict(self.params),
+            "extra": dict(self.extra),
+            "settings": self.settings.to_dict(),
+            "edges_per_tissue": self.edges_per_tissue,
+            "edges": self.edges,
+            "edge_seed": self.edge_seed,
+            "zip_axes": self.zip_axes,
+            "task_fn": self.task_fn,
+            "name": self.name,
+        }
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> Sweep:
+        """A sweep from :meth:`to_dict` output (an unknown key is an error naming it).
+
+        Parameters
+        ----------
+        d : mapping
+
+        Returns
+        -------
+        Sweep
+        """
+        from ..keys import check_keys
+
+        d = dict(d)
+        check_keys(d, SWEEP_KEYS, "sweep")
+        axes = d.pop("axes")
+        d["settings"] = SurveySettings.from_dict(d["settings"])
+        return cls(axes, **d)
+
     def describe(self) -> str:
+        """One line: the points, tissues, edges, base parameters and settings."""
         axes = "; ".join(f"{k} = {', '.join(_fmt(v) for v in vs)}" for k, vs in self.axes.items())
-        edges = "all edges" if self.edges_per_tissue is None else f"{self.edges_per_tissue} edges"
+        if self.edges is not None:
+            edges = f"edges {self.edges}"
+        elif self.edges_per_tissue is None:
+            edges = "all edges"
+        else:
+            edges = f"{self.edges_per_tissue} edges"
         return (
             f"{self.name}: {len(self.points)} points ({axes}); {len(self.seeds)} tissues of "
             f"{self.n_cells} cells ({self.method}) x {edges} per point; base params "
@@ -506,7 +612,7 @@ class Sweep:
                         break
                     t = survey(
                         specs,
-                        self.edges_for if self.edges_per_tissue is not None else None,
+                        self.edges_for if self.selects_edges else None,
                         settings,
                         task_fn=self.task_fn,
                         **common,
@@ -573,9 +679,9 @@ class Sweep:
                     else:
                         n_missing = 0 if mine else -1
                     tissues.append(
-                        _tissue_result(spec, trows.get(spec.key), mine, n_missing, ztol, floppy_tol)
+                        tissue_result(spec, trows.get(spec.key), mine, n_missing, ztol, floppy_tol)
                     )
-                points.append(_summarise(p, tissues, ztol, floppy_tol))
+                points.append(summarise_point(p, tissues, ztol, floppy_tol))
             return SweepResult(self, points)
         finally:
             if own:
@@ -590,7 +696,7 @@ def sweep(
     executor: Executor | str | int | None = None,
     n_jobs: int | None = None,
     progress: bool = True,
-    **kwargs,
+    **kwargs: Any,
 ) -> SweepResult:
     """Run a sweep in one call: ``sweep("p0", [3.7, 3.8], n_cells=64, seeds=20, store=...)``.
 
@@ -603,263 +709,10 @@ def sweep(
     return Sweep(axes, **kwargs).run(store, executor=executor, n_jobs=n_jobs, progress=progress)
 
 
-# --------------------------------------------------------------------------------------------
-# results
-# --------------------------------------------------------------------------------------------
-
-#: Row classes of a sweep (``TissueResult.kinds``).
-ROW_KINDS = ("ok", "zero", "floppy_zero", "failed", "refused", "absent")
-
-
-@dataclass
-class TissueResult:
-    """One tissue at one point: its relaxed state and its classified barriers.
-
-    Attributes
-    ----------
-    spec : TissueSpec
-    energy_per_cell, shape_index : float
-        Of the relaxed tissue (NaN when its tissue row is missing or failed).
-    floppy : bool
-        ``energy_per_cell <= floppy_tol``.
-    edge_ids : ndarray of int
-    du : ndarray of float
-        Barrier per row after classification: 0 for vanishing ones, NaN for failed, refused
-        and absent rows.
-    kinds : ndarray of str
-        One of :data:`ROW_KINDS` per row.
-    raw : ndarray of float
-        The stored barrier of each row.
-    protocol_raw : ndarray of float
-        The stored ``protocol_barrier`` of each row (the highest energy of the whole forced
-        path, not only up to the saddle, minus ``U_A``; NaN where absent).
-    n_missing : int
-        Requested rows not yet in the store (-1: all edges were asked and none is stored).
-    info : dict
-        The tissue row's ``extra`` (``n_few_sided``, ``min_sides``, ...).
-    """
-
-    spec: TissueSpec
-    energy_per_cell: float
-    shape_index: float
-    floppy: bool
-    edge_ids: np.ndarray
-    du: np.ndarray
-    kinds: np.ndarray
-    raw: np.ndarray
-    n_missing: int = 0
-    info: dict = field(default_factory=dict)
-    protocol_raw: np.ndarray | None = None
-
-    @property
-    def valid(self) -> np.ndarray:
-        """Rows that count in the statistics (measured barriers, zeros included)."""
-        return np.isin(self.kinds, ("ok", "zero", "floppy_zero"))
-
-    @property
-    def shear_modulus(self) -> float:
-        """The relaxed tissue's pure-shear modulus ``G`` (NaN if missing or uncertified)."""
-        g = self.info.get("G")
-        if g is None or not self.info.get("G_certified", False):
-            return np.nan
-        return float(g)
-
-
-def _classify(row: Mapping, floppy: bool, zero_tol: float) -> tuple[float, str]:
-    status = row.get("status") or "ok"
-    reason = row.get("reason") or ""
-    b = row.get("barrier")
-    b = np.nan if b is None else float(b)
-    if row.get("edge_id", 0) < 0:
-        return np.nan, "failed"
-    if status == "failed":
-        if reason.startswith("refused") or "not allowed" in reason:
-            return np.nan, "refused"
-        if "is not in the tissue" in reason:
-            return np.nan, "absent"
-        extra = row.get("extra") or {}
-        pb = extra.get("protocol_barrier", row.get("protocol_barrier"))
-        pb = np.nan if pb is None else float(pb)
-        if floppy and np.isfinite(pb) and pb <= zero_tol:
-            return 0.0, "floppy_zero"
-        return np.nan, "failed"
-    if not np.isfinite(b):
-        return np.nan, "failed"
-    if b <= zero_tol:
-        return 0.0, "floppy_zero" if floppy else "zero"
-    return b, "ok"
-
-
-def _tissue_result(spec, trow, rows, n_missing, zero_tol, floppy_tol) -> TissueResult:
-    info: dict = {}
-    e_cell = q = np.nan
-    if trow is not None and trow.get("status") != "failed":
-        info = dict(trow.get("extra") or {})
-        e_cell = float(info.get("energy_per_cell", np.nan))
-        q = float(info.get("shape_index_mean", np.nan))
-    floppy = is_floppy(e_cell, floppy_tol)
-    rows = sorted(rows, key=lambda r: r["edge_id"])
-    du, kinds, raw = [], [], []
-    for r in rows:
-        d, k = _classify(r, floppy, zero_tol)
-        du.append(d)
-        kinds.append(k)
-        b = r.get("barrier")
-        raw.append(np.nan if b is None else float(b))
-    return TissueResult(
-        spec=spec,
-        energy_per_cell=e_cell,
-        shape_index=q,
-        floppy=floppy,
-        edge_ids=np.array([r["edge_id"] for r in rows], dtype=np.int64),
-        du=np.array(du, dtype=float),
-        kinds=np.array(kinds, dtype=str),
-        raw=np.array(raw, dtype=float),
-        n_missing=int(n_missing),
-        info=info,
-        protocol_raw=np.array(
-            [np.nan if r.get("protocol_barrier") is None else r["protocol_barrier"] for r in rows],
-            dtype=float,
-        ),
-    )
-
-
-@dataclass
-class PointSummary:
-    """The statistics of one sweep point.
-
-    Attributes
-    ----------
-    values : dict
-        The swept values.
-    mean_du, se_du : float
-        Mean of all valid barriers (zeros included) and its standard error over tissues
-        (cluster-robust: tissues are the independent units).
-    frac_zero, se_frac_zero : float
-        Fraction of valid barriers that vanish (``du <= zero_tol``), and its s.e. over tissues.
-    energy_per_cell, se_energy_per_cell, shape_index, se_shape_index : float
-        Mean over tissues of the relaxed tissue's energy per cell and mean shape index.
-    n_floppy : int
-        Floppy tissues (relaxed energy per cell <= ``floppy_tol``).
-    n_floppy_zero : int
-        Rows reported as 0 because their tissue is floppy.
-    n_frustrated : int
-        For ``p0 >= 3.812`` (the regular pentagon's shape index, so that every cell of five
-        or more sides can have ``p = p0``): tissues that are not floppy and hold a cell of
-        fewer sides that cannot (a square when ``p0 < 4``). Their residual energy may be
-        local frustration around that cell rather than rigidity of the whole tissue. Zero
-        below 3.812.
-    n_unrelaxed : int
-        Tissues whose relaxation failed (or whose tissue row is missing): no energy, no
-        shape index, and their barrier rows are failed rows.
-    mean_G, se_G : float
-        Mean pure-shear modulus of the tissues with a certified ``G``, and its s.e.
-    n_rigid, n_G : int
-        Tissues with ``G > RIGID_G_TOL`` among the ``n_G`` with a certified ``G``.
-    counts : dict
-        Rows of each kind (:data:`ROW_KINDS`) and ``missing``.
-    """
-
-    values: dict
-    label: str
-    n_cells: int
-    kappa: float
-    p0: float
-    n_tissues: int
-    n_valid: int
-    mean_du: float
-    se_du: float
-    frac_zero: float
-    se_frac_zero: float
-    energy_per_cell: float
-    se_energy_per_cell: float
-    shape_index: float
-    se_shape_index: float
-    n_floppy: int
-    n_floppy_zero: int
-    counts: dict
-    zero_tol: float
-    floppy_tol: float
-    tissues: list = field(default_factory=list, repr=False)
-    n_frustrated: int = 0
-    n_unrelaxed: int = 0
-    mean_G: float = np.nan
-    se_G: float = np.nan
-    n_rigid: int = 0
-    n_G: int = 0
-
-    @property
-    def frac_floppy(self) -> float:
-        return self.n_floppy / self.n_tissues if self.n_tissues else np.nan
-
-    @property
-    def mean_du_over_kappa(self) -> float:
-        return self.mean_du / self.kappa if self.kappa else np.nan
-
-    def barriers(self) -> np.ndarray:
-        """All valid barriers of the point (zeros included), tissue after tissue."""
-        parts = [t.du[t.valid] for t in self.tissues]
-        return np.concatenate(parts) if parts else np.zeros(0)
-
-    def as_dict(self) -> dict:
-        d = {k: v for k, v in self.__dict__.items() if k != "tissues"}
-        d["frac_floppy"] = self.frac_floppy
-        d["mean_du_over_kappa"] = self.mean_du_over_kappa
-        return d
-
-
-def _summarise(point: SweepPoint, tissues: list[TissueResult], zero_tol, floppy_tol):
-    parts = [t.du[t.valid] for t in tissues]
-    mean_du, se_du = cluster_mean(parts)
-    fz, se_fz = cluster_mean([(p <= 0).astype(float) for p in parts])
-    e, se_e = mean_se([t.energy_per_cell for t in tissues])
-    q, se_q = mean_se([t.shape_index for t in tissues])
-    counts = {k: int(sum(np.count_nonzero(t.kinds == k) for t in tissues)) for k in ROW_KINDS}
-    counts["missing"] = int(sum(max(t.n_missing, 0) for t in tissues))
-    spec0 = point.specs[0]
-    p0 = float(spec0.params.get("p0", 3.722))
-    frustrated = 0
-    if p0 >= regular_polygon_shape_index(5):  # every cell of 5 or more sides can reach p0
-        for t in tissues:
-            ms = t.info.get("min_sides")
-            if not t.floppy and ms is not None and regular_polygon_shape_index(int(ms)) > p0:
-                frustrated += 1
-    g = np.array([t.shear_modulus for t in tissues], dtype=float)
-    g = g[np.isfinite(g)]
-    mean_g, se_g = mean_se(g) if g.size else (np.nan, np.nan)
-    return PointSummary(
-        values=dict(point.values),
-        label=point.label,
-        n_cells=spec0.n_cells,
-        kappa=float(spec0.params.get("kappa", 1.0)),
-        p0=p0,
-        n_tissues=len(tissues),
-        n_valid=int(sum(p.size for p in parts)),
-        mean_du=mean_du,
-        se_du=se_du,
-        frac_zero=fz,
-        se_frac_zero=se_fz,
-        energy_per_cell=e,
-        se_energy_per_cell=se_e,
-        shape_index=q,
-        se_shape_index=se_q,
-        n_floppy=int(sum(t.floppy for t in tissues)),
-        n_floppy_zero=counts["floppy_zero"],
-        counts=counts,
-        zero_tol=float(zero_tol),
-        floppy_tol=float(floppy_tol),
-        tissues=tissues,
-        n_frustrated=frustrated,
-        n_unrelaxed=int(sum(not np.isfinite(t.energy_per_cell) for t in tissues)),
-        mean_G=mean_g,
-        se_G=se_g,
-        n_rigid=int(np.count_nonzero(g > RIGID_G_TOL)),
-        n_G=int(g.size),
-    )
-
-
 class SweepResult:
-    """The summaries of a sweep's points (:class:`PointSummary`), in point order.
+    """The summaries of a sweep's points, in point order.
+
+    One :class:`~intercalate.survey.sweep_results.PointSummary` per point.
 
     ``surveys`` holds the :class:`~intercalate.survey.SurveySummary` of each survey the run
     made (the tissue survey first, then one per distinct settings): how many rows were
@@ -893,6 +746,7 @@ class SweepResult:
         return np.array(out)
 
     def records(self) -> list[dict]:
+        """One :meth:`~intercalate.survey.sweep_results.PointSummary.as_dict` per point."""
         return [p.as_dict() for p in self.points]
 
     def to_json(self, path: str | os.PathLike) -> None:

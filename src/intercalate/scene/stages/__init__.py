@@ -16,8 +16,9 @@ the runner writes into the output folder whether the stage ran or came from the 
 
 The stages are grouped by concept: :mod:`.base` (Result, Context, helpers), :mod:`.paths`
 (tissue, path, Fig. 1, ParaView), :mod:`.statistics` (survey, statistics, Fig. 2, S1),
-:mod:`.migration` (Fig. 4, S3), :mod:`.dynamics` (the tissue moving); the sweep summary and
-the report are here.
+:mod:`.migration` (Fig. 4, S3), :mod:`.dynamics` (the tissue moving), :mod:`.sweep` (the
+scene's sweep, run as a :class:`~intercalate.survey.sweep.Sweep`, and its summary); the
+report is here.
 
 The physics is the package's: :mod:`intercalate.generate`, :mod:`intercalate.energy` (one term
 per energy effect, and no term for an effect the scene leaves out),
@@ -28,11 +29,9 @@ per energy effect, and no term for an effect the scene leaves out),
 
 from __future__ import annotations
 
-import csv
-import io as _io
 from collections.abc import Callable
 
-from .base import TASK, Context, Result, StageNotAvailable, model_params, png
+from .base import TASK, Context, Result, StageNotAvailable, model_params
 from .dynamics import run_dynamics_stage as stage_dynamics
 from .migration import (
     stage_barrier_model,
@@ -52,6 +51,7 @@ from .statistics import (
     stage_survey,
     stage_survey_csv,
 )
+from .sweep import stage_sweep, stage_sweep_point, stage_sweep_run
 
 __all__ = [
     "Context",
@@ -61,38 +61,6 @@ __all__ = [
     "model_params",
     "TASK",
 ]
-
-
-def stage_sweep(params: dict, inputs: list[Result], ctx: Context) -> Result:
-    """The swept parameter against <du>, c and the fraction of vanishing barriers."""
-    values = params["values"]
-    rows = []
-    for v, r in zip(values, inputs, strict=True):
-        s = r.value["summary"]
-        rows.append(
-            {
-                "value": v,
-                "mean_du": s["mean_du"],
-                "c": s["c"],
-                "c_lo": s["c_ci"][0],
-                "c_hi": s["c_ci"][1],
-                "n_valid": s["n_valid"],
-                "zero_fraction": s["n_zero"] / s["n_valid"] if s["n_valid"] else None,
-                "spearman": s["spearman"],
-            }
-        )
-    name = params["parameter"]
-    from ...render.figures.sweep import figure_sweep
-
-    fig = figure_sweep(name, rows)
-    buf = _io.StringIO()
-    w = csv.DictWriter(buf, fieldnames=list(rows[0]))
-    w.writeheader()
-    w.writerows(rows)
-    return Result(
-        {"parameter": name, "rows": rows},
-        files={"figures/sweep.png": png(fig), "data/sweep.csv": buf.getvalue().encode()},
-    )
 
 
 def stage_report(params: dict, inputs: list[Result], ctx: Context) -> Result:
@@ -126,7 +94,9 @@ STAGES: dict[str, tuple[Callable, int, str]] = {
     "caging_time": (stage_caging_time, 2, "Fig. 4(b) caging time"),
     "walks": (stage_walks, 2, "Fig. 4(c), 4(d) caged walks"),
     "tau_contour": (stage_tau_contour, 1, "Fig. S3 tau(x, b) contour"),
-    "sweep": (stage_sweep, 1, "sweep summary"),
+    "sweep_run": (stage_sweep_run, 1, "the sweep: every point's barriers and tissues, one store"),
+    "sweep_point": (stage_sweep_point, 1, "one sweep point's survey, read from the sweep store"),
+    "sweep": (stage_sweep, 2, "sweep summary"),
     "report": (stage_report, 1, "report (Markdown, HTML)"),
     "dynamics": (stage_dynamics, 1, "Brownian / active dynamics: observables, series, movie"),
 }

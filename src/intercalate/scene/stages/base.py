@@ -66,6 +66,8 @@ class Context:
     """How stages run (never what they compute)."""
 
     survey_store: Callable[[], str | None] = lambda: None
+    #: The one store of the scene's sweep (shared with ``intercalate sweep --store``).
+    sweep_store: Callable[[], str | None] = lambda: None
     executor: Any = None
     jobs: int | None = None
     chunk_size: int = 8
@@ -113,19 +115,19 @@ def model_params(effects: Mapping) -> dict:
 # ------------------------------------------------------------------------------------------
 
 
-def png(fig, dpi: int = 150) -> bytes:
+def png(fig: Any, dpi: int = 150) -> bytes:
     """The PNG bytes of a figure (:func:`intercalate.render.figures.png_bytes`)."""
     from ...render.figures.common import png_bytes
 
     return png_bytes(fig, dpi)
 
 
-def json_bytes(obj) -> bytes:
+def json_bytes(obj: Any) -> bytes:
     """Indented, key-sorted JSON of ``obj`` as bytes (numpy values as plain numbers)."""
     return (json.dumps(obj, indent=2, sort_keys=True, default=jsonable) + "\n").encode()
 
 
-def jsonable(x):
+def jsonable(x: Any) -> Any:
     """JSON-able form of a numpy value (anything else as text)."""
     if isinstance(x, np.generic):
         return x.item()
@@ -143,7 +145,7 @@ def read_dir(d: str | os.PathLike, prefix: str) -> dict:
     return out
 
 
-def finite_or_none(x) -> float | None:
+def finite_or_none(x: Any) -> float | None:
     """``float(x)`` if it is a finite number, else None (for JSON summaries)."""
     try:
         v = float(x)

@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from ...recipe import TissueSpec, model_for
-from .base import Result
+from .base import Context, Result
 
 __all__ = ["run_dynamics_stage"]
 
@@ -54,7 +54,7 @@ def _files_under(d, prefix: str) -> dict:
     }
 
 
-def run_dynamics_stage(params, inputs, ctx) -> Result:
+def run_dynamics_stage(params: dict, inputs: list[Result], ctx: Context) -> Result:
     """Run the dynamics the scene asks for (see the module docstring)."""
     from ...dynamics import Dynamics
     from ...dynamics import observables as ob

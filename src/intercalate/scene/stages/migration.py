@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import warnings
 from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
 
@@ -127,7 +128,7 @@ def stage_caging_time(params: dict, inputs: list[Result], ctx: Context) -> Resul
     return Result(out, notes=notes, files={"figures/fig4b_caging_time.png": png(fig)})
 
 
-def walk_set(bm: Mapping, xs, params: Mapping, seed: int, ctx: Context) -> dict:
+def walk_set(bm: Mapping, xs: Any, params: Mapping, seed: int, ctx: Context) -> dict:
     """Caged walks at each ``x`` of ``xs`` (same ``b``, tracks, frames): ``{str(x): row}``.
 
     Each row holds ``tau``, ``mean_lifetime``, ``hop``, the ``alpha2`` peak (time and value)

@@ -6,7 +6,8 @@ from __future__ import annotations
 import tempfile
 from pathlib import Path
 
-from ...recipe import SurveySettings, TissueSpec, model_for, relax, select_edges
+from ...recipe import TissueSpec, model_for, relax, select_edges
+from ...task import SurveySettings
 from .base import Context, Result, StageNotAvailable, json_bytes, png, read_dir
 
 __all__ = [

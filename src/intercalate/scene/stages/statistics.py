@@ -6,10 +6,12 @@ from __future__ import annotations
 import io as _io
 import json
 import warnings
+from typing import Any
 
 import numpy as np
 
-from ...recipe import SurveySettings, TissueSpec, select_edges
+from ...recipe import TissueSpec, select_edges
+from ...task import SurveySettings
 from .base import TASK, Context, Result, StageNotAvailable, finite_or_none, json_bytes, png
 
 __all__ = [
@@ -22,13 +24,12 @@ __all__ = [
     "stage_survey",
     "stage_survey_csv",
     "survey_arrays_of",
+    "survey_result",
 ]
 
 
 def stage_survey(params: dict, inputs: list[Result], ctx: Context) -> Result:
     """Every requested barrier of every tissue (parallel, resumable through its store)."""
-    from ...survey import survey
-
     specs = [TissueSpec.from_dict(d) for d in params["specs"]]
     settings = SurveySettings.from_dict(params["settings"])
     edges = params["edges"]
@@ -39,12 +40,39 @@ def stage_survey(params: dict, inputs: list[Result], ctx: Context) -> Result:
     else:
         by_key = {TissueSpec.from_dict(r.value["spec"]).key: r.value["tissue"] for r in inputs}
         edges_arg = {s.key: select_edges(by_key[s.key], edges) for s in specs}
+    return survey_result(specs, edges_arg, settings, ctx.survey_store(), ctx)
+
+
+def survey_result(
+    specs: list[TissueSpec], edges: Any, settings: SurveySettings, store: str | None, ctx: Context
+) -> Result:
+    """A survey stage's result: the survey of ``specs`` into ``store`` (rows it holds are
+    read, the others computed), its table as columns and its status counts.
+
+    Parameters
+    ----------
+    specs : list of TissueSpec
+    edges : None, list, mapping or callable
+        As :func:`intercalate.survey.survey`.
+    settings : SurveySettings
+    store : str or None
+        The SQLite store (``None``: in memory).
+    ctx : Context
+
+    Returns
+    -------
+    Result
+        ``value``: ``table`` (column arrays), ``n``, ``counts`` (``ok``, ``failed``,
+        ``flagged``), ``tissues``.
+    """
+    from ...survey import survey
+
     ex = ctx.executor
     table = survey(
         specs,
-        edges_arg,
+        edges,
         settings,
-        store=ctx.survey_store(),
+        store=store,
         executor=ex,
         n_jobs=ctx.jobs if ex is None else None,
         task_fn=TASK,
@@ -223,7 +251,7 @@ def stage_survey_csv(params: dict, inputs: list[Result], ctx: Context) -> Result
     return Result({"rows": n}, files={"data/survey.csv": buf.getvalue().encode()})
 
 
-def csv_cell(v) -> object:
+def csv_cell(v: Any) -> object:
     """A table value as a CSV cell."""
     if isinstance(v, (float, np.floating)):
         return "" if not np.isfinite(v) else f"{float(v):.12g}"

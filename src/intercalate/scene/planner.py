@@ -10,7 +10,9 @@ Each requested output pulls in the stages it needs, and they pull in theirs::
     aboav_weaire ............. aboav_weaire <- tissue[every seed]
     trap_correlation, caging_time, walks, tau_contour
                                <- barrier_model (<- survey, statistics when "measured")
-    sweep .................... sweep <- statistics at every sweep point
+    sweep .................... sweep <- sweep_run (the Sweep: every point's rows, one store)
+                               (and statistics at every point, with barrier_statistics)
+    survey at a sweep point .. sweep_point <- sweep_run (its rows, read from the store)
     report ................... report <- every other requested stage
 
 ``survey`` needs the parent's tissues only for edge rules ("shortest", cell pairs); for
@@ -44,12 +46,15 @@ from dataclasses import dataclass
 from typing import Any
 
 from .. import __version__
-from ..recipe import barrier_task, file_sha256
+from ..recipe import file_sha256
 from ..survey.store import SurveySettings, TissueSpec
+from ..survey.sweep import tissue_task
+from ..task import barrier_task
 from .cache import Cache, NullCache, stage_key
 from .reading import load_scene
 from .schema import SCHEMA, Scene, SceneError
-from .stages import STAGES, model_params
+from .stages import STAGES
+from .sweeps import point_index, scene_sweep, spec_params
 
 __all__ = [
     "Plan",
@@ -111,6 +116,7 @@ class Stage:
 
     @property
     def description(self) -> str:
+        """The stage kind's one-line description (:data:`~intercalate.scene.stages.STAGES`)."""
         return STAGES[self.kind][2]
 
 
@@ -136,7 +142,7 @@ def tissue_spec(scene: Scene, seed: int) -> TissueSpec:
     TissueSpec
     """
     t = scene.tissue
-    mp = model_params(scene.effects)
+    mp = spec_params(scene.effects)
     if t["mesh"]:
         # a mesh-file tissue: the file (by content) is the tissue; "method" is a placeholder
         return TissueSpec(
@@ -192,10 +198,11 @@ def _mesh_cells(path: str, box) -> int:
 class _Builder:
     """Adds the stages of one scene (one sweep point) to a shared key -> stage table."""
 
-    def __init__(self, scene: Scene, table: dict, point: str = ""):
+    def __init__(self, scene: Scene, table: dict, point: str = "", sweep: dict | None = None):
         self.s = scene
         self.table = table  # key -> [kind, name, params, dep keys, set of points]
         self.point = point
+        self.sweep = sweep  # {"run": sweep_run params, "point": index} at a sweep point
         self.names: dict[str, str] = {}  # name -> key (this point)
         self.targets: list[str] = []
 
@@ -231,7 +238,17 @@ class _Builder:
             [self.tissue(tr["path_seed"])],
         )
 
+    def sweep_run(self) -> str:
+        return self.add("sweep_run", "sweep_run", self.sweep["run"], [])
+
     def survey(self) -> str:
+        if self.sweep is not None:  # a sweep point's survey is the sweep's rows
+            params = {
+                "sweep": self.sweep["run"]["sweep"],
+                "point": self.sweep["point"],
+                "task": barrier_task.task_name,
+            }
+            return self.add("sweep_point", "survey", params, [self.sweep_run()])
         settings = path_settings(self.s)
         edges = self.s.transitions["edges"]
         plain = edges == "all" or (
@@ -375,14 +392,26 @@ def build_stages(scene: Scene) -> tuple[dict[str, Stage], list[str]]:
     """
     table: dict[str, dict] = {}
     point_targets: list[tuple[str, list[str], dict]] = []
+    sweep_points: list[int] = []
+    # the per-point barrier statistics (c, the Q_S trend) join the sweep's summary when the
+    # scene asks for them; the summary itself is the Sweep's
+    barriers = "barrier_statistics" in scene.outputs
     if scene.sweep:
         path, values = scene.sweep["parameter"], scene.sweep["values"]
-        for v in values:
+        sw = scene_sweep(scene)
+        run = {
+            "sweep": sw.to_dict(),
+            "tasks": [barrier_task.task_name, tissue_task.task_name],
+        }
+        for i, v in enumerate(values):
             sub = scene.with_value(path, v)
-            b = _Builder(sub, table, _point_label(path, v))
+            sweep_points.append(point_index(sw, scene, i))
+            sweep = {"run": run, "point": sweep_points[-1]}
+            b = _Builder(sub, table, _point_label(path, v), sweep)
             point_targets.append((b.point, b.build(), b.names))
-            # statistics of every point for the sweep summary
-            b.names.setdefault("statistics", b.statistics())
+            b.names.setdefault("sweep_run", b.sweep_run())
+            if barriers:
+                b.names.setdefault("statistics", b.statistics())
     else:
         b = _Builder(scene, table, "")
         point_targets.append(("", b.build(), b.names))
@@ -414,8 +443,15 @@ def build_stages(scene: Scene) -> tuple[dict[str, Stage], list[str]]:
 
     if scene.sweep and "sweep" in scene.outputs:
         path, values = scene.sweep["parameter"], scene.sweep["values"]
-        deps = [ids[names["statistics"]] for _, _, names in point_targets]
-        params = {"parameter": ".".join(path), "values": list(values)}
+        deps = [ids[point_targets[0][2]["sweep_run"]]]
+        if barriers:
+            deps += [ids[names["statistics"]] for _, _, names in point_targets]
+        params = {
+            "parameter": ".".join(path),
+            "values": list(values),
+            "points": sweep_points,
+            "statistics": barriers,
+        }
         key = stage_key("sweep", params, [stages[d].key for d in deps], version=STAGES["sweep"][1])
         stages["sweep"] = Stage("sweep", "sweep", params, deps, key)
         targets.append("sweep")
@@ -481,17 +517,21 @@ class Plan:
     cache: Cache
 
     def ids(self, status: str) -> list[str]:
+        """Ids of the stages of one status (``run``, ``cached`` or ``unneeded``)."""
         return [i for i, s in self.status.items() if s == status]
 
     @property
     def to_run(self) -> list[str]:
+        """Ids of the stages that will run."""
         return self.ids("run")
 
     @property
     def from_cache(self) -> list[str]:
+        """Ids of the stages read from the cache."""
         return self.ids("cached")
 
     def counts(self) -> dict:
+        """Stages of each status, counted."""
         c = Counter(self.status.values())
         return {
             "run": c["run"],
@@ -544,7 +584,7 @@ class Plan:
         return self.format()
 
 
-def as_cache(cache) -> Cache:
+def as_cache(cache: Cache | str | os.PathLike | bool | None) -> Cache:
     """The cache a ``cache=`` argument means: None/True the default, False none, a folder."""
     if cache is None or cache is True:
         return Cache()
@@ -555,7 +595,7 @@ def as_cache(cache) -> Cache:
     return Cache(cache)
 
 
-def as_scene(scene, overrides) -> Scene:
+def as_scene(scene: Scene | str | os.PathLike | None, overrides: Mapping | None) -> Scene:
     """The :class:`Scene` a ``scene=`` argument means: a Scene, a path or name (loaded)."""
     if isinstance(scene, Scene):
         if overrides:

@@ -1,0 +1,56 @@
+"""``intercalate sweep`` (cli/sweep.py): a small grid run end to end into a store, resumed
+from it without computing anything, its JSON records; the study and option errors are one
+line with exit code 2. (The sweep itself: test_survey_sweep.py.)"""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from intercalate.cli import main as cli_main
+from intercalate.cli.sweep import select_sweeps
+from intercalate.survey.sweep import Sweep
+
+
+def test_select_sweeps_keeps_the_named_ones_in_the_study_order():
+    study = {n: Sweep({"p0": [3.7]}, seeds=1, name=n) for n in ("a", "b", "c")}
+    assert list(select_sweeps(study, None)) == ["a", "b", "c"]
+    assert list(select_sweeps(study, "c, a")) == ["a", "c"]
+    with pytest.raises(ValueError, match="no sweep x; its sweeps are a, b, c"):
+        select_sweeps(study, "a,x")
+
+
+def test_a_grid_runs_into_the_store_and_resumes_from_it(tmp_path, capsys):
+    store, out = tmp_path / "s.sqlite", tmp_path / "r.json"
+    argv = ["sweep", "--param", "p0=3.7,3.8", "--set", "kappa=1", "--cells", "16",
+            "--seeds", "2", "--edges-per-tissue", "1", "--setting", "K=4", "--store",
+            str(store), "--executor", "serial", "-q", "--json", str(out)]  # fmt: skip
+    assert cli_main(argv) == 0
+    text = capsys.readouterr().out
+    assert "2 points (p0 = 3.7, 3.8)" in text and "p0=3.7" in text
+    first = json.loads(out.read_text())[0]
+    assert [r["values"]["p0"] for r in first] == [3.7, 3.8]
+    assert all(r["n_tissues"] == 2 and r["n_valid"] + r["counts"]["failed"] == 2 for r in first)
+    # --no-compute reads the same store: the same summaries
+    assert cli_main([*argv, "--no-compute"]) == 0
+    again = json.loads(out.read_text())[0]
+    assert [r["mean_du"] for r in again] == [r["mean_du"] for r in first]
+    # the rows are the Sweep's own: the same sweep built in Python reads them
+    sw = Sweep({"p0": [3.7, 3.8]}, n_cells=16, seeds=2, params={"kappa": 1},
+               settings={"K": 4}, edges_per_tissue=1)  # fmt: skip
+    assert [p.mean_du for p in sw.collect(store).points] == [r["mean_du"] for r in first]
+
+
+@pytest.mark.parametrize(
+    "argv, match",
+    [
+        (["sweep", "--param", "gama=1"], "unknown sweep parameter 'gama'"),
+        (["sweep", "--study", "sizes", "--tissues", "64=x", "--no-compute"], "--tissues"),
+        (["sweep", "--study", "protocol", "--only", "nothing", "--no-compute"], "no sweep"),
+    ],
+)
+def test_bad_options_are_one_line_and_exit_code_2(argv, match, capsys, tmp_path):
+    assert cli_main([*argv, "--store", str(tmp_path / "s.sqlite")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and match in err[0] and "Traceback" not in err[0]
