@@ -76,6 +76,20 @@ def test_resolve_accuracy_keeps_the_preset_options():
             Accuracy(5, 1e-8, **bad)
 
 
+def test_an_explicit_accuracy_runs_the_default_protocol_everywhere():
+    """One default: ``{K, tolerance}`` alone means the default preset's options at that K and
+    tolerance, whether built directly, resolved (scenes) or read as survey settings."""
+    from intercalate.task import SurveySettings
+
+    d = PRESETS[DEFAULT_PRESET].to_dict()
+    for a in (
+        Accuracy(4, 1e-7),
+        resolve_accuracy({"K": 4, "tolerance": 1e-7}),
+        SurveySettings.from_dict({"K": 4, "tolerance": 1e-7}).accuracy,
+    ):
+        assert a.to_dict() == {**d, "K": 4, "tolerance": 1e-7}
+
+
 def test_t1_path_of_a_preset_has_its_settings():
     for a in PRESETS.values():
         path = a.t1_path(MODEL, passive_t1=True)

@@ -94,6 +94,12 @@ class Accuracy:
         Force tolerance of the minimiser (positive).
     name : str
         The preset's name, or ``"custom"``.
+    method, warm_start, path_ftol, refine_saddle, match_by_cells
+        The minimiser and the path options (keyword only). Their defaults are those of the
+        default preset, so an accuracy that names only ``K`` and ``tolerance`` (here, in
+        :func:`resolve_accuracy`, a scene's ``accuracy = { K = ..., tolerance = ... }``, a
+        survey's settings) runs the default preset's protocol at that resolution: one default
+        everywhere (``tests/test_presets.py`` keeps them in step).
     """
 
     K: int
@@ -102,7 +108,7 @@ class Accuracy:
     method: str = field(default="lbfgs", kw_only=True)
     warm_start: str = field(default="linear", kw_only=True)
     path_ftol: float | None = field(default=1e-5, kw_only=True)
-    refine_saddle: int = field(default=0, kw_only=True)
+    refine_saddle: int = field(default=8, kw_only=True)
     match_by_cells: bool = field(default=True, kw_only=True)
 
     def __post_init__(self):
@@ -159,7 +165,7 @@ class Accuracy:
 
 #: The presets (measured error and cost: see the module docstring).
 PRESETS: dict[str, Accuracy] = {
-    "fast": Accuracy(5, 1e-7, "fast"),
+    "fast": Accuracy(5, 1e-7, "fast", refine_saddle=0),
     "default": Accuracy(10, 1e-9, "default", refine_saddle=8),
     "precise": Accuracy(20, 1e-10, "precise", refine_saddle=16),
 }
@@ -178,8 +184,8 @@ def resolve_accuracy(spec: str | Mapping | Accuracy | None = None) -> Accuracy:
 
     A mapping may name a ``preset`` and override any of ``K``, ``tolerance``, ``method``,
     ``warm_start``, ``path_ftol``, ``refine_saddle``, ``match_by_cells``; without a preset it
-    must give ``K`` and ``tolerance`` (the others then take the defaults of
-    :class:`Accuracy`).
+    must give ``K`` and ``tolerance`` (the others then take the default preset's values, the
+    defaults of :class:`Accuracy`).
 
     Raises
     ------

@@ -97,8 +97,8 @@ SCHEMA: dict[str, dict] = {
             v_accuracy(),
             "default",
             "accuracy preset, or explicit K and tolerance (and, optionally, the minimiser "
-            "`method` and the path options of `intercalate.presets.Accuracy`); presets are "
-            "provisional",
+            "`method` and the path options of `intercalate.presets.Accuracy`); options not "
+            "given are the default preset's",
         ),
     },
     "run": {
