@@ -315,6 +315,38 @@ def test_surveys_relax_at_the_accuracy_tolerance():
     assert relax(spec).energy <= fast.energy + 1e-12
 
 
+def test_a_relaxation_lbfgs_does_not_finish_falls_back_in_turn(monkeypatch):
+    """Where the accuracy's minimiser does not converge, ``relax`` runs FALLBACK_METHODS in
+    turn from the same start: here L-BFGS is made to fail, so the preconditioned L-BFGS
+    relaxes the tissue, to the state that minimiser reaches on its own."""
+    import dataclasses
+
+    from intercalate.minimize import Minimizer as M
+    from intercalate.presets import FALLBACK_METHODS
+
+    assert FALLBACK_METHODS[0] == "plbfgs"
+    spec = TissueSpec(16, seed=5)
+    plain = relax(spec, {"preset": "fast", "tolerance": 3e-8})
+    assert plain.method == "lbfgs" and plain.info()["method"] == "lbfgs"
+    own = M.relax
+    calls = []
+
+    def failing_lbfgs(self, tissue, *a, **kw):
+        calls.append(self.method)
+        res = own(self, tissue, *a, **kw)
+        if self.method == "lbfgs":
+            return dataclasses.replace(res, converged=False, reason="made to fail")
+        return res
+
+    monkeypatch.setattr(M, "relax", failing_lbfgs)
+    r = relax(spec, {"preset": "fast", "tolerance": 2e-8})  # not in relax's cache
+    assert calls == ["lbfgs", "plbfgs"] and r.method == "plbfgs" and r.converged
+    direct = Minimizer(VertexModel(), "plbfgs", ftol=2e-8).relax(voronoi_tissue(16, seed=5))
+    assert r.energy == pytest.approx(direct.energy, abs=1e-12)
+    # (another minimiser may end in another local minimum: on this tissue L-BFGS makes a
+    # passive T1 on its way down and plbfgs does not, so their energies differ)
+
+
 @pytest.mark.parametrize(
     "bad, word",
     [

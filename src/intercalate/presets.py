@@ -78,6 +78,7 @@ __all__ = [
     "PRESETS",
     "DEFAULT_PRESET",
     "FLOPPY_ENERGY_TOL",
+    "FALLBACK_METHODS",
     "resolve_accuracy",
 ]
 
@@ -177,6 +178,13 @@ DEFAULT_PRESET = "default"
 #: state): its barriers are zero, not converged noise. One tolerance for the T1 path, the
 #: sweeps and the rigidity analysis.
 FLOPPY_ENERGY_TOL = 1e-10
+
+#: The minimisers tried in turn, at the same tolerance, where the accuracy's own does not
+#: converge: by a T1 path (``T1Path(fallback=...)``) and by the relaxation of a tissue
+#: (:func:`intercalate.recipe.relax`). The preconditioned L-BFGS first (about 5 times faster
+#: than Newton on the flat landscapes of floppy tissues, ``benchmarks/bench_flat.py``), then
+#: Newton, which follows negative curvature.
+FALLBACK_METHODS: tuple[str, ...] = ("plbfgs", "newton")
 
 
 def resolve_accuracy(spec: str | Mapping | Accuracy | None = None) -> Accuracy:

@@ -41,7 +41,7 @@ import numpy as np
 
 from .energy import AreaElasticity, LineTension, PerimeterElasticity, VertexModel
 from .keys import canonical_json, check_keys, plain, stable_key
-from .presets import DEFAULT_PRESET, PRESETS, Accuracy, resolve_accuracy
+from .presets import DEFAULT_PRESET, FALLBACK_METHODS, PRESETS, Accuracy, resolve_accuracy
 from .tissue import Tissue
 
 __all__ = [
@@ -469,7 +469,11 @@ class RelaxedTissue:
     passive_t1 : int
         Passive T1s during the relaxation.
     iterations : int
+        Iterations of the relaxation that converged.
     converged : bool
+    method : str
+        The minimiser that converged: the accuracy's own, or one of
+        :data:`~intercalate.presets.FALLBACK_METHODS` where it did not.
     """
 
     tissue: Tissue
@@ -477,13 +481,15 @@ class RelaxedTissue:
     passive_t1: int
     iterations: int
     converged: bool = True
+    method: str = "lbfgs"
 
     def info(self) -> dict:
-        """JSON-able summary: energy, passive T1s, iterations, cells, edges."""
+        """JSON-able summary: energy, passive T1s, iterations, minimiser, cells, edges."""
         return {
             "energy": float(self.energy),
             "passive_t1": int(self.passive_t1),
             "iterations": int(self.iterations),
+            "method": self.method,
             "n_cells": self.tissue.n_cells,
             "n_edges": self.tissue.n_edges,
         }
@@ -493,14 +499,20 @@ class RelaxedTissue:
 def _relax(spec: TissueSpec, method: str, tolerance: float) -> RelaxedTissue:
     acc = replace(PRESETS[DEFAULT_PRESET], method=method, tolerance=tolerance)
     res = acc.minimizer(model_for(spec), topology=spec.relax).relax(initial_tissue(spec))
-    if not res.converged and method != "newton":
-        # flat landscapes near the rigidity transition: exact-Hessian Newton converges there
-        mini = replace(acc, method="newton").minimizer(model_for(spec), topology=spec.relax)
+    for fallback in FALLBACK_METHODS:
+        # flat landscapes near the rigidity transition, where L-BFGS crawls: the same
+        # relaxation from the same start by the second-order minimisers, in turn
+        if res.converged:
+            break
+        if fallback == method:
+            continue
+        mini = replace(acc, method=fallback).minimizer(model_for(spec), topology=spec.relax)
         res = mini.relax(initial_tissue(spec))
+        method = fallback
     if not res.converged:
         raise RuntimeError(f"relaxing tissue {spec.label} failed: {res.reason}")
     return RelaxedTissue(
-        res.tissue, float(res.energy), int(res.passive_t1), int(res.iterations), True
+        res.tissue, float(res.energy), int(res.passive_t1), int(res.iterations), True, method
     )
 
 
@@ -508,7 +520,9 @@ def relax(spec: TissueSpec, accuracy: Accuracy | str | Mapping | None = None) ->
     """Generate (or read) and relax the tissue of a spec, at an accuracy; cached per process.
 
     The minimiser is the accuracy's ``method`` at its ``tolerance``, with passive T1s unless
-    ``spec.relax == "fixed"``. The same function builds the tissue in a scene's own process
+    ``spec.relax == "fixed"``; where it does not converge, the same relaxation is run by
+    :data:`~intercalate.presets.FALLBACK_METHODS` in turn (``RelaxedTissue.method`` says which
+    converged). The same function builds the tissue in a scene's own process
     and in every survey worker, so both see the same tissue, edge for edge.
 
     Parameters

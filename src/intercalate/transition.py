@@ -47,6 +47,7 @@ from .energy import VertexModel
 from .minimize import EdgeLength, Minimizer, MinimizeResult, State
 from .presets import (
     DEFAULT_PRESET,
+    FALLBACK_METHODS,
     FLOPPY_ENERGY_TOL,
     METHODS,
     PRESETS,
@@ -259,7 +260,8 @@ class T1Path:
         of a loose minimiser (``ftol > 1e-7``) relaxes its released states and C on by a
         tight certified Newton before it compares them, whatever this option.
     fallback : method name, sequence of them, or None, default ("plbfgs", "newton")
-        A path on which a relaxation fails is computed again with these minimisers in turn
+        (:data:`~intercalate.presets.FALLBACK_METHODS`, shared with the relaxation of a
+        tissue). A path on which a relaxation fails is computed again with these minimisers in turn
         (same tolerance and options; a method equal to the path's own is skipped) until one
         converges, before the reference-protocol retry of the speed options; the
         evaluations and time of every attempt count. The preconditioned L-BFGS comes first:
@@ -290,7 +292,7 @@ class T1Path:
         refine_saddle: int | None = None,
         match_by_cells: bool | None = None,
         certify: bool = True,
-        fallback: str | Sequence[str] | None = ("plbfgs", "newton"),
+        fallback: str | Sequence[str] | None = FALLBACK_METHODS,
     ):
         if not isinstance(model, VertexModel):
             raise ValueError(f"model must be a VertexModel, got {type(model).__name__}")
