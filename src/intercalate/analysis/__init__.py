@@ -5,6 +5,8 @@ arrays (for example the columns of a survey table). Plotting helpers live in
 :mod:`intercalate.render.figures` (imports matplotlib).
 """
 
+from __future__ import annotations
+
 from .barriers import (
     ZERO_TOL,
     analyze_barriers,

@@ -11,10 +11,14 @@ from __future__ import annotations
 import json
 import math
 import warnings
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
 __all__ = [
     "DEFAULT_QUANTILES",
@@ -41,7 +45,7 @@ DEFAULT_QUANTILES = tuple(round(q, 2) for q in np.arange(0.10, 0.801, 0.05))
 MIN_TAIL = 50
 
 
-def as_generator(seed) -> np.random.Generator:
+def as_generator(seed: int | np.random.Generator | None) -> np.random.Generator:
     """``seed`` if it is a numpy Generator, else ``np.random.default_rng(seed)``."""
     return seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
 
@@ -74,7 +78,10 @@ def _column(values) -> np.ndarray:
     return a.astype(str)
 
 
-def as_columns(table, names: Sequence[str] | None = None) -> dict[str, np.ndarray]:
+def as_columns(
+    table: Mapping[str, ArrayLike] | np.ndarray | Iterable[Any],
+    names: Sequence[str] | None = None,
+) -> dict[str, np.ndarray]:
     """Columns of a table as a dict of numpy arrays.
 
     Parameters
@@ -138,7 +145,7 @@ def _path_flags(cols: dict, flagged: str, extra: str) -> np.ndarray | None:
 
 
 def survey_arrays(
-    table,
+    table: Mapping[str, ArrayLike] | np.ndarray | Iterable[Any],
     *,
     du: str = "barrier",
     q_s: str = "Q_S",
@@ -235,7 +242,9 @@ class BarrierSample:
         return float(self.values.mean()) if self.n else math.nan
 
 
-def prepare_barriers(du, *, mask=None, zero_tol: float = ZERO_TOL) -> BarrierSample:
+def prepare_barriers(
+    du: ArrayLike | BarrierSample, *, mask: ArrayLike | None = None, zero_tol: float = ZERO_TOL
+) -> BarrierSample:
     """Clean an array of barriers (see the module docstring for the rules).
 
     Parameters
@@ -275,7 +284,9 @@ def prepare_barriers(du, *, mask=None, zero_tol: float = ZERO_TOL) -> BarrierSam
     )
 
 
-def clean_barriers(du, *, zero_tol: float = ZERO_TOL, stacklevel: int = 2):
+def clean_barriers(
+    du: ArrayLike, *, zero_tol: float = ZERO_TOL, stacklevel: int = 2
+) -> tuple[np.ndarray, np.ndarray]:
     """Barriers with ``|du| <= zero_tol`` set to 0, and the mask of the usable ones.
 
     Returns ``(values, keep)``, both of the shape of ``du``: ``keep`` is False for non-finite
@@ -333,13 +344,13 @@ class Histogram:
 
 
 def barrier_density(
-    du,
+    du: ArrayLike | BarrierSample,
     *,
     bins: int | Sequence[float] = 30,
     scale: str | float | None = "mean",
     log_bins: bool = False,
     bin_range: tuple[float, float] | None = None,
-    mask=None,
+    mask: ArrayLike | None = None,
     zero_tol: float = ZERO_TOL,
 ) -> Histogram:
     """Density of barriers, for a semi-log (default) or log-log plot.

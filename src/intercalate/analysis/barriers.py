@@ -71,6 +71,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -105,6 +106,9 @@ from .tail_models import (
     fit_power_law_cutoff,
     log_upper_gamma,
 )
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
 __all__ = [
     "DEFAULT_QUANTILES",
@@ -220,17 +224,17 @@ class BarrierReport:
 
 
 def analyze_barriers(
-    du,
+    du: ArrayLike,
     *,
-    clean=None,
-    valid=None,
+    clean: ArrayLike | None = None,
+    valid: ArrayLike | None = None,
     u_min: float | None = None,
     n_boot: int = 2000,
     n_sim: int = 500,
     n_sim_lr: int = 200,
     level: float = 0.95,
     significance: float = 0.05,
-    seed=None,
+    seed: int | np.random.Generator | None = None,
     quantiles: Sequence[float] = DEFAULT_QUANTILES,
     min_tail: int = MIN_TAIL,
     zero_tol: float = ZERO_TOL,

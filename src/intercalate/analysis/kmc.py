@@ -29,6 +29,8 @@ proportion with standard error ``sqrt(C(1-C)/n)``; ``tau`` by the ``1 - 1/e`` qu
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -42,10 +44,14 @@ from .trap import (
     as_generator,
 )
 
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from numpy.typing import ArrayLike
+
 __all__ = ["RegionsKMC", "sample_stationary_residuals", "default_wait", "advance_regions"]
 
 
-def trap_of(model) -> TrapModel | None:
+def trap_of(model: TrapModel | SGRModel) -> TrapModel | None:
     """The trap model behind ``model`` (itself, or an SGR model with ``b = 0``), else None."""
     if isinstance(model, TrapModel):
         return model
@@ -54,7 +60,9 @@ def trap_of(model) -> TrapModel | None:
     return None
 
 
-def sample_stationary_residuals(model, n: int, rng=None) -> np.ndarray:
+def sample_stationary_residuals(
+    model: TrapModel | SGRModel, n: int, rng: int | np.random.Generator | None = None
+) -> np.ndarray:
     """Exact draws of the time to the next escape of regions in the steady state (trap model).
 
     Raises :class:`NoSteadyStateError` where none exists and ``NotImplementedError`` for
@@ -81,7 +89,7 @@ def sample_stationary_residuals(model, n: int, rng=None) -> np.ndarray:
     return trap.sample_lifetimes(du, rng)
 
 
-def default_wait(model) -> float:
+def default_wait(model: TrapModel | SGRModel) -> float:
     """Default burn-in from fresh traps: ``3 x`` the time a fresh trap survives with p = 1e-9.
 
     Only meaningful for lifetime distributions with light (exponential) tails, i.e. the SGR
@@ -94,7 +102,15 @@ def default_wait(model) -> float:
     )
 
 
-def advance_regions(model, t_next, t_until, rng, *, max_events=None, on_event=None):
+def advance_regions(
+    model: TrapModel | SGRModel,
+    t_next: np.ndarray,
+    t_until: float,
+    rng: np.random.Generator,
+    *,
+    max_events: int | None = None,
+    on_event: Callable[[np.ndarray, np.ndarray], Any] | None = None,
+) -> np.ndarray:
     """Advance regions whose next escape is at or before ``t_until`` through all their escapes.
 
     ``t_next`` (modified in place) holds each region's next escape time; on return every entry
@@ -201,7 +217,7 @@ class RegionsKMC:
         self._need()
         return self._events
 
-    def correlation(self, t):
+    def correlation(self, t: ArrayLike) -> tuple[float, float] | tuple[np.ndarray, np.ndarray]:
         """Estimate ``C(t)`` = fraction of residuals exceeding ``t``; returns ``(C, stderr)``.
 
         ``stderr = sqrt(C (1 - C) / n)`` (binomial); at ``C`` = 0 or 1 it uses ``1/n`` as a
@@ -216,7 +232,7 @@ class RegionsKMC:
             return float(c), float(err)
         return c, err
 
-    def caging_time(self, level: float = CAGE_LEVEL):
+    def caging_time(self, level: float = CAGE_LEVEL) -> tuple[float, float]:
         """Estimate ``tau`` (``C(tau) = level``) as a quantile; returns ``(tau, stderr)``.
 
         The standard error is half the distance between the order statistics at ranks
@@ -233,7 +249,7 @@ class RegionsKMC:
         hi = r[min(n - 1, int(math.ceil(k + s)))]
         return tau, 0.5 * float(hi - lo)
 
-    def plot(self, t=None, ax=None, **kwargs):
+    def plot(self, t: ArrayLike | None = None, ax: Axes | None = None, **kwargs: Any) -> Axes:
         """Plot the estimated ``C(t)`` with one-sigma band: the figure code is
         :func:`intercalate.render.figures.migration.plot_kmc_correlation` (imported here on
         first use, so that this module never needs matplotlib)."""

@@ -16,8 +16,12 @@ Intervals: percentile bootstrap over tissues.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
 __all__ = ["RigidityEstimate", "fraction_rigid", "tissue_transitions", "rigidity_estimate"]
 
@@ -32,7 +36,7 @@ def _check(p0, G):
     return p0, G
 
 
-def fraction_rigid(G, floppy_tol: float = 1e-8) -> np.ndarray:
+def fraction_rigid(G: ArrayLike, floppy_tol: float = 1e-8) -> np.ndarray:
     """Fraction of tissues with ``G > floppy_tol`` at each ``p0``; NaN values are left out.
 
     Examples
@@ -56,7 +60,7 @@ def _half_crossing(p0, f) -> float:
     return float(p0[i - 1] + (f1 - 0.5) / (f1 - f2) * (p0[i] - p0[i - 1]))
 
 
-def tissue_transitions(p0, G, floppy_tol: float = 1e-8) -> np.ndarray:
+def tissue_transitions(p0: ArrayLike, G: ArrayLike, floppy_tol: float = 1e-8) -> np.ndarray:
     """Per tissue, the ``p0`` where ``G`` reaches zero (NaN if it never does on the grid).
 
     NaN entries of ``G`` (uncertified states) are skipped.
@@ -113,7 +117,12 @@ class RigidityEstimate:
 
 
 def rigidity_estimate(
-    p0, G, *, floppy_tol: float = 1e-8, n_boot: int = 2000, seed=1
+    p0: ArrayLike,
+    G: ArrayLike,
+    *,
+    floppy_tol: float = 1e-8,
+    n_boot: int = 2000,
+    seed: int | np.random.Generator | None = 1,
 ) -> RigidityEstimate:
     """Fraction rigid, mean ``G`` and both ``p0*`` estimates with 95% bootstrap intervals.
 

@@ -120,6 +120,18 @@ def cluster_mean(parts: list[np.ndarray]) -> tuple[float, float]:
 
 
 def mean_se(x: np.ndarray) -> tuple[float, float]:
+    """Mean and standard error of the mean of the finite entries of ``x``.
+
+    Parameters
+    ----------
+    x : ndarray
+        Values (any shape); NaN and infinite entries are left out.
+
+    Returns
+    -------
+    mean, se : float
+        ``(nan, nan)`` with no finite entry; ``se`` is NaN with a single one.
+    """
     x = np.asarray(x, dtype=float)
     x = x[np.isfinite(x)]
     if x.size == 0:
@@ -272,7 +284,7 @@ def _observable(per_point, draw, name: str) -> tuple[np.ndarray, np.ndarray]:
     return np.array(y), np.array(se)
 
 
-def curve_crossing(x1, y1, x2, y2) -> float:
+def curve_crossing(x1: np.ndarray, y1: np.ndarray, x2: np.ndarray, y2: np.ndarray) -> float:
     """Where two piecewise-linear curves first cross on their common range (NaN if never).
 
     ``x1``, ``x2`` increasing arrays; ``y1``, ``y2`` the curves' values there.

@@ -20,7 +20,7 @@ percentile bootstrap over tissues, each size resampled on its own.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
@@ -88,6 +88,7 @@ class SizeSeries:
 
     @property
     def n_tissues(self) -> int:
+        """Number of tissues (rows of ``values``)."""
         return len(self.values)
 
     def mean(self, rows: np.ndarray | None = None) -> np.ndarray:
@@ -515,7 +516,13 @@ def _g_gap(g_result) -> dict:
     }
 
 
-def sizes_report(results, *, n_boot: int = 500, seed: int = 0, sizes=(64, 256, 1024)) -> dict:
+def sizes_report(
+    results: Mapping[str, SweepResult | None],
+    *,
+    n_boot: int = 500,
+    seed: int = 0,
+    sizes: Sequence[int] = (64, 256, 1024),
+) -> dict:
     """Every number of the three-size rigidity study, as plain JSON data.
 
     Parameters
@@ -684,7 +691,13 @@ def vanishing_fit(
     )
 
 
-def protocol_report(results, reference=None, *, n_boot: int = 500, seed: int = 0) -> dict:
+def protocol_report(
+    results: Mapping[str, SweepResult | None],
+    reference: SweepResult | None = None,
+    *,
+    n_boot: int = 500,
+    seed: int = 0,
+) -> dict:
     """How the protocol choices move ``p0*`` at 64 cells, as plain JSON data.
 
     Parameters

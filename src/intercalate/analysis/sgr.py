@@ -41,6 +41,7 @@ physical ``b``.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy import special
@@ -57,6 +58,9 @@ from .trap import (
     solve_caging_time,
 )
 
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
 __all__ = ["SGRModel", "exp1_scaled", "sgr_caging_time"]
 
 # Continued fraction depth for exp(y) E1(y) at y > _CF_SWITCH (converges to 1e-16 there).
@@ -64,7 +68,7 @@ _CF_SWITCH = 30.0
 _CF_TERMS = 60
 
 
-def exp1_scaled(y):
+def exp1_scaled(y: ArrayLike) -> float | np.ndarray:
     """``exp(y) E1(y)`` for ``y > 0`` without overflow or underflow.
 
     Direct ``exp(y) * exp1(y)`` up to ``y = 30``; beyond, the continued fraction
@@ -154,22 +158,25 @@ class SGRModel:
 
     @property
     def has_steady_state(self) -> bool:
+        """Whether a steady state exists: always for ``b > 0``, else the trap model's answer."""
         return True if self.b > 0 else self.trap.has_steady_state
 
     # -- single trap --------------------------------------------------------------------------
-    def hazard(self, s, du):
+    def hazard(self, s: ArrayLike, du: ArrayLike) -> float | np.ndarray:
         """Escape rate ``omega0 exp(-(du - b s)/eps)`` at time ``s`` in a trap of depth ``du``."""
         s, du = np.asarray(s, dtype=float), np.asarray(du, dtype=float)
         return self.omega0 * np.exp(-(du - self.b * s) / self.eps)
 
-    def cumulative_hazard(self, s, du):
+    def cumulative_hazard(self, s: ArrayLike, du: ArrayLike) -> float | np.ndarray:
         """``int_0^s hazard = (omega0 eps/b) exp(-du/eps) (exp(b s/eps) - 1)``."""
         s, du = np.asarray(s, dtype=float), np.asarray(du, dtype=float)
         if self.b == 0:
             return self.omega0 * np.exp(-du / self.eps) * s
         return self.kappa * np.exp(-du / self.eps) * np.expm1(self.b * s / self.eps)
 
-    def sample_lifetimes(self, du, rng=None) -> np.ndarray:
+    def sample_lifetimes(
+        self, du: ArrayLike, rng: int | np.random.Generator | None = None
+    ) -> np.ndarray:
         """Exact escape times from fresh traps of depths ``du`` (inverse cumulative hazard).
 
         With ``E ~ Exp(1)``, ``T = (eps/b) ln(1 + E exp(du/eps)/kappa)`` (computed in logs).
@@ -182,7 +189,7 @@ class SGRModel:
             logz = np.log(e) + du / self.eps - math.log(self.kappa)
         return (self.eps / self.b) * np.logaddexp(0.0, logz)
 
-    def effective_time(self, t):
+    def effective_time(self, t: ArrayLike) -> float | np.ndarray:
         """``t_eff = (eps/b)(exp(b t/eps) - 1)``: ``S_sgr(t) = S_trap(t_eff)``."""
         t = np.asarray(t, dtype=float)
         if self.b == 0:
@@ -190,7 +197,7 @@ class SGRModel:
         with np.errstate(over="ignore"):
             return (self.eps / self.b) * np.expm1(self.b * t / self.eps)
 
-    def survival(self, t):
+    def survival(self, t: ArrayLike) -> float | np.ndarray:
         """Survival ``S(t)`` of a freshly entered trap (closed form through the trap model)."""
         t = np.asarray(t, dtype=float)
         if np.any(t < 0):
@@ -273,7 +280,7 @@ class SGRModel:
             self._mean_cache = (self.eps / self.b) * self._integrated(0.0)
         return self._mean_cache
 
-    def integrated_survival(self, t):
+    def integrated_survival(self, t: ArrayLike) -> float | np.ndarray:
         """``int_t^inf S(s) ds`` (so that ``C = integrated_survival / <T>``)."""
         if self.b == 0:
             return self.trap.correlation(t) * self.trap.mean_lifetime
@@ -284,7 +291,7 @@ class SGRModel:
         vals = vals.reshape(t.shape)
         return float(vals) if vals.ndim == 0 else vals
 
-    def correlation(self, t):
+    def correlation(self, t: ArrayLike) -> float | np.ndarray:
         """Stationary ``C(t) = (1/<T>) int_t^inf S(s) ds`` of the renewal process.
 
         Exists for every ``x > 0`` when ``b > 0``; for ``b = 0`` it is the trap model's.
@@ -320,7 +327,9 @@ class SGRModel:
         return solve_caging_time(self.survival, 1.0 / self.omega0, level=tol)
 
 
-def sgr_caging_time(x, b, *, eps0: float = 1.0, omega0: float = 1.0):
+def sgr_caging_time(
+    x: ArrayLike, b: ArrayLike, *, eps0: float = 1.0, omega0: float = 1.0
+) -> float | np.ndarray:
     """Caging time of the SGR-like model for exponential barriers, vectorised over ``x``, ``b``.
 
     ``b = 0`` entries give the trap model's (which raise for ``x <= 1``).

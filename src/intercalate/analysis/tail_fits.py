@@ -10,9 +10,9 @@ from __future__ import annotations
 
 import math
 import warnings
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -24,6 +24,9 @@ from .barrier_sample import (
     as_generator,
     prepare_barriers,
 )
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
 __all__ = [
     "ExponentialTailFit",
@@ -66,7 +69,9 @@ class TailRule:
     min_tail: int
 
     @classmethod
-    def make(cls, u_min, quantiles, min_tail) -> TailRule:
+    def make(
+        cls, u_min: float | None, quantiles: float | Sequence[float], min_tail: int
+    ) -> TailRule:
         """A checked rule: ``u_min`` >= 0 or None (automatic), quantiles in [0, 1), ``min_tail``."""
         if u_min is not None:
             u_min = float(u_min)
@@ -89,7 +94,9 @@ class TailRule:
         k = int(math.floor(q * xs.size))
         return float(xs[k - 1]) if k >= 1 else 0.0
 
-    def apply(self, xs: np.ndarray, *, warn: bool = True):
+    def apply(
+        self, xs: np.ndarray, *, warn: bool = True
+    ) -> tuple[float, float | None, float, float, np.ndarray]:
         """Fit on sorted positive barriers ``xs``: ``(u_min, q, eps0, ks, tail_excess)``."""
         if not self.auto:
             y = xs[np.searchsorted(xs, self.u_min, side="right") :] - self.u_min
@@ -172,13 +179,13 @@ class ExponentialTailFit:
         """Asymptotic standard error of ``eps0`` (``eps0/sqrt(n_tail)``)."""
         return self.eps0 / math.sqrt(self.n_tail)
 
-    def pdf(self, du) -> np.ndarray:
+    def pdf(self, du: ArrayLike) -> np.ndarray:
         """Fitted density in ``du``, normalised to the whole sample (NaN below ``u_min``)."""
         du = np.asarray(du, dtype=float)
         p = self.tail_fraction / self.eps0 * np.exp(-(du - self.u_min) / self.eps0)
         return np.where(du >= self.u_min, p, np.nan)
 
-    def pdf_scaled(self, x) -> np.ndarray:
+    def pdf_scaled(self, x: ArrayLike) -> np.ndarray:
         """Fitted density of ``x = du/<du>``: ``f c exp(-c (x - u_min/<du>))``, slope ``-c``
         on semi-log axes (``f`` the tail fraction)."""
         x = np.asarray(x, dtype=float)
@@ -189,7 +196,9 @@ class ExponentialTailFit:
         return dict(self.__dict__)
 
 
-def fit_from_sample(s: BarrierSample, rule: TailRule, *, warn: bool = True):
+def fit_from_sample(
+    s: BarrierSample, rule: TailRule, *, warn: bool = True
+) -> tuple[ExponentialTailFit, np.ndarray]:
     """The :class:`ExponentialTailFit` of a prepared sample by ``rule`` (``warn``: when the
     threshold rule cannot keep ``min_tail``).
     """
@@ -214,12 +223,12 @@ def fit_from_sample(s: BarrierSample, rule: TailRule, *, warn: bool = True):
 
 
 def fit_exponential_tail(
-    du,
+    du: ArrayLike | BarrierSample,
     u_min: float | None = None,
     *,
     quantiles: Sequence[float] = DEFAULT_QUANTILES,
     min_tail: int = MIN_TAIL,
-    mask=None,
+    mask: ArrayLike | None = None,
     zero_tol: float = ZERO_TOL,
 ) -> ExponentialTailFit:
     """Fit the exponential tail and ``c = <du>/eps0``.
@@ -268,11 +277,11 @@ class ThresholdScan:
 
 
 def threshold_scan(
-    du,
+    du: ArrayLike | BarrierSample,
     quantiles: Sequence[float] = tuple(np.round(np.arange(0.0, 0.901, 0.05), 2)),
     *,
     min_tail: int = MIN_TAIL,
-    mask=None,
+    mask: ArrayLike | None = None,
     zero_tol: float = ZERO_TOL,
 ) -> ThresholdScan:
     """Tail fits at thresholds on the quantiles of the positive barriers.
@@ -351,15 +360,15 @@ def _percentile_ci(a: np.ndarray, level: float) -> tuple[float, float]:
 
 
 def bootstrap_tail(
-    du,
+    du: ArrayLike | BarrierSample,
     u_min: float | None = None,
     *,
     n_boot: int = 2000,
     level: float = 0.95,
-    seed=None,
+    seed: int | np.random.Generator | None = None,
     quantiles: Sequence[float] = DEFAULT_QUANTILES,
     min_tail: int = MIN_TAIL,
-    mask=None,
+    mask: ArrayLike | None = None,
     zero_tol: float = ZERO_TOL,
 ) -> TailBootstrap:
     """Bootstrap confidence intervals for ``c``, ``eps0 = <du>/c`` and ``<du>``.
@@ -410,7 +419,9 @@ def bootstrap_tail(
     )
 
 
-def null_samples(s: BarrierSample, fit: ExponentialTailFit, n_sim: int, rng):
+def null_samples(
+    s: BarrierSample, fit: ExponentialTailFit, n_sim: int, rng: np.random.Generator
+) -> Iterator[np.ndarray]:
     """Synthetic samples under the fitted tail (sorted positive values), Clauset et al.:
     each point is ``u_min + Exp(eps0)`` with probability ``n_tail/n``, else a draw from the
     observed barriers at or below ``u_min``."""
@@ -439,14 +450,14 @@ class GoodnessOfFit:
 
 
 def tail_goodness_of_fit(
-    du,
+    du: ArrayLike | BarrierSample,
     u_min: float | None = None,
     *,
     n_sim: int = 1000,
-    seed=None,
+    seed: int | np.random.Generator | None = None,
     quantiles: Sequence[float] = DEFAULT_QUANTILES,
     min_tail: int = MIN_TAIL,
-    mask=None,
+    mask: ArrayLike | None = None,
     zero_tol: float = ZERO_TOL,
 ) -> GoodnessOfFit:
     """Goodness of fit of the exponential tail, valid for estimated parameters.

@@ -12,12 +12,18 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy import integrate, optimize, special, stats
 
 from .barrier_sample import DEFAULT_QUANTILES, MIN_TAIL, ZERO_TOL, as_generator, prepare_barriers
 from .tail_fits import ExponentialTailFit, TailRule, fit_from_sample, null_samples
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
+    from .barrier_sample import BarrierSample
 
 __all__ = [
     "PowerLawCutoffFit",
@@ -92,7 +98,7 @@ class PowerLawCutoffFit:
     log_norm: float
     pure_power_law: bool
 
-    def logpdf(self, du) -> np.ndarray:
+    def logpdf(self, du: ArrayLike) -> np.ndarray:
         """Log density of the tail model (normalised on ``du > u_min``)."""
         du = np.asarray(du, dtype=float)
         lam = 0.0 if math.isinf(self.s) else 1.0 / self.s
@@ -108,7 +114,7 @@ class PowerLawFit:
     n_tail: int
     loglik: float
 
-    def logpdf(self, du) -> np.ndarray:
+    def logpdf(self, du: ArrayLike) -> np.ndarray:
         """Log density of the fitted power law at ``du`` (above ``u_min``)."""
         du = np.asarray(du, dtype=float)
         return np.log((self.alpha - 1) / self.u_min) - self.alpha * np.log(du / self.u_min)
@@ -190,12 +196,12 @@ def _fit_plc_tail(x: np.ndarray, u: float) -> PowerLawCutoffFit:
 
 
 def fit_power_law_cutoff(
-    du,
+    du: ArrayLike | BarrierSample,
     u_min: float | None = None,
     *,
     quantiles: Sequence[float] = DEFAULT_QUANTILES,
     min_tail: int = MIN_TAIL,
-    mask=None,
+    mask: ArrayLike | None = None,
     zero_tol: float = ZERO_TOL,
 ) -> PowerLawCutoffFit:
     """Fit ``du**(-alpha) exp(-du/s)`` above the threshold of the exponential-tail fit.
@@ -274,15 +280,15 @@ def _vuong(l1: np.ndarray, l2: np.ndarray) -> tuple[float, float]:
 
 
 def compare_tail_models(
-    du,
+    du: ArrayLike | BarrierSample,
     u_min: float | None = None,
     *,
     significance: float = 0.05,
     n_sim: int = 0,
-    seed=None,
+    seed: int | np.random.Generator | None = None,
     quantiles: Sequence[float] = DEFAULT_QUANTILES,
     min_tail: int = MIN_TAIL,
-    mask=None,
+    mask: ArrayLike | None = None,
     zero_tol: float = ZERO_TOL,
 ) -> TailModelComparison:
     """Which fits the tail: the exponential or a power law with an exponential cutoff?

@@ -24,11 +24,15 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy import special, stats
 
 from .barriers import ZERO_TOL, Histogram, as_generator, clean_barriers
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
 __all__ = [
     "AboavWeaire",
@@ -93,7 +97,7 @@ def _ols(x: np.ndarray, y: np.ndarray, design: np.ndarray):
 # --------------------------------------------------------------------------------------------
 
 
-def q_s_from_sides(z_s1, z_s2) -> np.ndarray:
+def q_s_from_sides(z_s1: ArrayLike, z_s2: ArrayLike) -> np.ndarray:
     """``Q_S = (6 - Z_S1) + (6 - Z_S2)`` from the side numbers of the two end cells.
 
     >>> q_s_from_sides([5, 6, 7], [5, 6, 6])
@@ -154,14 +158,14 @@ class QSStatistics:
 
 
 def qs_statistics(
-    q_s,
-    du,
+    q_s: ArrayLike,
+    du: ArrayLike,
     *,
     scale: str | float | None = None,
     n_boot: int = 1000,
     level: float = 0.95,
-    seed=None,
-    mask=None,
+    seed: int | np.random.Generator | None = None,
+    mask: ArrayLike | None = None,
     zero_tol: float = ZERO_TOL,
 ) -> QSStatistics:
     """``f(Q_S)`` and the mean barrier per ``Q_S`` with errors.
@@ -249,6 +253,7 @@ class QSBarrierHistogram:
 
     @property
     def centers(self) -> np.ndarray:
+        """Bin centres of ``du`` (in units of ``scale``), shape (bins,)."""
         return 0.5 * (self.edges[:-1] + self.edges[1:])
 
     @property
@@ -258,13 +263,13 @@ class QSBarrierHistogram:
 
 
 def qs_barrier_histogram(
-    q_s,
-    du,
+    q_s: ArrayLike,
+    du: ArrayLike,
     *,
     bins: int | Sequence[float] = 25,
     scale: str | float | None = "mean",
     bin_range: tuple[float, float] | None = None,
-    mask=None,
+    mask: ArrayLike | None = None,
     zero_tol: float = ZERO_TOL,
 ) -> QSBarrierHistogram:
     """The joint density ``p(Q_S, du)`` and its marginals (Fig. 2(c)).
@@ -305,7 +310,9 @@ def qs_barrier_histogram(
 # --------------------------------------------------------------------------------------------
 
 
-def merge_tissues(edge_lists: Sequence, side_lists: Sequence | None = None):
+def merge_tissues(
+    edge_lists: Sequence[ArrayLike], side_lists: Sequence[ArrayLike] | None = None
+) -> tuple[np.ndarray, np.ndarray | None]:
     """Put several tissues into one cell numbering for :func:`aboav_weaire`.
 
     Parameters
@@ -386,7 +393,7 @@ class AboavWeaire:
         """``n m(n)``."""
         return self.n * self.m
 
-    def predict_nm(self, n, *, mu2_fixed: bool = False) -> np.ndarray:
+    def predict_nm(self, n: ArrayLike, *, mu2_fixed: bool = False) -> np.ndarray:
         """``n m(n)`` of the fit at side numbers ``n``."""
         n = np.asarray(n, dtype=float)
         if mu2_fixed:
@@ -395,8 +402,8 @@ class AboavWeaire:
 
 
 def aboav_weaire(
-    edges=None,
-    sides=None,
+    edges: ArrayLike | None = None,
+    sides: ArrayLike | None = None,
     *,
     neighbours: Sequence | None = None,
     n_cells: int | None = None,
@@ -546,18 +553,18 @@ class LengthDistribution:
     n_sim: int
     histogram: Histogram
 
-    def pdf(self, L) -> np.ndarray:
+    def pdf(self, L: ArrayLike) -> np.ndarray:
         """The fitted Gaussian density."""
         return stats.norm.pdf(np.asarray(L, dtype=float), self.mean, self.std)
 
 
 def edge_length_statistics(
-    L,
+    L: ArrayLike,
     *,
     bins: int | Sequence[float] = 30,
     n_sim: int = 999,
-    seed=None,
-    mask=None,
+    seed: int | np.random.Generator | None = None,
+    mask: ArrayLike | None = None,
 ) -> LengthDistribution:
     """Mean, spread and shape of the edge lengths, and whether they are Gaussian.
 
@@ -651,7 +658,7 @@ class BarrierLengthFit:
     bin_sem: np.ndarray
     bin_count: np.ndarray
 
-    def predict(self, L, model: str = "quadratic") -> np.ndarray:
+    def predict(self, L: ArrayLike, model: str = "quadratic") -> np.ndarray:
         """``du`` of a fit at lengths ``L``; ``model`` is "quadratic", "k" or "power"."""
         L = np.asarray(L, dtype=float)
         if model == "quadratic":
@@ -664,11 +671,11 @@ class BarrierLengthFit:
 
 
 def barrier_vs_length(
-    L,
-    du,
+    L: ArrayLike,
+    du: ArrayLike,
     *,
     bins: int | Sequence[float] = 12,
-    mask=None,
+    mask: ArrayLike | None = None,
     zero_tol: float = ZERO_TOL,
 ) -> BarrierLengthFit:
     """Fit ``du`` against ``L`` (the paper: the energy change is quadratic in ``L``).

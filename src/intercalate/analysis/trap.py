@@ -37,10 +37,14 @@ from __future__ import annotations
 
 import math
 import warnings
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy import integrate, optimize, special
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
 __all__ = [
     "AccuracyWarning",
@@ -71,7 +75,7 @@ class AccuracyWarning(UserWarning):
     """A result is outside the range where it is computed to full accuracy."""
 
 
-def as_generator(rng) -> np.random.Generator:
+def as_generator(rng: int | np.random.Generator | None) -> np.random.Generator:
     """``rng`` if it is a numpy Generator, else ``np.random.default_rng(rng)``."""
     return rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
 
@@ -79,7 +83,7 @@ def as_generator(rng) -> np.random.Generator:
 # --------------------------------------------------------------------------------------------
 # phi_a(z): the one special function behind all exponential-density closed forms
 # --------------------------------------------------------------------------------------------
-def phi(a, z):
+def phi(a: ArrayLike, z: ArrayLike) -> float | np.ndarray:
     """``phi_a(z) = a int_0^1 s**(a-1) exp(-z s) ds``, the Laplace transform of Beta(a, 1).
 
     Equals ``exp(-z) M(1, a+1, z) = Gamma(a+1) P(a, z) z**(-a)``. It is 1 at ``z = 0``,
@@ -149,7 +153,13 @@ def _log_phi_large(a: float, logz: float) -> float:
 # --------------------------------------------------------------------------------------------
 # Barrier densities
 # --------------------------------------------------------------------------------------------
-def quad_segments(f, edges, *, rtol=1e-10, what="integral"):
+def quad_segments(
+    f: Callable[[float], float],
+    edges: Sequence[float],
+    *,
+    rtol: float = 1e-10,
+    what: str = "integral",
+) -> tuple[float, float]:
     """Integrate ``f`` over consecutive segments ``edges[i]..edges[i+1]`` (last may be inf).
 
     Each piece goes to QUADPACK with ``epsrel=rtol``. An :class:`AccuracyWarning` naming the
@@ -184,7 +194,7 @@ def quad_segments(f, edges, *, rtol=1e-10, what="integral"):
     return total, err
 
 
-def merge_points(points, min_gap):
+def merge_points(points: Iterable[float], min_gap: float) -> list[float]:
     """Sorted finite points with neighbours closer than ``min_gap`` merged (QUADPACK dislikes
     slivers)."""
     out = []
@@ -212,16 +222,37 @@ class BarrierDensity:
 
     @property
     def mean(self) -> float:
+        """Mean barrier ``<du>`` (energy units)."""
         raise NotImplementedError
 
-    def pdf(self, du):
+    def pdf(self, du: ArrayLike) -> np.ndarray:
+        """The normalised density ``rho(du)``.
+
+        Parameters
+        ----------
+        du : array_like
+            Barrier heights (energy units).
+
+        Returns
+        -------
+        ndarray
+            ``rho(du)``, of the shape of ``du`` (inverse energy units).
+        """
         raise NotImplementedError
 
-    def sample(self, size, rng=None) -> np.ndarray:
+    def sample(
+        self, size: int | tuple[int, ...], rng: int | np.random.Generator | None = None
+    ) -> np.ndarray:
         """Draw ``size`` barriers (``rng`` a Generator or a seed)."""
         raise NotImplementedError
 
-    def expect(self, g: Callable[[np.ndarray], np.ndarray], *, breakpoints=(), what="E[g]"):
+    def expect(
+        self,
+        g: Callable[[np.ndarray], np.ndarray],
+        *,
+        breakpoints: Iterable[float] = (),
+        what: str = "E[g]",
+    ) -> float:
         """``E[g(du)]`` over the density, with ``breakpoints`` (in ``du``) for quadrature."""
         raise NotImplementedError
 
@@ -247,20 +278,32 @@ class ExponentialBarriers(BarrierDensity):
 
     @property
     def eps0(self) -> float:
+        """The mean ``eps0`` of the exponential (energy units)."""
         return self._eps0
 
     @property
     def mean(self) -> float:
+        """Mean barrier, ``eps0``."""
         return self._eps0
 
-    def pdf(self, du):
+    def pdf(self, du: ArrayLike) -> np.ndarray:
+        """``exp(-du/eps0)/eps0`` for ``du >= 0``, else 0; of the shape of ``du``."""
         du = np.asarray(du, dtype=float)
         return np.where(du >= 0, np.exp(-np.maximum(du, 0) / self._eps0) / self._eps0, 0.0)
 
-    def sample(self, size, rng=None) -> np.ndarray:
+    def sample(
+        self, size: int | tuple[int, ...], rng: int | np.random.Generator | None = None
+    ) -> np.ndarray:
+        """Draw ``size`` exponential barriers (``rng`` a Generator or a seed)."""
         return as_generator(rng).exponential(self._eps0, size)
 
-    def expect(self, g, *, breakpoints=(), what="E[g]"):
+    def expect(
+        self,
+        g: Callable[[np.ndarray], np.ndarray],
+        *,
+        breakpoints: Iterable[float] = (),
+        what: str = "E[g]",
+    ) -> float:
         """Quadrature in ``s = du/eps0`` with weight ``exp(-s)``, split at ``breakpoints``."""
         pts = sorted(p / self._eps0 for p in breakpoints if np.isfinite(p) and p > 0)
         edges = [0.0, *pts, math.inf]
@@ -325,6 +368,7 @@ class EmpiricalBarriers(BarrierDensity):
 
     @property
     def mean(self) -> float:
+        """Mean of the sample."""
         return float(self.values.mean())
 
     @property
@@ -332,13 +376,24 @@ class EmpiricalBarriers(BarrierDensity):
         """Energy scale for ``x`` (default: the sample mean, the exponential MLE)."""
         return self._eps0
 
-    def pdf(self, du):
+    def pdf(self, du: ArrayLike) -> np.ndarray:
+        """Not defined: always raises ``TypeError`` (a sample is a sum of deltas)."""
         raise TypeError("an empirical barrier distribution is a sum of deltas: it has no pdf")
 
-    def sample(self, size, rng=None) -> np.ndarray:
+    def sample(
+        self, size: int | tuple[int, ...], rng: int | np.random.Generator | None = None
+    ) -> np.ndarray:
+        """Draw ``size`` barriers from the sample, with replacement."""
         return as_generator(rng).choice(self.values, size=size, replace=True)
 
-    def expect(self, g, *, breakpoints=(), what="E[g]"):
+    def expect(
+        self,
+        g: Callable[[np.ndarray], np.ndarray],
+        *,
+        breakpoints: Iterable[float] = (),
+        what: str = "E[g]",
+    ) -> float:
+        """The exact sample mean of ``g(values)`` (``breakpoints`` and ``what`` are unused)."""
         return float(np.mean(g(self.values)))
 
     def exponential_fit(self) -> ExponentialBarriers:
@@ -398,22 +453,38 @@ class CallableBarriers(BarrierDensity):
 
     @property
     def mean(self) -> float:
+        """Mean barrier of the normalised density (by quadrature)."""
         return self._mean
 
     @property
     def eps0(self) -> float:
+        """Energy scale for ``x``: ``1/tail_rate`` for a finite positive tail rate, else the
+        mean."""
         if self.tail_rate is not None and np.isfinite(self.tail_rate) and self.tail_rate > 0:
             return 1.0 / self.tail_rate
         return self._mean
 
-    def pdf(self, du):
+    def pdf(self, du: ArrayLike) -> np.ndarray:
+        """The normalised density at ``du`` (0 outside the support); of the shape of ``du``."""
         du = np.asarray(du, dtype=float)
         lo, hi = self.support
         inside = (du >= lo) & (du <= hi)
         val = np.asarray(self._f(np.clip(du, lo, hi if np.isfinite(hi) else None)), dtype=float)
         return np.where(inside, val / self._norm, 0.0)
 
-    def expect(self, g, *, breakpoints=(), what="E[g]"):
+    def expect(
+        self,
+        g: Callable[[np.ndarray], np.ndarray],
+        *,
+        breakpoints: Iterable[float] = (),
+        what: str = "E[g]",
+    ) -> float:
+        """``E[g(du)]`` by adaptive quadrature over the support, split at ``breakpoints``.
+
+        ``g`` is not evaluated where the density is 0; ``what`` names the integral in an
+        :class:`AccuracyWarning`.
+        """
+
         def f(u):
             p = float(self._f(u))
             if p == 0.0:  # beyond the density's reach: skip g (which may overflow there)
@@ -437,7 +508,11 @@ class CallableBarriers(BarrierDensity):
             self._table = (grid, cdf / cdf[-1])
         return self._table
 
-    def sample(self, size, rng=None) -> np.ndarray:
+    def sample(
+        self, size: int | tuple[int, ...], rng: int | np.random.Generator | None = None
+    ) -> np.ndarray:
+        """Draw ``size`` barriers by inverting the tabulated CDF (``rng`` a Generator or a
+        seed)."""
         grid, cdf = self._cdf_table()
         return np.interp(as_generator(rng).random(size), cdf, grid)
 
@@ -454,7 +529,7 @@ def _check_x_steady(x: float) -> None:
         )
 
 
-def trap_correlation(t, x: float, omega0: float = 1.0):
+def trap_correlation(t: ArrayLike, x: float, omega0: float = 1.0) -> float | np.ndarray:
     """Stationary ``C(t) = phi_{x-1}(omega0 t)`` of the trap model, exponential barriers.
 
     Raises :class:`NoSteadyStateError` for ``x <= 1``.
@@ -471,7 +546,9 @@ def trap_correlation(t, x: float, omega0: float = 1.0):
     return phi(float(x) - 1.0, omega0 * t)
 
 
-def trap_caging_time_asymptotic(x, omega0: float = 1.0, *, leading: bool = False):
+def trap_caging_time_asymptotic(
+    x: ArrayLike, omega0: float = 1.0, *, leading: bool = False
+) -> float | np.ndarray:
     """Asymptotic caging time as ``x -> 1+``.
 
     ``omega0 tau ~ (e Gamma(x))**(1/(x-1))`` (the large-``tau`` form of ``C = 1/e``, with a
@@ -505,7 +582,7 @@ def _trap_log_caging_time(x: float) -> float:
     return optimize.brentq(h, lo, hi, xtol=1e-13, rtol=1e-14, maxiter=200)
 
 
-def trap_caging_time(x, omega0: float = 1.0):
+def trap_caging_time(x: ArrayLike, omega0: float = 1.0) -> float | np.ndarray:
     """Caging time ``tau`` with ``C(tau) = 1/e`` (trap model, exponential barriers).
 
     Vectorised over ``x``. Returns ``inf`` with an :class:`AccuracyWarning` where ``tau``
@@ -609,17 +686,19 @@ class TrapModel:
                 "trap lifetime diverges and no steady state exists"
             )
 
-    def rate(self, du):
+    def rate(self, du: ArrayLike) -> float | np.ndarray:
         """Escape rate ``omega0 exp(-du/eps)`` of a trap of depth ``du``."""
         return self.omega0 * np.exp(-np.asarray(du, dtype=float) / self.eps)
 
-    def sample_lifetimes(self, du, rng=None) -> np.ndarray:
+    def sample_lifetimes(
+        self, du: ArrayLike, rng: int | np.random.Generator | None = None
+    ) -> np.ndarray:
         """Escape times of fresh traps of depths ``du``: exponential with rate ``R(du)``."""
         du = np.asarray(du, dtype=float)
         return as_generator(rng).exponential(1.0, du.shape) * np.exp(du / self.eps) / self.omega0
 
     # -- fresh trap ---------------------------------------------------------------------------
-    def lifetime_pdf(self, tau):
+    def lifetime_pdf(self, tau: ArrayLike) -> np.ndarray:
         """Density of the mean lifetime ``tau = 1/R`` of a freshly entered trap.
 
         Exponential barriers: ``x omega0**(-x) tau**(-1-x)`` for ``omega0 tau >= 1``. For a
@@ -639,7 +718,7 @@ class TrapModel:
             val = self.barriers.pdf(du) * self.eps / tau
         return np.where(self.omega0 * tau >= 1.0, val, 0.0)
 
-    def survival(self, t):
+    def survival(self, t: ArrayLike) -> float | np.ndarray:
         """``S(t) = E[exp(-R t)]``: probability that a fresh trap is not left by time ``t``.
 
         Defined for every ``x > 0`` (tail ``Gamma(x+1) (omega0 t)**(-x)``).
@@ -653,7 +732,7 @@ class TrapModel:
             lambda ti: self._expect_t(ti, lambda du: np.exp(-self.rate(du) * ti)), t
         )
 
-    def escape_time_pdf(self, t):
+    def escape_time_pdf(self, t: ArrayLike) -> float | np.ndarray:
         """Density ``psi(t) = -S'(t) = E[R exp(-R t)]`` of the escape time of a fresh trap.
 
         For exponential barriers ``omega0 x/(x+1) phi_{x+1}(omega0 t)``, tail ``~ t**(-1-x)``.
@@ -697,7 +776,7 @@ class TrapModel:
                         ) from None
         return self._mean_cache
 
-    def occupation_pdf(self, tau):
+    def occupation_pdf(self, tau: ArrayLike) -> float | np.ndarray:
         """Occupation-weighted lifetime density ``f(tau) = tau p(tau) / <tau>`` (paper Eq. 5).
 
         The probability density that a region seen at a random moment of the steady state
@@ -734,7 +813,7 @@ class TrapModel:
             )
         return w
 
-    def correlation(self, t):
+    def correlation(self, t: ArrayLike) -> float | np.ndarray:
         """Stationary ``C(t)``: a region seen at a random moment does not escape within ``t``.
 
         ``C(t) = (1/<T>) int_t^inf S(s) ds``; ``phi_{x-1}(omega0 t)`` for exponential barriers.
@@ -793,7 +872,9 @@ class TrapModel:
         return float(out) if out.ndim == 0 else out
 
 
-def solve_caging_time(corr, t0: float, level: float = CAGE_LEVEL) -> float:
+def solve_caging_time(
+    corr: Callable[[float], float | np.ndarray], t0: float, level: float = CAGE_LEVEL
+) -> float:
     """Solve ``corr(t) = level`` for a decreasing ``corr`` with ``corr(0) = 1``, in ``log t``."""
 
     def h(logt):

@@ -46,11 +46,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .kmc import advance_regions, default_wait, sample_stationary_residuals, trap_of
 from .trap import as_generator
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from numpy.typing import ArrayLike
 
 __all__ = [
     "CagedWalk",
@@ -62,7 +67,7 @@ __all__ = [
 ]
 
 
-def non_gaussian_parameter(r2, r4):
+def non_gaussian_parameter(r2: ArrayLike, r4: ArrayLike) -> np.ndarray:
     """2D non-Gaussian parameter ``alpha2 = <r**4> / (2 <r**2>**2) - 1`` (0 for a Gaussian)."""
     r2, r4 = np.asarray(r2, dtype=float), np.asarray(r4, dtype=float)
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -107,7 +112,7 @@ class DisplacementMoments:
             self.lags, self.time, w1 * self.msd + w2 * other.msd, w1 * self.r4 + w2 * other.r4, n
         )
 
-    def plot(self, ax=None, which="msd", **kwargs):
+    def plot(self, ax: Axes | None = None, which: str = "msd", **kwargs: Any) -> Axes:
         """Log-log plot of ``msd`` or semilog-x plot of ``alpha2``: the figure code is
         :func:`intercalate.render.figures.migration.plot_moments` (imported on first use)."""
         from ..render.figures.migration import plot_moments
@@ -122,7 +127,9 @@ def default_lags(n_frames: int, n: int = 120) -> np.ndarray:
     return np.unique(np.geomspace(1, n_frames - 1, n).round().astype(np.int64))
 
 
-def brute_force_moments(positions, lags, dt: float = 1.0) -> DisplacementMoments:
+def brute_force_moments(
+    positions: ArrayLike, lags: ArrayLike, dt: float = 1.0
+) -> DisplacementMoments:
     """Reference estimator: explicit loops over tracks, lags and origins (small inputs only)."""
     pos = np.asarray(positions, dtype=float)
     lags = np.asarray(lags, dtype=np.int64)
@@ -192,8 +199,8 @@ def _fft_sums(pos):
 
 
 def displacement_moments(
-    positions,
-    lags=None,
+    positions: ArrayLike,
+    lags: ArrayLike | None = None,
     *,
     dt: float = 1.0,
     method: str = "fft",
@@ -287,7 +294,20 @@ class WalkTracks:
     centres: np.ndarray
     escapes: np.ndarray
 
-    def moments(self, lags=None, **kwargs) -> DisplacementMoments:
+    def moments(self, lags: ArrayLike | None = None, **kwargs: Any) -> DisplacementMoments:
+        """Displacement moments of the tracks (:func:`displacement_moments`).
+
+        Parameters
+        ----------
+        lags : array_like of int, optional
+            Frame lags (default: about 120 log-spaced ones).
+        **kwargs
+            Passed on to :func:`displacement_moments` (``method``, ``origin_stride``, ...).
+
+        Returns
+        -------
+        DisplacementMoments
+        """
         dt = float(self.times[1] - self.times[0])
         return displacement_moments(self.positions, lags, dt=dt, **kwargs)
 
@@ -349,7 +369,7 @@ class CagedWalk:
         """Long-time ``D`` with ``MSD = 4 D t``: ``hop_size**2 / (2 <T>)``."""
         return self.hop_size**2 / (2.0 * self.mean_lifetime)
 
-    def msd_exact(self, t):
+    def msd_exact(self, t: ArrayLike) -> np.ndarray:
         """Exact steady-state MSD ``4 cage_size**2 + 2 hop_size**2 t/<T>`` (0 at ``t = 0``)."""
         t = np.asarray(t, dtype=float)
         val = 4.0 * self.cage_size**2 + 2.0 * self.hop_size**2 * t / self.mean_lifetime
@@ -372,7 +392,15 @@ class CagedWalk:
             raise ValueError("start must be 'fresh' or 'stationary'")
         return t_next - t0
 
-    def escape_counts(self, n_tracks: int, n_frames: int, rng=None, *, start=None, t_wait=None):
+    def escape_counts(
+        self,
+        n_tracks: int,
+        n_frames: int,
+        rng: int | np.random.Generator | None = None,
+        *,
+        start: str | None = None,
+        t_wait: float | None = None,
+    ) -> np.ndarray:
         """Escapes per frame interval, shape (n_tracks, n_frames), from the steady state."""
         rng = as_generator(rng)
         t_next = self._start(n_tracks, rng, start, t_wait)
@@ -386,7 +414,15 @@ class CagedWalk:
         advance_regions(self.model, t_next, t_end, rng, on_event=record)
         return counts
 
-    def simulate(self, n_tracks: int, n_frames: int, seed=None, *, start=None, t_wait=None):
+    def simulate(
+        self,
+        n_tracks: int,
+        n_frames: int,
+        seed: int | np.random.Generator | None = None,
+        *,
+        start: str | None = None,
+        t_wait: float | None = None,
+    ) -> WalkTracks:
         """Simulate ``n_tracks`` walks of ``n_frames`` frames in the steady state.
 
         ``start``/``t_wait`` as in :class:`~intercalate.analysis.kmc.RegionsKMC` (exact
@@ -403,7 +439,14 @@ class CagedWalk:
         return WalkTracks(times, positions, centres, counts)
 
     def moments(
-        self, n_tracks: int, n_frames: int, lags=None, seed=None, *, batch: int = 128, **kwargs
+        self,
+        n_tracks: int,
+        n_frames: int,
+        lags: ArrayLike | None = None,
+        seed: int | np.random.Generator | None = None,
+        *,
+        batch: int = 128,
+        **kwargs: Any,
     ) -> DisplacementMoments:
         """Displacement moments of ``n_tracks`` simulated tracks, in batches (bounded memory)."""
         rng = as_generator(seed)
