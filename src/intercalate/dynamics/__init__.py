@@ -9,6 +9,8 @@
 * :mod:`~intercalate.dynamics.caging`: neighbour persistence and the trap-model predictions.
 """
 
+from __future__ import annotations
+
 from .integrator import Dynamics, DynamicsError, DynamicsSettings, T1Event
 
 __all__ = ["Dynamics", "DynamicsError", "DynamicsSettings", "T1Event"]

@@ -28,8 +28,13 @@ Examples
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 from scipy import optimize
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
 __all__ = [
     "committed",
@@ -40,7 +45,7 @@ __all__ = [
 ]
 
 
-def committed(t1_table, min_dwell: float) -> np.ndarray:
+def committed(t1_table: ArrayLike, min_dwell: float) -> np.ndarray:
     """The T1 table without recrossings: a T1 undone within ``min_dwell`` is dropped with
     its reversal (both rows), so a flicker of the four-fold point counts as no T1."""
     tab = np.asarray(t1_table, dtype=float).reshape(-1, 6)
@@ -59,7 +64,9 @@ def committed(t1_table, min_dwell: float) -> np.ndarray:
     return tab[keep]
 
 
-def persistence(t1_table, n_cells: int, t_start: float, t_end: float, lags) -> np.ndarray:
+def persistence(
+    t1_table: ArrayLike, n_cells: int, t_start: float, t_end: float, lags: ArrayLike
+) -> np.ndarray:
     """Stationary neighbour persistence ``C(t)`` at each lag (exact over time origins).
 
     Parameters
@@ -90,7 +97,9 @@ def persistence(t1_table, n_cells: int, t_start: float, t_end: float, lags) -> n
     return np.array([np.sum(np.maximum(g - t, 0.0)) / (n_cells * (span - t)) for t in lags])
 
 
-def persistence_time(lags, c, level: float = float(np.exp(-1.0))):
+def persistence_time(
+    lags: ArrayLike, c: ArrayLike, level: float = float(np.exp(-1.0))
+) -> tuple[float, bool]:
     """First lag where ``C`` falls to ``level`` (linear interpolation); ``(tau, reached)``."""
     lags = np.asarray(lags, dtype=float)
     c = np.asarray(c, dtype=float)
@@ -114,14 +123,23 @@ def _cell_rates(edge_barriers, edge_cells, n_cells: int, T: float, omega0: float
     return omega0 * np.exp(-du.min() / T) * r
 
 
-def cell_trap_correlation(t, edge_barriers, edge_cells, n_cells: int, T: float, omega0: float):
+def cell_trap_correlation(
+    t: ArrayLike,
+    edge_barriers: ArrayLike,
+    edge_cells: ArrayLike,
+    n_cells: int,
+    T: float,
+    omega0: float,
+) -> np.ndarray:
     """``C(t)`` of the cell-trap model (see the module docstring)."""
     r = _cell_rates(edge_barriers, edge_cells, n_cells, T, omega0)
     t = np.atleast_1d(np.asarray(t, dtype=float))
     return np.array([np.sum(np.exp(-r * x) / r) / np.sum(1.0 / r) for x in t])
 
 
-def cell_trap_caging_time(edge_barriers, edge_cells, n_cells: int, T: float, omega0: float):
+def cell_trap_caging_time(
+    edge_barriers: ArrayLike, edge_cells: ArrayLike, n_cells: int, T: float, omega0: float
+) -> float:
     """Caging time ``C(tau) = 1/e`` of the cell-trap model."""
     r = _cell_rates(edge_barriers, edge_cells, n_cells, T, omega0)
     inv = 1.0 / r

@@ -44,7 +44,9 @@ and consumed step by step, so a run cut into pieces, checkpointed and resumed
 from __future__ import annotations
 
 import json
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -53,6 +55,9 @@ from ..energy import VertexModel
 from ..minimize import Minimizer, State
 from ..tissue import Tissue
 from . import kernels as K
+
+if TYPE_CHECKING:
+    from .store import TrajectoryStore
 
 __all__ = ["DynamicsSettings", "Dynamics", "DynamicsError", "T1Event", "SampleBuffer"]
 
@@ -129,10 +134,22 @@ class DynamicsSettings:
             raise ValueError(f"seed must be >= 0, got {self.seed!r}")
 
     def to_json(self) -> str:
+        """The settings as a JSON object with sorted keys (what :meth:`from_json` reads)."""
         return json.dumps(asdict(self), sort_keys=True)
 
     @classmethod
     def from_json(cls, text: str) -> DynamicsSettings:
+        """Settings from the JSON text of :meth:`to_json` (checked like any other).
+
+        Parameters
+        ----------
+        text : str
+            A JSON object with one entry per field.
+
+        Returns
+        -------
+        DynamicsSettings
+        """
         return cls(**json.loads(text))
 
 
@@ -259,6 +276,7 @@ class Dynamics:
 
     @property
     def n_cells(self) -> int:
+        """Number of cells of the current state."""
         return len(self.state.cells)
 
     # ----------------------------------------------------------------- kernels
@@ -300,7 +318,9 @@ class Dynamics:
             self.pos_th = 0
 
     # ----------------------------------------------------------------- running
-    def run(self, n_steps: int, *, stop_on_t1: bool = False, store=None) -> None:
+    def run(
+        self, n_steps: int, *, stop_on_t1: bool = False, store: TrajectoryStore | None = None
+    ) -> None:
         """Advance by ``n_steps`` steps (fewer if ``stop_on_t1`` and a T1 happens).
 
         Parameters
@@ -461,7 +481,7 @@ class Dynamics:
         return self._substep(x1, w - w1, 0.5 * h, depth + 1)
 
     # ----------------------------------------------------------------- topology
-    def close_edge(self, pair) -> None:
+    def close_edge(self, pair: Sequence[int]) -> None:
         """Merge the edge shared by the cell ``pair`` into a multi-fold vertex now.
 
         Starts a neighbour exchange by hand (the next steps open the vertex the way the

@@ -251,7 +251,9 @@ def run_steps(*args: Any) -> tuple:
 
 
 @njit(cache=True, fastmath=False, error_model="numpy")
-def centres_shapes(x, cv, cn, off, box):
+def centres_shapes(
+    x: np.ndarray, cv: np.ndarray, cn: np.ndarray, off: np.ndarray, box: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Cell centroids wrapped into the box (F, 2), areas (F,) and perimeters (F,)."""
     nf = off.shape[0] - 1
     lx, ly = box[0], box[1]

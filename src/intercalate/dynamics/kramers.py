@@ -29,12 +29,18 @@ Examples
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
+
 import numpy as np
 from scipy import stats
 
 from ..energy import VertexModel
 from ..tissue import Tissue
 from .integrator import Dynamics
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
 __all__ = ["escape_runs", "edge_rates", "arrhenius_across_edges", "arrhenius_per_edge"]
 
@@ -78,7 +84,7 @@ def escape_runs(
     return {"lost": lost, "gained": gained, "time": time, "escaped": escaped, "T": T, "dt": dt}
 
 
-def edge_rates(runs: dict, edge_pairs) -> dict:
+def edge_rates(runs: dict, edge_pairs: Sequence[Sequence[int]]) -> dict:
     """Per-edge escape rates with exact 95% Poisson intervals.
 
     Parameters
@@ -118,7 +124,9 @@ def edge_rates(runs: dict, edge_pairs) -> dict:
     }
 
 
-def arrhenius_across_edges(du, rate, counts, T: float, *, min_count: int = 3) -> dict:
+def arrhenius_across_edges(
+    du: ArrayLike, rate: ArrayLike, counts: ArrayLike, T: float, *, min_count: int = 3
+) -> dict:
     """Fit ``log r_e = log omega - s * du_e / T`` across edges (Poisson-weighted).
 
     Weights ``n_e`` (the inverse variance of ``log r_e`` is ``n_e``); edges with fewer than
@@ -156,7 +164,9 @@ def arrhenius_across_edges(du, rate, counts, T: float, *, min_count: int = 3) ->
     }
 
 
-def arrhenius_per_edge(temperatures, rates, counts, *, min_count: int = 3) -> dict:
+def arrhenius_per_edge(
+    temperatures: ArrayLike, rates: ArrayLike, counts: ArrayLike, *, min_count: int = 3
+) -> dict:
     """For each edge, the Arrhenius barrier and prefactor from its rates at several T.
 
     Parameters

@@ -19,10 +19,15 @@ True
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy.special import j0
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
 __all__ = [
     "log_lags",
@@ -53,7 +58,7 @@ def _check(centres) -> np.ndarray:
     return c
 
 
-def displacements(centres, lag: int, *, remove_drift: bool = True) -> np.ndarray:
+def displacements(centres: ArrayLike, lag: int, *, remove_drift: bool = True) -> np.ndarray:
     """All displacements over ``lag`` samples, shape (n - lag, F, 2)."""
     c = _check(centres)
     if not 0 < lag < len(c):
@@ -64,7 +69,7 @@ def displacements(centres, lag: int, *, remove_drift: bool = True) -> np.ndarray
     return d
 
 
-def msd(centres, lags, *, remove_drift: bool = True) -> np.ndarray:
+def msd(centres: ArrayLike, lags: Iterable[int], *, remove_drift: bool = True) -> np.ndarray:
     """Mean squared displacement at each lag (length**2), shape (len(lags),)."""
     return np.array(
         [
@@ -74,7 +79,7 @@ def msd(centres, lags, *, remove_drift: bool = True) -> np.ndarray:
     )
 
 
-def alpha2(centres, lags, *, remove_drift: bool = True) -> np.ndarray:
+def alpha2(centres: ArrayLike, lags: Iterable[int], *, remove_drift: bool = True) -> np.ndarray:
     """Non-Gaussian parameter in 2-D, ``<dr^4> / (2 <dr^2>^2) - 1``, at each lag."""
     out = []
     for k in lags:
@@ -83,7 +88,9 @@ def alpha2(centres, lags, *, remove_drift: bool = True) -> np.ndarray:
     return np.array(out)
 
 
-def self_intermediate(centres, q: float, lags, *, remove_drift: bool = True) -> np.ndarray:
+def self_intermediate(
+    centres: ArrayLike, q: float, lags: Iterable[int], *, remove_drift: bool = True
+) -> np.ndarray:
     """Self-intermediate scattering function ``F_s(q, t)``, averaged over directions of q.
 
     In 2-D the angular average of ``exp(i q . dr)`` is ``J_0(q |dr|)``.
@@ -109,7 +116,7 @@ class Relaxation:
     level: float
 
 
-def tau_alpha(t, fs, level: float = float(np.exp(-1.0))) -> Relaxation:
+def tau_alpha(t: ArrayLike, fs: ArrayLike, level: float = float(np.exp(-1.0))) -> Relaxation:
     """Relaxation time: where ``F_s(t)`` first crosses ``level`` (log-linear in t).
 
     Parameters
@@ -135,7 +142,7 @@ def tau_alpha(t, fs, level: float = float(np.exp(-1.0))) -> Relaxation:
     return Relaxation(float(np.exp(lt)), True, level)
 
 
-def t1_rate(t1_table, duration: float, n_cells: int) -> dict:
+def t1_rate(t1_table: ArrayLike, duration: float, n_cells: int) -> dict:
     """T1 events per unit time, in total and per cell, with a Poisson 95% interval.
 
     Parameters
@@ -161,7 +168,7 @@ def t1_rate(t1_table, duration: float, n_cells: int) -> dict:
     }
 
 
-def mean_shape_index(shape) -> float:
+def mean_shape_index(shape: ArrayLike) -> float:
     """Mean cell shape index ``p / sqrt(a)`` over samples and cells."""
     s = np.asarray(shape, dtype=float)
     if s.size == 0:

@@ -114,7 +114,7 @@ def _state_arrays(sim: Dynamics) -> dict:
     }
 
 
-def resume(path, model: VertexModel) -> Dynamics:
+def resume(path: str | os.PathLike[str], model: VertexModel) -> Dynamics:
     """The run in ``path`` as it was at its last checkpoint.
 
     Parameters
@@ -177,7 +177,7 @@ def resume(path, model: VertexModel) -> Dynamics:
     return sim
 
 
-def load_samples(path) -> dict:
+def load_samples(path: str | os.PathLike[str]) -> dict[str, np.ndarray]:
     """All samples of a run directory, concatenated (see :meth:`Dynamics.take_samples`)."""
     files = sorted(glob.glob(os.path.join(os.fspath(path), "samples_*.npz")))
     if not files:
@@ -189,7 +189,7 @@ def load_samples(path) -> dict:
     return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
 
 
-def load_t1(path) -> np.ndarray:
+def load_t1(path: str | os.PathLike[str]) -> np.ndarray:
     """The T1 table of a run's last checkpoint: step, t, lost_i, lost_j, gained_k, gained_l."""
     name = os.path.join(os.fspath(path), CHECKPOINT)
     with np.load(name, allow_pickle=False) as z:
