@@ -14,6 +14,14 @@ command line (``intercalate render``) is :mod:`intercalate.cli.render`.
 from __future__ import annotations
 
 import importlib
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    import os
+
+    import numpy as np
+
+    from ..io import PathSeries
 
 # Everything is imported on first use, so that `import intercalate.render` stays cheap and
 # the backend check does not import its own module twice.
@@ -61,15 +69,15 @@ FIGURE_EXTS = (".pdf", ".svg", ".eps")
 
 
 def render_frame(
-    source,
+    source: str | os.PathLike[str] | PathSeries,
     index: int | None = None,
-    path=None,
+    path: str | os.PathLike[str] | None = None,
     *,
-    size=None,
+    size: tuple[int, int] | None = None,
     layout: str = "right",
-    backend=None,
-    **style,
-):
+    backend: str | None = None,
+    **style: Any,
+) -> np.ndarray:
     """One composed frame (tissue + trace with its marker) of an exported path.
 
     ``index`` defaults to the barrier's snapshot. Returns the RGB image.

@@ -33,6 +33,7 @@ import re
 import shutil
 import subprocess
 import sys
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 __all__ = [
@@ -204,6 +205,8 @@ class ProbeResult:
     messages: list
 
     def describe(self) -> str:
+        """The probe's outcome for a report: the backend and OK, or what went wrong (with
+        VTK's messages on further lines)."""
         if self.ok:
             return f"{self.backend}: OK ({self.window_class})"
         if self.returncode is None:
@@ -338,7 +341,7 @@ def _failure_message(req: str, results) -> str:
 
 
 # ----------------------------------------------------------------------------- report
-def report(backends=AUTO_ORDER, *, run_probe: bool = True) -> tuple[str, bool]:
+def report(backends: Sequence[str] = AUTO_ORDER, *, run_probe: bool = True) -> tuple[str, bool]:
     """A human-readable report of the rendering set-up; ``(text, any backend works)``."""
     libs = system_libraries()
     lines = ["System libraries for off-screen rendering:"]
@@ -367,7 +370,20 @@ def report(backends=AUTO_ORDER, *, run_probe: bool = True) -> tuple[str, bool]:
     return "\n".join(lines), works
 
 
-def apt_install(pkgs) -> int:
+def apt_install(pkgs: Sequence[str]) -> int:
+    """Install Debian packages with ``apt-get`` (``update`` first), when run as root.
+
+    Parameters
+    ----------
+    pkgs : sequence of str
+        Package names (e.g. from :func:`missing_packages`).
+
+    Returns
+    -------
+    int
+        0 if there was nothing to install or it worked; 1 when not root or without
+        ``apt-get`` (the command to run is printed to stderr); else ``apt-get``'s exit code.
+    """
     if not pkgs:
         return 0
     if os.geteuid() != 0 or shutil.which("apt-get") is None:

@@ -16,8 +16,16 @@ save with ``fig.savefig(path, dpi=150)``.
 
 from __future__ import annotations
 
+import os
+from collections.abc import Iterable, Mapping, Sequence
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
 from matplotlib.figure import Figure
+
+if TYPE_CHECKING:
+    from ..energy import VertexModel
+    from ..tissue import Tissue
 
 __all__ = [
     "figure_observables",
@@ -32,7 +40,9 @@ def _fig(figsize):
     return Figure(figsize=figsize, layout="constrained")
 
 
-def figure_observables(runs, labels, *, q: float = 2 * np.pi) -> Figure:
+def figure_observables(
+    runs: Iterable[Mapping[str, Any]], labels: Iterable[str], *, q: float = 2 * np.pi
+) -> Figure:
     """MSD, alpha2 and F_s(q, t) of several runs (dicts with ``lag_t, msd, alpha2, fs``)."""
     fig = _fig((11.0, 3.4))
     axs = fig.subplots(1, 3)
@@ -50,7 +60,7 @@ def figure_observables(runs, labels, *, q: float = 2 * np.pi) -> Figure:
     return fig
 
 
-def figure_kramers(data) -> Figure:
+def figure_kramers(data: Mapping[str, Any]) -> Figure:
     """Left: ``r_e`` against ``du_e/T`` at each T with Poisson intervals and the line
     ``omega exp(-du/T)`` of slope -1; right: Arrhenius barriers against T1Path barriers."""
     fig = _fig((10.0, 4.0))
@@ -94,7 +104,7 @@ def figure_kramers(data) -> Figure:
     return fig
 
 
-def figure_trap(data) -> Figure:
+def figure_trap(data: Mapping[str, Any]) -> Figure:
     """Caging time (neighbour persistence) and tau_alpha against T, beside the trap models."""
     fig = _fig((5.6, 4.2))
     ax = fig.subplots()
@@ -122,7 +132,7 @@ def figure_trap(data) -> Figure:
     return fig
 
 
-def figure_rigidity(data) -> Figure:
+def figure_rigidity(data: Mapping[str, Any]) -> Figure:
     """tau_alpha (left axis) and mean shape index (right axis) against p0."""
     fig = _fig((5.6, 4.2))
     ax = fig.subplots()
@@ -145,7 +155,14 @@ def figure_rigidity(data) -> Figure:
     return fig
 
 
-def render_trajectory(source, path, *, fps: float = 8.0, model=None, **style) -> str:
+def render_trajectory(
+    source: str | os.PathLike[str] | Sequence[Tissue],
+    path: str | os.PathLike[str],
+    *,
+    fps: float = 8.0,
+    model: VertexModel | None = None,
+    **style: Any,
+) -> str:
     """Render a trajectory off-screen as a movie (``.gif`` or ``.mp4``).
 
     Parameters

@@ -14,7 +14,9 @@ from __future__ import annotations
 
 import os
 import tempfile
+from collections.abc import Iterable, Sequence
 from dataclasses import replace
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -22,13 +24,19 @@ from .. import io as tio
 from .tissue import Style, TissueScene, save_png
 from .trace import TracePanel
 
+if TYPE_CHECKING:
+    from ..energy import VertexModel
+    from ..transition import T1Result
+
 __all__ = ["render_path", "PathFrames", "frame_layout", "global_clim", "write_movie", "LAYOUTS"]
 
 LAYOUTS = ("right", "below", "none")
 DEFAULT_SIZES = {"right": (960, 540), "below": (600, 840), "none": (600, 600)}
 
 
-def frame_layout(size, layout: str):
+def frame_layout(
+    size: Sequence[int], layout: str
+) -> tuple[tuple[int, int], tuple[int, int] | None]:
     """Sizes of the tissue and trace panels inside a frame of ``size``."""
     w, h = int(size[0]), int(size[1])
     if layout == "right":
@@ -67,7 +75,7 @@ def _as_series(source, model=None, export_to=None, time="length"):
     )
 
 
-def global_clim(series, color_by):
+def global_clim(series: tio.PathSeries, color_by: str | None) -> tuple[float, float] | None:
     """The colour range of ``color_by`` over every snapshot of a path (None if constant or
     categorical): one range for all frames, so that colours compare across them."""
     if not color_by or color_by in ("role", "cell_id"):
@@ -134,6 +142,7 @@ class PathFrames:
         return (self.frame(i) for i in range(len(self)))
 
     def close(self) -> None:
+        """Close the tissue plotter (also on leaving a ``with`` block)."""
         self.scene.close()
 
     def __enter__(self):
@@ -143,7 +152,9 @@ class PathFrames:
         self.close()
 
 
-def write_movie(path, frames, fps: float = 8.0, *, loop: int = 0) -> str:
+def write_movie(
+    path: str | os.PathLike[str], frames: Iterable[np.ndarray], fps: float = 8.0, *, loop: int = 0
+) -> str:
     """Write RGB frames (an iterable of (h, w, 3) uint8) to ``.gif`` or ``.mp4``."""
     path = os.fspath(path)
     ext = os.path.splitext(path)[1].lower()
@@ -192,19 +203,19 @@ def write_movie(path, frames, fps: float = 8.0, *, loop: int = 0) -> str:
 
 
 def render_path(
-    source,
-    path=None,
+    source: str | os.PathLike[str] | tio.PathSeries | T1Result,
+    path: str | os.PathLike[str] | None = None,
     *,
     fps: float = 8.0,
-    size=None,
+    size: tuple[int, int] | None = None,
     layout: str = "right",
-    model=None,
-    export_to=None,
-    frames_dir=None,
-    frames=None,
-    backend=None,
-    **style,
-):
+    model: VertexModel | None = None,
+    export_to: str | os.PathLike[str] | None = None,
+    frames_dir: str | os.PathLike[str] | None = None,
+    frames: Iterable[int] | None = None,
+    backend: str | None = None,
+    **style: Any,
+) -> list[np.ndarray]:
     """Render a T1 path to a GIF or MP4 (and/or PNG frames).
 
     Parameters

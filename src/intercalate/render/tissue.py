@@ -17,13 +17,21 @@ A :class:`~intercalate.tissue.Tissue` passed in goes through the same export in 
 from __future__ import annotations
 
 import os
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .. import io as tio
 from ..geometry import minimum_image
 from .backend import ensure_offscreen
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
+    from ..energy import VertexModel
+    from ..tissue import Tissue
 
 __all__ = [
     "Style",
@@ -97,11 +105,13 @@ class Style:
     font_size: int | None = None
 
     def scale(self) -> float:
+        """Factor for line widths and marker sizes: the smaller image side / 600 px, at least
+        0.5."""
         return max(0.5, min(self.size) / 600.0)
 
 
 # ----------------------------------------------------------------------------- geometry
-def clip_polygon(poly: np.ndarray, box) -> np.ndarray:
+def clip_polygon(poly: np.ndarray, box: ArrayLike) -> np.ndarray:
     """Clip a polygon (n, 2) to the rectangle ``[0, Lx] x [0, Ly]`` (Sutherland-Hodgman)."""
     out = np.asarray(poly, dtype=float)
     for axis, bound, keep_below in (
@@ -128,7 +138,7 @@ def clip_polygon(poly: np.ndarray, box) -> np.ndarray:
     return out
 
 
-def clip_segments(a: np.ndarray, b: np.ndarray, box):
+def clip_segments(a: np.ndarray, b: np.ndarray, box: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     """Clip segments ``a[i] -> b[i]`` to the box (Liang-Barsky); returns the kept (a, b)."""
     a = np.asarray(a, dtype=float)
     b = np.asarray(b, dtype=float)
@@ -150,7 +160,9 @@ def clip_segments(a: np.ndarray, b: np.ndarray, box):
 _SHIFTS = np.array([(i, j) for i in (-1, 0, 1) for j in (-1, 0, 1)], dtype=float)
 
 
-def periodic_polygons(polygons, box, periodic: bool = True):
+def periodic_polygons(
+    polygons: Sequence[np.ndarray], box: ArrayLike, periodic: bool = True
+) -> tuple[list[np.ndarray], np.ndarray]:
     """Cells as drawable polygons: whole, or their periodic images clipped to the box.
 
     Returns
@@ -181,7 +193,9 @@ def periodic_polygons(polygons, box, periodic: bool = True):
     return pieces, np.asarray(owner, dtype=np.int64)
 
 
-def periodic_segments(a, b, box, periodic: bool = True):
+def periodic_segments(
+    a: ArrayLike, b: ArrayLike, box: ArrayLike, periodic: bool = True
+) -> tuple[np.ndarray, np.ndarray]:
     """Segments and their periodic images clipped to the box, as ``(start, end)`` arrays."""
     a = np.atleast_2d(np.asarray(a, dtype=float))
     b = np.atleast_2d(np.asarray(b, dtype=float))
@@ -207,7 +221,9 @@ def _cell_segments(tissue, cells=None):
     return a, a + minimum_image(x[v] - x[u], box)
 
 
-def shrinking_edge(tissue, roles: dict, signed_length: float | None = None):
+def shrinking_edge(
+    tissue: Tissue, roles: Mapping[str, int], signed_length: float | None = None
+) -> tuple[str, np.ndarray] | tuple[str, np.ndarray, np.ndarray] | None:
     """The transition's edge in this state: ``("edge", a, b)`` or ``("vertex", p)`` or None.
 
     Before the flip (``signed_length < 0``) the edge shared by E1 and E2, after it the edge
@@ -237,7 +253,13 @@ def shrinking_edge(tissue, roles: dict, signed_length: float | None = None):
 
 
 # ----------------------------------------------------------------------------- sources
-def load_snapshot(source, *, model=None, roles=None, **read_options):
+def load_snapshot(
+    source: str | os.PathLike[str] | tio.Snapshot | Tissue,
+    *,
+    model: VertexModel | None = None,
+    roles: Mapping[str, int] | None = None,
+    **read_options: Any,
+) -> tio.Snapshot:
     """A :class:`~intercalate.io.Snapshot` from a file, a Snapshot, or a Tissue."""
     from ..tissue import Tissue
 
@@ -251,7 +273,7 @@ def load_snapshot(source, *, model=None, roles=None, **read_options):
     raise TypeError(f"cannot render a {type(source).__name__}: give a file, Snapshot or Tissue")
 
 
-def save_png(path, image: np.ndarray) -> str:
+def save_png(path: str | os.PathLike[str], image: np.ndarray) -> str:
     """Write an RGB(A) uint8 array to PNG (Pillow)."""
     from PIL import Image
 
@@ -285,6 +307,7 @@ class TissueScene:
         self.plotter = pv.Plotter(off_screen=True, window_size=list(self.size))
 
     def close(self) -> None:
+        """Close the plotter (idempotent; also on leaving a ``with`` block)."""
         if self.plotter is not None:
             self.plotter.close()
             self.plotter = None
@@ -296,7 +319,12 @@ class TissueScene:
         self.close()
 
     # ------------------------------------------------------------------------
-    def draw(self, snapshot, style: Style | None = None, **overrides) -> np.ndarray:
+    def draw(
+        self,
+        snapshot: str | os.PathLike[str] | tio.Snapshot | Tissue,
+        style: Style | None = None,
+        **overrides: Any,
+    ) -> np.ndarray:
         """Draw one snapshot; returns the RGB image, shape (height, width, 3), uint8."""
         pv = self._pv
         style = replace(style or Style(), **overrides) if overrides else (style or Style())
@@ -511,7 +539,13 @@ class TissueScene:
 
 
 def render_tissue(
-    source, path=None, *, backend: str | None = None, model=None, roles=None, **style
+    source: str | os.PathLike[str] | tio.Snapshot | Tissue,
+    path: str | os.PathLike[str] | None = None,
+    *,
+    backend: str | None = None,
+    model: VertexModel | None = None,
+    roles: Mapping[str, int] | None = None,
+    **style: Any,
 ) -> np.ndarray:
     """Render a tissue to an RGB image (and to ``path`` as PNG when given).
 

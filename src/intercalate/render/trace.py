@@ -14,15 +14,24 @@ from __future__ import annotations
 
 import os
 import warnings
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .. import io as tio
 
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+    from ..transition import T1Result
+
 __all__ = ["load_trace", "draw_trace", "plot_energy_trace", "TracePanel"]
 
 
-def load_trace(source) -> tio.EnergyTrace:
+def load_trace(
+    source: str | os.PathLike[str] | tio.EnergyTrace | tio.PathSeries | T1Result,
+) -> tio.EnergyTrace:
     """An :class:`~intercalate.io.EnergyTrace` from a CSV, a ``.pvd``, a series or a result."""
     if isinstance(source, tio.EnergyTrace):
         return source
@@ -39,14 +48,14 @@ def load_trace(source) -> tio.EnergyTrace:
 
 
 def draw_trace(
-    ax,
+    ax: Axes,
     trace: tio.EnergyTrace,
     *,
     color: str = "#1f4e9c",
     marker_size: float = 3.5,
     barrier: bool = True,
     fontsize: float = 10.0,
-):
+) -> Axes:
     """Draw the Fig. 1-style trace on ``ax``; returns ``ax``."""
     ell = trace.signed_length
     de = trace.delta_energy
@@ -108,7 +117,15 @@ def draw_trace(
     return ax
 
 
-def plot_energy_trace(source, path=None, *, figsize=(4.2, 3.2), dpi: int = 150, title=None, **kw):
+def plot_energy_trace(
+    source: str | os.PathLike[str] | tio.EnergyTrace | tio.PathSeries | T1Result,
+    path: str | os.PathLike[str] | None = None,
+    *,
+    figsize: tuple[float, float] = (4.2, 3.2),
+    dpi: int = 150,
+    title: str | None = None,
+    **kw: Any,
+) -> Figure:
     """Fig. 1-style figure of a path's energy trace; saved to ``path`` when given.
 
     Parameters

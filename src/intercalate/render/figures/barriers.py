@@ -18,6 +18,8 @@ with :func:`save_figure`.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
 from matplotlib.colors import LogNorm, Normalize
 from matplotlib.figure import Figure
@@ -41,6 +43,12 @@ from ...analysis.topology import (
     qs_statistics,
 )
 from .common import new_figure, outside_legend, save_figure
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from numpy.typing import ArrayLike
+
+    from ...analysis.barrier_sample import BarrierSample
 
 __all__ = [
     "DU_LABEL",
@@ -71,15 +79,15 @@ def _axes(ax, figsize=(5.0, 4.0)):
 
 
 def plot_barrier_distribution(
-    du,
+    du: ArrayLike | BarrierSample,
     *,
     fit: ExponentialTailFit | None = None,
     bootstrap: TailBootstrap | None = None,
     bins: int = 25,
-    mask=None,
+    mask: ArrayLike | None = None,
     reference: bool = True,
-    ax=None,
-):
+    ax: Axes | None = None,
+) -> Axes:
     """Density of ``du/<du>`` on semi-log axes with the fitted tail ``f c exp(-c x)``.
 
     Parameters
@@ -129,13 +137,18 @@ def plot_barrier_distribution(
     return ax
 
 
-def figure_2b(du, **kwargs) -> Figure:
+def figure_2b(du: ArrayLike | BarrierSample, **kwargs: Any) -> Figure:
     """Fig. 2(b) as a figure; keywords go to :func:`plot_barrier_distribution`."""
     ax = plot_barrier_distribution(du, ax=new_figure((5.0, 4.0)).add_subplot(), **kwargs)
     return ax.figure
 
 
-def plot_threshold_scan(du_or_scan, *, ax=None, mask=None):
+def plot_threshold_scan(
+    du_or_scan: ArrayLike | BarrierSample | ThresholdScan,
+    *,
+    ax: Axes | None = None,
+    mask: ArrayLike | None = None,
+) -> Axes:
     """``c`` (with its delta-method error) against the threshold ``u_min/<du>``.
 
     A plateau means the estimate does not hang on the threshold; the automatic choice is
@@ -176,17 +189,17 @@ def plot_threshold_scan(du_or_scan, *, ax=None, mask=None):
 
 
 def figure_2c(
-    q_s,
-    du,
+    q_s: ArrayLike,
+    du: ArrayLike,
     *,
     bins: int = 25,
-    scale="mean",
+    scale: str | float | None = "mean",
     stats: QSStatistics | None = None,
-    mask=None,
+    mask: ArrayLike | None = None,
     log_color: bool = True,
     cmap: str = "viridis",
     q_label: str = r"$Q_S = (6 - Z_{S1}) + (6 - Z_{S2})$",
-    figsize=(6.0, 5.5),
+    figsize: tuple[float, float] = (6.0, 5.5),
 ) -> Figure:
     """``p(Q_S, du)`` as a heat map with the mean curve, ``f(Q_S)`` on top, ``P(du)`` aside.
 
@@ -248,7 +261,7 @@ def figure_2c(
 # --------------------------------------------------------------------------------------------
 
 
-def plot_aboav_weaire(aw: AboavWeaire, *, ax=None, mu2_fixed: bool = False):
+def plot_aboav_weaire(aw: AboavWeaire, *, ax: Axes | None = None, mu2_fixed: bool = False) -> Axes:
     """``n m(n)`` against ``n`` with the Aboav-Weaire line (free fit, or ``mu2`` fixed)."""
     ax = _axes(ax)
     ax.errorbar(
@@ -276,7 +289,9 @@ def plot_aboav_weaire(aw: AboavWeaire, *, ax=None, mu2_fixed: bool = False):
     return ax
 
 
-def figure_s1(aw_or_edges, sides=None, **kwargs) -> Figure:
+def figure_s1(
+    aw_or_edges: AboavWeaire | ArrayLike, sides: ArrayLike | None = None, **kwargs: Any
+) -> Figure:
     """Fig. S1: the Aboav-Weaire plot, from an :class:`AboavWeaire` or an edge list of cell
     pairs (with optional side numbers); keywords go to :func:`plot_aboav_weaire`."""
     aw = aw_or_edges if isinstance(aw_or_edges, AboavWeaire) else aboav_weaire(aw_or_edges, sides)
@@ -288,7 +303,9 @@ def figure_s1(aw_or_edges, sides=None, **kwargs) -> Figure:
 # --------------------------------------------------------------------------------------------
 
 
-def plot_length_distribution(L_or_stats, *, ax=None, bins: int = 30):
+def plot_length_distribution(
+    L_or_stats: ArrayLike | LengthDistribution, *, ax: Axes | None = None, bins: int = 30
+) -> Axes:
     """Histogram of edge lengths with the fitted Gaussian and the test's p-value."""
     ax = _axes(ax)
     st = (
@@ -313,7 +330,14 @@ def plot_length_distribution(L_or_stats, *, ax=None, bins: int = 30):
     return ax
 
 
-def plot_barrier_vs_length(L, du, *, ax=None, bins: int = 12, mask=None):
+def plot_barrier_vs_length(
+    L: ArrayLike,
+    du: ArrayLike,
+    *,
+    ax: Axes | None = None,
+    bins: int = 12,
+    mask: ArrayLike | None = None,
+) -> Axes:
     """``du`` against ``L``: the edges, binned means, and the quadratic fit."""
     ax = _axes(ax)
     fit = barrier_vs_length(L, du, bins=bins, mask=mask)
@@ -352,7 +376,9 @@ def plot_barrier_vs_length(L, du, *, ax=None, bins: int = 12, mask=None):
     return ax
 
 
-def figure_edge_lengths(L, du=None, *, mask=None) -> Figure:
+def figure_edge_lengths(
+    L: ArrayLike, du: ArrayLike | None = None, *, mask: ArrayLike | None = None
+) -> Figure:
     """Distribution of ``L`` (and, with ``du``, barrier against ``L``) side by side."""
     fig = new_figure((9.0, 4.0) if du is not None else (5.0, 4.0))
     axes = fig.subplots(1, 2 if du is not None else 1, squeeze=False)[0]

@@ -7,14 +7,20 @@ nothing opens a window, no global state changes, and any backend (or none) works
 from __future__ import annotations
 
 import io
+import os
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from matplotlib.figure import Figure
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.legend import Legend
 
 __all__ = ["new_figure", "outside_legend", "png_bytes", "save_figure"]
 
 
-def new_figure(figsize: tuple[float, float] = (5.0, 4.0), **kwargs) -> Figure:
+def new_figure(figsize: tuple[float, float] = (5.0, 4.0), **kwargs: Any) -> Figure:
     """A figure with no window and no pyplot state (constrained layout by default).
 
     Parameters
@@ -32,7 +38,7 @@ def new_figure(figsize: tuple[float, float] = (5.0, 4.0), **kwargs) -> Figure:
     return Figure(figsize=figsize, **kwargs)
 
 
-def save_figure(fig: Figure, path, *, dpi: int = 150) -> Path:
+def save_figure(fig: Figure, path: str | os.PathLike[str], *, dpi: int = 150) -> Path:
     """Write ``fig`` to ``path`` (format from the suffix, e.g. ``.png``); returns the path."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -47,7 +53,7 @@ def png_bytes(fig: Figure, dpi: int = 150) -> bytes:
     return buf.getvalue()
 
 
-def outside_legend(ax, *, ncol: int = 2, fontsize="x-small"):
+def outside_legend(ax: Axes, *, ncol: int = 2, fontsize: str | float = "x-small") -> Legend:
     """The legend of ``ax`` below the figure, outside every panel (none drawn over data).
 
     A previous legend of ``ax`` or of the figure is replaced, so a curve added later (the

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import warnings
 from collections.abc import Iterable, Sequence
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from matplotlib.figure import Figure
@@ -22,6 +23,9 @@ from ...meanfield import (
 )
 from .common import new_figure, outside_legend
 
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+
 __all__ = [
     "draw_meanfield_line",
     "figure_2a",
@@ -36,7 +40,7 @@ def _axes(ax):
     return new_figure().add_subplot() if ax is None else ax
 
 
-def plot_cluster(cluster: FourCellCluster, l: float, ax=None, **kwargs):
+def plot_cluster(cluster: FourCellCluster, l: float, ax: Axes | None = None, **kwargs: Any) -> Axes:
     """Draw the four cells at signed edge length ``l`` (shared pair blue, end pair orange)."""
     ax = _axes(ax)
     colors = {"shared1": "C0", "shared2": "C0", "end1": "C1", "end2": "C1"}
@@ -51,7 +55,7 @@ def plot_cluster(cluster: FourCellCluster, l: float, ax=None, **kwargs):
 
 def plot_profiles(
     q_s: Iterable[int] = (-4, -2, 0),
-    ax=None,
+    ax: Axes | None = None,
     kappa: float = DEFAULT_KAPPA,
     p0: float = DEFAULT_P0,
     *,
@@ -60,8 +64,8 @@ def plot_profiles(
     q_on: str = "ends",
     start: str = "edge",
     n: int = 201,
-    **kwargs,
-):
+    **kwargs: Any,
+) -> Axes:
     """Mean-field profiles against ``l / L`` for the even split of each ``Q_S``.
 
     ``rescaled=True`` draws ``(u - u(L)) / du_mf``, the Fig. 2(a) curve, and skips ``Q_S`` with
@@ -107,16 +111,16 @@ PROFILE_STYLES = (
 
 
 def plot_collapse(
-    traces=(),
-    ax=None,
+    traces: Iterable[tuple[Sequence[float], Sequence[float], float]] = (),
+    ax: Axes | None = None,
     kappa: float = DEFAULT_KAPPA,
     p0: float = DEFAULT_P0,
     *,
     q_s: Iterable[int] = (-4, -2, 0),
     q_on: str = "ends",
     start: str = "edge",
-    barriers=None,
-):
+    barriers: Sequence[float] | None = None,
+) -> Axes:
     """Fig. 2(a): rescaled simulated traces (grey) over the rescaled mean-field profiles.
 
     ``traces`` takes the same input as :func:`rescale_traces` and may be empty; ``barriers``
@@ -151,7 +155,7 @@ def plot_collapse(
 
 def plot_barrier_vs_qs(
     table: BarrierTable | None = None,
-    ax=None,
+    ax: Axes | None = None,
     kappa: float = DEFAULT_KAPPA,
     p0: float = DEFAULT_P0,
     *,
@@ -159,7 +163,7 @@ def plot_barrier_vs_qs(
     splits: bool = True,
     q_on: str = "ends",
     start: str = "edge",
-):
+) -> Axes:
     """Fig. 2(c): mean simulated barrier per ``Q_S`` with the mean-field red dotted line.
 
     ``table`` (from :func:`compare_barriers`) supplies the simulated means and standard errors
@@ -263,7 +267,7 @@ def figure_2a(
     return fig, notes
 
 
-def draw_meanfield_line(ax, q_line: Sequence[int], y: np.ndarray) -> None:
+def draw_meanfield_line(ax: Axes, q_line: Sequence[int], y: np.ndarray) -> None:
     """The mean field's ``du_mf(Q_S) / <du>`` on a Fig. 2(c) heat map, values above the top
     of the axes written at the top.
 

@@ -7,11 +7,19 @@ Carlo and walk estimates (:meth:`intercalate.analysis.kmc.RegionsKMC.plot`,
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from matplotlib.figure import Figure
 
 from .common import new_figure
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from numpy.typing import ArrayLike
+
+    from ...analysis.kmc import RegionsKMC
+    from ...analysis.walks import DisplacementMoments
 
 __all__ = [
     "figure_4a",
@@ -27,7 +35,9 @@ def _axes(ax):
     return new_figure().add_subplot() if ax is None else ax
 
 
-def plot_kmc_correlation(kmc, t=None, ax=None, **kwargs):
+def plot_kmc_correlation(
+    kmc: RegionsKMC, t: ArrayLike | None = None, ax: Axes | None = None, **kwargs: Any
+) -> Axes:
     """The estimated ``C(t)`` of a computed :class:`~intercalate.analysis.kmc.RegionsKMC`
     with its one-sigma band.
 
@@ -55,7 +65,9 @@ def plot_kmc_correlation(kmc, t=None, ax=None, **kwargs):
     return ax
 
 
-def plot_moments(moments, ax=None, which: str = "msd", **kwargs):
+def plot_moments(
+    moments: DisplacementMoments, ax: Axes | None = None, which: str = "msd", **kwargs: Any
+) -> Axes:
     """Log-log ``msd`` or semilog-x ``alpha2`` of
     :class:`~intercalate.analysis.walks.DisplacementMoments`.
 
