@@ -1,5 +1,7 @@
 """``python -m intercalate.cli ...`` (the ``intercalate`` command)."""
 
+from __future__ import annotations
+
 import sys
 
 from . import main

@@ -20,6 +20,11 @@ import argparse
 import sys
 import time
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from ..energy import VertexModel
+    from ..tissue import Tissue
 
 __all__ = [
     "add_arguments",
@@ -44,7 +49,20 @@ DEFAULT_KAPPA = 1.0
 DEFAULT_P0 = 3.722
 
 
-def default_model(kappa: float = DEFAULT_KAPPA, p0: float = DEFAULT_P0):
+def default_model(kappa: float = DEFAULT_KAPPA, p0: float = DEFAULT_P0) -> VertexModel:
+    """The vertex model the examples use.
+
+    Parameters
+    ----------
+    kappa : float
+        Perimeter stiffness relative to area stiffness (default 1).
+    p0 : float
+        Target shape index (default 3.722).
+
+    Returns
+    -------
+    VertexModel
+    """
     from ..energy import VertexModel
 
     return VertexModel(kappa=kappa, p0=p0)
@@ -54,9 +72,9 @@ def default_tissue(
     n_cells: int = DEFAULT_CELLS,
     seed: int = DEFAULT_SEED,
     method: str = "rsa",
-    model=None,
+    model: VertexModel | None = None,
     relax: bool = True,
-):
+) -> Tissue:
     """The relaxed periodic Voronoi tissue the examples use (64 cells, seed 1)."""
     from ..generate import honeycomb, honeycomb_shape, voronoi_tissue
     from ..minimize import Minimizer

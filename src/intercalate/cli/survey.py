@@ -71,6 +71,28 @@ def add_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
 
 
 def specs_from_args(args: argparse.Namespace) -> tuple[list[TissueSpec], dict, list[int] | None]:
+    """The tissues, settings and edges of a survey from parsed :func:`add_arguments` options.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        ``spec_file`` (JSON: a list of tissue specs, or an object with ``specs``,
+        ``settings`` and ``edges``), then ``cells`` x ``seeds`` x the ``param`` grid, and the
+        ``setting`` and ``edges`` options on top.
+
+    Returns
+    -------
+    specs : list of TissueSpec
+    settings : dict
+        Task settings (``extra.<name>`` options go into ``settings["extra"]``).
+    edges : list of int or None
+        The edge indices to use, if given.
+
+    Raises
+    ------
+    SystemExit
+        When no tissue is described.
+    """
     settings: dict = {}
     edges = None
     specs: list[TissueSpec] = []

@@ -260,6 +260,7 @@ class Cache:
         return p
 
     def remove(self, key: str) -> None:
+        """Delete the entry of ``key`` (nothing happens when there is none)."""
         with contextlib.suppress(FileNotFoundError):
             self.path(key).unlink()
 
@@ -348,17 +349,21 @@ class NullCache(Cache):
         return "NullCache()"
 
     def has(self, key: str, *, verify: bool = True) -> bool:
+        """Always False: nothing is cached."""
         return False
 
     def load(self, key: str) -> CacheEntry | None:
+        """Always None: nothing is cached."""
         return None
 
     def store(self, key: str, value: Any, meta: Mapping | None = None) -> Path:
+        """Write nothing; returns the path the entry would have."""
         return self.path(key)
 
     def get_or_compute(
         self, key: str, compute: Callable[[], Any], meta: Mapping | None = None
     ) -> tuple[Any, str]:
+        """``(compute(), "computed")``: computed every time, never stored."""
         return compute(), "computed"
 
 

@@ -54,6 +54,7 @@ class RunStats:
         return sum(self.cached.values()) if kind is None else self.cached[kind]
 
     def to_dict(self) -> dict:
+        """The counts per stage kind and the timings (seconds, rounded to ms), as JSON data."""
         return {
             "computed": dict(self.computed),
             "cached": dict(self.cached),
@@ -99,6 +100,7 @@ class SceneRun:
 
     @property
     def report(self) -> Path | None:
+        """The run's ``report.html`` in ``out``, or None when it was not written."""
         p = self.out / "report.html"
         return p if p.is_file() else None
 

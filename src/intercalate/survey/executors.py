@@ -227,6 +227,7 @@ class ProcessExecutor(Executor):
         self._pool: ProcessPoolExecutor | None = None
 
     def describe(self) -> str:
+        """See :meth:`Executor.describe`."""
         return f"{self.n_workers} local processes ({self.start_method})"
 
     def check(self, obj: Any) -> None:
@@ -428,12 +429,15 @@ class DaskExecutor(Executor):
 
     @property
     def n_workers(self) -> int:
+        """Threads of the cluster's workers (at least 1; 1 when the scheduler cannot be
+        asked)."""
         try:
             return max(1, sum(self.client.nthreads().values()))
         except Exception:
             return 1
 
     def describe(self) -> str:
+        """See :meth:`Executor.describe`."""
         address = getattr(getattr(self.client, "scheduler", None), "address", "?")
         return f"Dask ({self.n_workers} threads at {address})"
 

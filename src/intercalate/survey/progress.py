@@ -96,6 +96,7 @@ class Progress:
 
     @property
     def elapsed(self) -> float:
+        """Seconds since the start (monotonic clock)."""
         return time.monotonic() - self.start
 
     @property
@@ -106,6 +107,8 @@ class Progress:
 
     @property
     def remaining_seconds(self) -> float | None:
+        """Estimated seconds to go at the rate so far (``None`` before the first transition
+        or when the total is open)."""
         rate = self.rate
         if self.open_total or not rate:
             return None

@@ -172,6 +172,19 @@ class Table(dict):
 
     @classmethod
     def from_rows(cls, rows: Sequence[Mapping]) -> Table:
+        """A table of result rows (dicts with the store's fields, e.g. :meth:`SurveyStore.rows`).
+
+        Parameters
+        ----------
+        rows : sequence of mapping
+            One dict per transition; missing fields become the column's missing value, the
+            ``params`` dict is spread into ``param_<name>`` columns (float when every value is
+            a number or None, else text).
+
+        Returns
+        -------
+        Table
+        """
         t = cls()
         param_names = sorted({k for r in rows for k in (r.get("params") or {})})
         for name, kind in ALL_FIELDS:
@@ -210,6 +223,7 @@ class Table(dict):
 
     @property
     def n_rows(self) -> int:
+        """Number of rows (0 for a table without columns)."""
         return len(next(iter(self.values()))) if self else 0
 
     def records(self) -> list[dict]:

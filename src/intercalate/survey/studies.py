@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import os
+from collections.abc import Sequence
 
 from .sweep import Sweep, parse_values, tissue_task
 
@@ -111,7 +112,7 @@ SIZES_EDGES = {64: 4, 256: 2, 1024: 1}
 def p0_sizes_study(
     tissues: dict[int, int] | None = None,
     edges: dict[int, int] | None = None,
-    p0_values=None,
+    p0_values: Sequence[float] | None = None,
 ) -> dict[str, Sweep]:
     """The rigidity study at 64, 256 and 1024 cells: shear modulus and barriers, by name.
 
@@ -162,7 +163,9 @@ def p0_sizes_study(
 P0_VALUES_PROTOCOL = [3.78, 3.80, 3.82, 3.84, 3.86]
 
 
-def p0_protocol_study(tissues: int = 20, edges: int = 2, p0_values=None) -> dict[str, Sweep]:
+def p0_protocol_study(
+    tissues: int = 20, edges: int = 2, p0_values: Sequence[float] | None = None
+) -> dict[str, Sweep]:
     """The protocol choices that may move ``p0*``, at 64 cells, by name.
 
     ``"rsa"``: the reference (the 64-cell sweep of :func:`p0_sizes_study` on fewer tissues
