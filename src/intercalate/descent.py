@@ -19,7 +19,15 @@ unprotected edge through zero (:func:`reverses`), and stops as soon as edges clo
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
+
+if TYPE_CHECKING:  # pragma: no cover
+    from collections.abc import Callable, Collection
+
+    from .minimize import Minimizer
+    from .workstate import Coordinates, State
 
 __all__ = [
     "CountedTrial",
@@ -31,7 +39,7 @@ __all__ = [
 ]
 
 
-def protect_mask(state, protect) -> np.ndarray:
+def protect_mask(state: State, protect: Collection[tuple[int, int]]) -> np.ndarray:
     """Corners whose outgoing edge is protected (never merged, may turn freely).
 
     Parameters
@@ -72,8 +80,13 @@ def reverses(d_old: np.ndarray, d_new: np.ndarray, mask: np.ndarray) -> bool:
 
 
 def closing_edges(
-    state, d_new: np.ndarray, length_new: np.ndarray, g: np.ndarray, mask, merge_length: float
-) -> list:
+    state: State,
+    d_new: np.ndarray,
+    length_new: np.ndarray,
+    g: np.ndarray,
+    mask: np.ndarray,
+    merge_length: float,
+) -> list[tuple[int, int]]:
     """Edges shorter than ``merge_length`` that their tension pulls shut, shortest first.
 
     Parameters
@@ -111,7 +124,17 @@ def closing_edges(
     return [k for _, k in out]
 
 
-def backtrack(fg, coords, z, p, f: float, slope: float, step: float, d, mask) -> tuple:
+def backtrack(
+    fg: Callable[[np.ndarray], tuple],
+    coords: Coordinates,
+    z: np.ndarray,
+    p: np.ndarray,
+    f: float,
+    slope: float,
+    step: float,
+    d: np.ndarray,
+    mask: np.ndarray,
+) -> tuple:
     """The line search of the L-BFGS stretches: halve ``step`` (at most 40 times) until the
     Armijo condition holds, or, where the energy change is below rounding, the approximate
     Wolfe conditions (Hager & Zhang 2005); refused steps (``fg`` gives no gradient, or an
@@ -172,7 +195,9 @@ class CountedTrial:
         return self.mini.trial(zz, self.coords, self.x0, self.state)
 
 
-def lbfgs_stretch(mini, state, coords, protect) -> tuple:
+def lbfgs_stretch(
+    mini: Minimizer, state: State, coords: Coordinates, protect: Collection[tuple[int, int]]
+) -> tuple[str, float, float, int, int, list[tuple[int, int]]]:
     """The reference L-BFGS stretch (numpy kernel) of minimiser ``mini``.
 
     Parameters
@@ -259,7 +284,9 @@ def lbfgs_stretch(mini, state, coords, protect) -> tuple:
             return "event", f, fmax, it, fg.nev, closing
 
 
-def fire_stretch(mini, state, coords, protect) -> tuple:
+def fire_stretch(
+    mini: Minimizer, state: State, coords: Coordinates, protect: Collection[tuple[int, int]]
+) -> tuple[str, float, float, int, int, list[tuple[int, int]]]:
     """The FIRE stretch of minimiser ``mini`` (parameters and returns as :func:`lbfgs_stretch`)."""
     x0 = state.x
     mask = protect_mask(state, protect)

@@ -43,6 +43,7 @@ never rejected here for its curvature.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -51,6 +52,12 @@ from .energy import VertexModel, cell_geometry
 from .presets import DEFAULT_PRESET, PRESETS
 from .stability import hessian_scale, zero_eigenvalue_tol
 from .tissue import Tissue
+
+if TYPE_CHECKING:  # pragma: no cover
+    from collections.abc import Iterable
+
+    import scipy.sparse as sp
+    from numpy.typing import ArrayLike
 
 __all__ = [
     "STRAIN_PATHS",
@@ -102,7 +109,9 @@ def _coefficients(model: VertexModel, n_cells: int):
     return ka, a0, kp, p0, lam
 
 
-def strain_derivatives(model: VertexModel, tissue: Tissue, S, T=None):
+def strain_derivatives(
+    model: VertexModel, tissue: Tissue, S: ArrayLike, T: ArrayLike | None = None
+) -> tuple[float, float, np.ndarray]:
     """Affine strain derivatives of the energy and the mixed derivative ``Xi``.
 
     Parameters
@@ -172,7 +181,9 @@ def strain_derivatives(model: VertexModel, tissue: Tissue, S, T=None):
     return d1, d2, xi
 
 
-def strained_energy_gradient(model: VertexModel, tissue: Tissue, F, x=None):
+def strained_energy_gradient(
+    model: VertexModel, tissue: Tissue, F: ArrayLike, x: ArrayLike | None = None
+) -> tuple[float, np.ndarray]:
     """Energy of the tissue with every minimum-image edge vector mapped by ``F``.
 
     The vertices are at reference positions ``x`` (default the tissue's) in the tissue's box;
@@ -352,7 +363,7 @@ def modulus(
     *,
     ftol: float = PRESETS[DEFAULT_PRESET].tolerance,
     force_tol: float = 1e-7,
-    hessian=None,
+    hessian: sp.spmatrix | np.ndarray | None = None,
     solver: str = "auto",
 ) -> ModulusResult:
     """A modulus of a relaxed tissue from the linear response at fixed topology.
@@ -506,7 +517,7 @@ def _sparse_response(h, dof, b, tol: float):
     return float(br @ y), overlap, min_eig
 
 
-def shear_modulus(tissue: Tissue, model: VertexModel, **kwargs) -> ModulusResult:
+def shear_modulus(tissue: Tissue, model: VertexModel, **kwargs: Any) -> ModulusResult:
     """Pure-shear modulus ``G``: ``E(eps) = E0 + 2 G A eps**2`` (see :func:`modulus`).
 
     Examples
@@ -518,12 +529,12 @@ def shear_modulus(tissue: Tissue, model: VertexModel, **kwargs) -> ModulusResult
     return modulus(tissue, model, "pure_shear", **kwargs)
 
 
-def simple_shear_modulus(tissue: Tissue, model: VertexModel, **kwargs) -> ModulusResult:
+def simple_shear_modulus(tissue: Tissue, model: VertexModel, **kwargs: Any) -> ModulusResult:
     """Simple-shear modulus: ``E(gamma) = E0 + G A gamma**2 / 2`` (see :func:`modulus`)."""
     return modulus(tissue, model, "simple_shear", **kwargs)
 
 
-def bulk_modulus(tissue: Tissue, model: VertexModel, **kwargs) -> ModulusResult:
+def bulk_modulus(tissue: Tissue, model: VertexModel, **kwargs: Any) -> ModulusResult:
     """Bulk modulus: ``E(eps) = E0 + E' eps + 2 K A eps**2`` under ``x -> (1+eps) x``."""
     return modulus(tissue, model, "bulk", **kwargs)
 
@@ -531,12 +542,12 @@ def bulk_modulus(tissue: Tissue, model: VertexModel, **kwargs) -> ModulusResult:
 def relax_under_strain(
     tissue: Tissue,
     model: VertexModel,
-    F,
+    F: ArrayLike,
     *,
     gtol: float = 1e-12,
     maxiter: int = 200000,
     newton_steps: int = 4,
-):
+) -> tuple[float, np.ndarray, float]:
     """Relax the vertices at fixed topology with the box and every edge deformed by ``F``.
 
     The reference positions are minimised (scipy L-BFGS-B, no merges or splits), so this is
@@ -613,7 +624,7 @@ def relax_under_strain(
 
 def shear_modulus_scan(
     tissue: Tissue,
-    p0_values,
+    p0_values: Iterable[float],
     kappa: float = 1.0,
     *,
     minimizer: dict | None = None,

@@ -30,11 +30,15 @@ does not include adds nothing to the numpy kernel's work.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .geometry import HEXAGON_SHAPE_INDEX
 from .tissue import Tissue
+
+if TYPE_CHECKING:  # pragma: no cover
+    import scipy.sparse as sp
 
 __all__ = [
     "AreaElasticity",
@@ -72,7 +76,22 @@ class AreaElasticity:
         object.__setattr__(self, "k", _param(self.k, "area stiffness k", nonneg=True))
         object.__setattr__(self, "a0", _param(self.a0, "preferred area a0", positive=True))
 
-    def coefficients(self, area, perimeter):
+    def coefficients(
+        self, area: np.ndarray, perimeter: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, float]:
+        """Per-cell energy of the term and its derivatives in area and perimeter.
+
+        Parameters
+        ----------
+        area, perimeter : ndarray, shape (F,)
+            Cell areas and perimeters.
+
+        Returns
+        -------
+        u, du_da : ndarray, shape (F,)
+        du_dp : float
+            Zero (the term does not depend on the perimeter).
+        """
         da = area - self.a0
         return self.k * da * da, 2.0 * self.k * da, 0.0
 
@@ -88,7 +107,23 @@ class PerimeterElasticity:
         object.__setattr__(self, "k", _param(self.k, "perimeter stiffness kappa", nonneg=True))
         object.__setattr__(self, "p0", _param(self.p0, "preferred perimeter p0"))
 
-    def coefficients(self, area, perimeter):
+    def coefficients(
+        self, area: np.ndarray, perimeter: np.ndarray
+    ) -> tuple[np.ndarray, float, np.ndarray]:
+        """Per-cell energy of the term and its derivatives in area and perimeter.
+
+        Parameters
+        ----------
+        area, perimeter : ndarray, shape (F,)
+            Cell areas and perimeters.
+
+        Returns
+        -------
+        u : ndarray, shape (F,)
+        du_da : float
+            Zero (the term does not depend on the area).
+        du_dp : ndarray, shape (F,)
+        """
         dp = perimeter - self.p0
         return self.k * dp * dp, 0.0, 2.0 * self.k * dp
 
@@ -105,7 +140,24 @@ class LineTension:
     def __post_init__(self):
         object.__setattr__(self, "gamma", _param(self.gamma, "line tension gamma"))
 
-    def coefficients(self, area, perimeter):
+    def coefficients(
+        self, area: np.ndarray, perimeter: np.ndarray
+    ) -> tuple[np.ndarray, float, float | np.ndarray]:
+        """Per-cell energy of the term and its derivatives in area and perimeter.
+
+        Parameters
+        ----------
+        area, perimeter : ndarray, shape (F,)
+            Cell areas and perimeters.
+
+        Returns
+        -------
+        u : ndarray, shape (F,)
+        du_da : float
+            Zero (the term does not depend on the area).
+        du_dp : float or ndarray, shape (F,)
+            ``gamma``.
+        """
         return self.gamma * perimeter, 0.0, self.gamma
 
 
@@ -145,7 +197,9 @@ class VertexModel:
 
     # ----------------------------------------------------------------- constructors
     @classmethod
-    def from_dimensional(cls, xi: float, gamma: float, beta: float, A0=1.0) -> VertexModel:
+    def from_dimensional(
+        cls, xi: float, gamma: float, beta: float, A0: float | np.ndarray = 1.0
+    ) -> VertexModel:
         """The dimensional model ``xi*P**2 + gamma*P + beta*(A - A0)**2``, as terms."""
         xi = _param(xi, "xi", nonneg=True)
         beta = _param(beta, "beta", nonneg=True)
@@ -176,7 +230,7 @@ class VertexModel:
             "offset_per_cell": -kappa * p0**2,
         }
 
-    def with_params(self, **changes) -> VertexModel:
+    def with_params(self, **changes: float | np.ndarray) -> VertexModel:
         """A copy with ``kappa``, ``p0`` or ``a0`` replaced (standard two-term models)."""
         p = self.params()
         p.update(changes)
@@ -193,7 +247,9 @@ class VertexModel:
         return out
 
     # ----------------------------------------------------------------- per-cell pieces
-    def coefficients(self, area: np.ndarray, perimeter: np.ndarray):
+    def coefficients(
+        self, area: np.ndarray, perimeter: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Per-cell energy and its derivatives in area and perimeter.
 
         Returns
@@ -210,7 +266,9 @@ class VertexModel:
             up += c
         return u, ua, up
 
-    def quadratic_form(self, n_cells: int):
+    def quadratic_form(
+        self, n_cells: int
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Per-cell ``(ka, a0, kp, p0, lam)`` with ``u = ka(A-a0)^2 + kp(P-p0)^2 + lam P``.
 
         Used by the compiled kernel. Constant offsets are dropped (they move no vertex).
@@ -263,7 +321,7 @@ class VertexModel:
         _, g = energy_and_gradient(self, tissue.vertices, tissue._corners, tissue.box)
         return g
 
-    def hessian(self, tissue: Tissue):
+    def hessian(self, tissue: Tissue) -> sp.csr_matrix:
         """Exact Hessian of the total energy in vertex positions, sparse, shape (2V, 2V).
 
         Coordinates ordered ``(x_0, y_0, x_1, y_1, ...)``; see :mod:`intercalate.hessian`.
@@ -282,7 +340,9 @@ class VertexModel:
 
 
 # --------------------------------------------------------------------- kernels
-def cell_geometry(x: np.ndarray, corners, box: np.ndarray):
+def cell_geometry(
+    x: np.ndarray, corners: tuple[np.ndarray, ...], box: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Edge vectors, lengths, cell areas and perimeters from flat corner arrays.
 
     Parameters
@@ -313,7 +373,9 @@ def cell_geometry(x: np.ndarray, corners, box: np.ndarray):
     return d, length, area, perimeter
 
 
-def energy_and_gradient(model: VertexModel, x: np.ndarray, corners, box: np.ndarray):
+def energy_and_gradient(
+    model: VertexModel, x: np.ndarray, corners: tuple[np.ndarray, ...], box: np.ndarray
+) -> tuple[float, np.ndarray]:
     """Total energy and its gradient (numpy reference kernel); see
     :func:`energy_gradient_geometry`.
 
@@ -326,7 +388,9 @@ def energy_and_gradient(model: VertexModel, x: np.ndarray, corners, box: np.ndar
     return e, g
 
 
-def energy_gradient_geometry(model: VertexModel, x: np.ndarray, corners, box: np.ndarray):
+def energy_gradient_geometry(
+    model: VertexModel, x: np.ndarray, corners: tuple[np.ndarray, ...], box: np.ndarray
+) -> tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Total energy and its gradient (numpy reference kernel).
 
     At a corner ``k`` with incoming edge ``d_prev`` and outgoing edge ``d``:

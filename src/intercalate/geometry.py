@@ -6,7 +6,12 @@ Arrays of points have shape ``(n, 2)``; a periodic box is a length-2 array ``(Lx
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
+
+if TYPE_CHECKING:  # pragma: no cover
+    from numpy.typing import ArrayLike
 
 #: Shape index ``P / sqrt(A)`` of the regular hexagon, ``sqrt(8 * sqrt(3))`` = 3.72242...
 HEXAGON_SHAPE_INDEX = float(np.sqrt(8.0 * np.sqrt(3.0)))
@@ -60,8 +65,21 @@ def polygon_perimeter(xy: np.ndarray) -> float:
     return float(np.linalg.norm(np.roll(xy, -1, axis=0) - xy, axis=1).sum())
 
 
-def regular_polygon(n: int, area: float = 1.0, center=(0.0, 0.0), phase: float = 0.0):
+def regular_polygon(
+    n: int, area: float = 1.0, center: ArrayLike = (0.0, 0.0), phase: float = 0.0
+) -> np.ndarray:
     """Vertices of a regular ``n``-gon of given area, counter-clockwise.
+
+    Parameters
+    ----------
+    n : int
+        Number of sides (at least 3).
+    area : float
+        Area of the polygon (length units squared), positive.
+    center : array_like, shape (2,)
+        Centre of the polygon.
+    phase : float
+        Angle of the first vertex from the x axis (radians).
 
     Returns
     -------
@@ -82,7 +100,7 @@ def regular_polygon_perimeter(n: int, area: float = 1.0) -> float:
     return float(2.0 * np.sqrt(n * np.tan(np.pi / n) * area))
 
 
-def segments_intersect(p1, p2, q1, q2) -> bool:
+def segments_intersect(p1: ArrayLike, p2: ArrayLike, q1: ArrayLike, q2: ArrayLike) -> bool:
     """Whether the closed segments p1-p2 and q1-q2 properly cross (shared ends excluded)."""
 
     def orient(a, b, c):

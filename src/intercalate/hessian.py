@@ -26,11 +26,15 @@ coordinate: ``d2x_{a,b}/ds2 = +-(l / 2 h**2) (cos phi, sin phi)``.
 from __future__ import annotations
 
 from collections import OrderedDict
+from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.sparse as sp
 
 from .energy import VertexModel, cell_geometry
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .workstate import Coordinates
 
 __all__ = [
     "HessianAssembler",
@@ -94,7 +98,13 @@ class HessianAssembler:
         self.indptr = np.searchsorted(self._rows, np.arange(self.n + 1)).astype(np.int64)
         self.indices = self._cols.astype(np.int64)
 
-    def matrix(self, model: VertexModel, x: np.ndarray, box: np.ndarray, coeffs=None):
+    def matrix(
+        self,
+        model: VertexModel,
+        x: np.ndarray,
+        box: np.ndarray,
+        coeffs: tuple[np.ndarray, ...] | None = None,
+    ) -> sp.csr_matrix:
         """The Hessian at positions ``x``, a ``(2V, 2V)`` CSR matrix.
 
         ``coeffs``: ``model.quadratic_form(F)`` broadcast to per-cell arrays (computed if
@@ -143,7 +153,7 @@ _PATTERNS: OrderedDict = OrderedDict()
 _PATTERN_CACHE_SIZE = 4
 
 
-def assembler_for(corners, n_vertices: int) -> HessianAssembler:
+def assembler_for(corners: tuple[np.ndarray, ...], n_vertices: int) -> HessianAssembler:
     """The :class:`HessianAssembler` of these corner arrays, built once and reused.
 
     The pattern (a sort of every coupled pair of coordinates) costs as much as several
@@ -179,7 +189,9 @@ def assembler_for(corners, n_vertices: int) -> HessianAssembler:
     return asm
 
 
-def hessian(model: VertexModel, x: np.ndarray, corners, box: np.ndarray) -> sp.csr_matrix:
+def hessian(
+    model: VertexModel, x: np.ndarray, corners: tuple[np.ndarray, ...], box: np.ndarray
+) -> sp.csr_matrix:
     """Exact Hessian of the total energy with respect to vertex positions.
 
     Parameters
@@ -206,7 +218,9 @@ def hessian(model: VertexModel, x: np.ndarray, corners, box: np.ndarray) -> sp.c
     return HessianAssembler(corners, len(x)).matrix(model, x, box)
 
 
-def reduced_hessian(h: sp.spmatrix, g: np.ndarray, coords, z: np.ndarray) -> sp.csr_matrix:
+def reduced_hessian(
+    h: sp.spmatrix, g: np.ndarray, coords: Coordinates, z: np.ndarray
+) -> sp.csr_matrix:
     """The Hessian in the minimiser's coordinates ``z`` (chain rule through the constraint).
 
     Parameters
@@ -256,7 +270,7 @@ def reduced_hessian(h: sp.spmatrix, g: np.ndarray, coords, z: np.ndarray) -> sp.
     return hz
 
 
-def translation_modes(coords, nz: int) -> np.ndarray:
+def translation_modes(coords: Coordinates, nz: int) -> np.ndarray:
     """Orthonormal rigid translations in the minimiser's coordinates, shape (nz, 2).
 
     A translation moves every free vertex and the constrained edge's midpoint, not its angle.
@@ -281,7 +295,7 @@ def lowest_eigenvalues(
     dense_below: int = 64,
     sigma: float | None = None,
     tol: float = 1e-8,
-):
+) -> tuple[np.ndarray, np.ndarray]:
     """The ``k`` lowest eigenvalues (and vectors) of ``hz`` with ``modes`` projected out.
 
     The projected operator is ``P hz P + s * modes modes^T`` with ``P = I - modes modes^T``

@@ -45,6 +45,8 @@ Convergence
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.linalg import LinearOperator, eigsh, splu
@@ -52,13 +54,21 @@ from scipy.sparse.linalg import LinearOperator, eigsh, splu
 from .descent import CountedTrial
 from .hessian import assembler_for, reduced_hessian
 
+if TYPE_CHECKING:  # pragma: no cover
+    from collections.abc import Collection, Sequence
+
+    from scipy.sparse.linalg import SuperLU
+
+    from .minimize import Minimizer
+    from .workstate import Coordinates, State
+
 __all__ = ["newton_stretch", "factor_with_inertia", "is_sum_of_squares", "NEWTON_OPTIONS"]
 
 #: Fixed numerical constants of the Newton stretch (documented in the module docstring).
 NEWTON_OPTIONS = {"rel_reg": 1e-10, "first_shift": 1e-4, "armijo": 1e-4, "backtracks": 40}
 
 
-def factor_with_inertia(a: sp.spmatrix):
+def factor_with_inertia(a: sp.spmatrix) -> tuple[SuperLU | None, int]:
     """SuperLU factor of symmetric ``a`` with symmetric ordering and no pivoting.
 
     Returns
@@ -86,7 +96,7 @@ def factor_with_inertia(a: sp.spmatrix):
     return lu, int(np.count_nonzero(diag < 0))
 
 
-def is_sum_of_squares(coeffs) -> bool:
+def is_sum_of_squares(coeffs: Sequence[np.ndarray]) -> bool:
     """Whether per-cell ``(ka, a0, kp, p0, lam)`` make a non-negative energy (no tension)."""
     ka, _, kp, _, lam = coeffs
     return bool(np.all(lam == 0) and np.all(ka >= 0) and np.all(kp >= 0))
@@ -139,7 +149,9 @@ def _negative_direction(hz, lu, lam):
     return float(mu[0]), v[:, 0]
 
 
-def newton_stretch(mini, state, coords, protect):
+def newton_stretch(
+    mini: Minimizer, state: State, coords: Coordinates, protect: Collection[tuple[int, int]]
+) -> tuple[str, float, float, int, int, list[tuple[int, int]]]:
     """One Newton stretch of :class:`~intercalate.minimize.Minimizer` (see the module doc).
 
     Parameters
