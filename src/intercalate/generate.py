@@ -5,6 +5,8 @@ Boxes have area ``N`` (mean cell area 1) and aspect ratio 1 unless asked otherwi
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
@@ -12,6 +14,9 @@ from scipy.spatial import QhullError, Voronoi, cKDTree
 
 from .geometry import HEXAGON_UNIT_EDGE, minimum_image, polygon_area, wrap
 from .tissue import Tissue, validate_box
+
+if TYPE_CHECKING:  # pragma: no cover
+    from numpy.typing import ArrayLike
 
 #: Random sequential addition of disks jams at this packing fraction (2D).
 RSA_JAMMING = 0.547
@@ -21,7 +26,9 @@ RSA_JAMMING = 0.547
 MAX_CELLS = 100_000
 
 
-def check_cell_count(n_cells, *, minimum: int = 1, max_cells: int | None = MAX_CELLS) -> int:
+def check_cell_count(
+    n_cells: object, *, minimum: int = 1, max_cells: int | None = MAX_CELLS
+) -> int:
     """``n_cells`` as an int, or a ValueError naming the problem.
 
     Refuses non-integers (``2.5``, ``True``, ``"64"``), counts below ``minimum`` and counts
@@ -62,7 +69,9 @@ def square_box(n_cells: int, aspect: float = 1.0) -> np.ndarray:
     return np.array([aspect * ly, ly])
 
 
-def poisson_points(n: int, box, seed=None) -> np.ndarray:
+def poisson_points(
+    n: int, box: ArrayLike, seed: int | np.random.Generator | None = None
+) -> np.ndarray:
     """``n`` independent uniform random points in the box, shape (n, 2)."""
     box = validate_box(box)
     rng = np.random.default_rng(seed)
@@ -70,7 +79,11 @@ def poisson_points(n: int, box, seed=None) -> np.ndarray:
 
 
 def rsa_points(
-    n: int, box, packing_fraction: float = 0.5, seed=None, max_attempts: int | None = None
+    n: int,
+    box: ArrayLike,
+    packing_fraction: float = 0.5,
+    seed: int | np.random.Generator | None = None,
+    max_attempts: int | None = None,
 ) -> np.ndarray:
     """Random sequential addition of ``n`` hard disks in a periodic box.
 
@@ -124,7 +137,7 @@ def rsa_points(
     return pts
 
 
-def periodic_voronoi(points, box, *, merge_tol: float = 1e-9) -> Tissue:
+def periodic_voronoi(points: ArrayLike, box: ArrayLike, *, merge_tol: float = 1e-9) -> Tissue:
     """Periodic Voronoi tessellation of points in a box, as a :class:`Tissue`.
 
     Cell ``i`` is the Voronoi cell of ``points[i]``. Periodic images of the points are added
@@ -221,7 +234,7 @@ def periodic_voronoi(points, box, *, merge_tol: float = 1e-9) -> Tissue:
 
 def voronoi_tissue(
     n_cells: int,
-    seed=None,
+    seed: int | np.random.Generator | None = None,
     method: str = "rsa",
     *,
     packing_fraction: float = 0.5,

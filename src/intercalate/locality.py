@@ -25,6 +25,7 @@ S2 at its ends). Two measurements test it on a relaxed tissue:
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -32,6 +33,11 @@ from . import topology as topo
 from .energy import VertexModel, cell_geometry
 from .minimize import EdgeLength, Minimizer, State
 from .tissue import Tissue
+
+if TYPE_CHECKING:  # pragma: no cover
+    from collections.abc import Iterable, Mapping, Sequence
+
+    from .transition import T1Path
 
 __all__ = [
     "cell_rings",
@@ -49,7 +55,9 @@ __all__ = [
 LEVELS = ("edge", 0, 1, 2, 3, None)
 
 
-def cell_rings(cells, seeds, n_rings: int | None = None) -> np.ndarray:
+def cell_rings(
+    cells: Sequence[np.ndarray], seeds: Iterable[int], n_rings: int | None = None
+) -> np.ndarray:
     """Graph distance of every cell from a set of cells (breadth-first on shared edges).
 
     Parameters
@@ -101,7 +109,7 @@ def state_cell_energies(model: VertexModel, state: State) -> np.ndarray:
 
 
 def ring_energy_changes(
-    model: VertexModel, states, rings: np.ndarray, n: int | None = None
+    model: VertexModel, states: Sequence[State], rings: np.ndarray, n: int | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
     """Energy change from the first state, summed ring by ring, for every state.
 
@@ -133,7 +141,9 @@ def ring_energy_changes(
     return signed, absolute
 
 
-def free_vertices(tissue: Tissue, edge, level) -> np.ndarray:
+def free_vertices(
+    tissue: Tissue, edge: int | tuple[int, int], level: str | int | None
+) -> np.ndarray:
     """The vertices a restricted relaxation moves, for a T1 of ``edge``.
 
     Parameters
@@ -211,8 +221,8 @@ def _set_length(state: State, a: int, b: int, length: float) -> None:
 def restricted_barrier(
     tissue: Tissue,
     model: VertexModel,
-    edge,
-    level=None,
+    edge: int | tuple[int, int],
+    level: str | int | None = None,
     *,
     K: int = 10,
     minimizer: Minimizer | None = None,
@@ -297,10 +307,10 @@ def _level_name(level) -> str:
 def edge_locality(
     tissue: Tissue,
     model: VertexModel,
-    edge,
-    path,
+    edge: int | tuple[int, int],
+    path: T1Path,
     *,
-    levels=LEVELS,
+    levels: Sequence[str | int | None] = LEVELS,
     n_rings: int = 3,
     minimizer: Minimizer | None = None,
 ) -> dict:
@@ -374,7 +384,11 @@ def edge_locality(
 
 
 def summarize_locality(
-    rows, *, levels=LEVELS, n_rings: int = 3, include_flagged: bool = True
+    rows: Sequence[Mapping[str, Any]],
+    *,
+    levels: Sequence[str | int | None] = LEVELS,
+    n_rings: int = 3,
+    include_flagged: bool = True,
 ) -> dict:
     """Means and medians over edges of the shares and of the restricted barriers.
 

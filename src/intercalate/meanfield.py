@@ -98,6 +98,8 @@ from intercalate.geometry import (
 if TYPE_CHECKING:  # pragma: no cover
     from collections.abc import Iterable, Sequence
 
+    from numpy.typing import ArrayLike
+
 #: ``kappa`` and ``p0`` used throughout the paper's Fig. 2.
 DEFAULT_KAPPA = 1.0
 DEFAULT_P0 = 3.722
@@ -106,7 +108,9 @@ DEFAULT_P0 = 3.722
 ROLES = ("shared1", "shared2", "end1", "end2")
 
 
-def cell_energy(area, perimeter, kappa: float = DEFAULT_KAPPA, p0: float = DEFAULT_P0):
+def cell_energy(
+    area: ArrayLike, perimeter: ArrayLike, kappa: float = DEFAULT_KAPPA, p0: float = DEFAULT_P0
+) -> np.ndarray:
     """Dimensionless vertex-model energy of a cell: ``kappa (p - p0)**2 + (a - 1)**2``.
 
     The same per-cell energy as ``intercalate.energy.VertexModel(kappa, p0)``, written out here so
@@ -134,7 +138,7 @@ def unit_area_edge(n: int) -> float:
 STARTS = ("edge", "unit_area")
 
 
-def topological_charge(z1, z2):
+def topological_charge(z1: ArrayLike, z2: ArrayLike) -> int | np.ndarray:
     """``(6 - z1) + (6 - z2)``: the ``Q_S`` of a pair of cells with ``z1`` and ``z2`` sides.
 
     >>> topological_charge(5, 7), topological_charge(5, 5)
@@ -270,7 +274,7 @@ class FourCellCluster:
         return out
 
     # --- route 2: closed form ----------------------------------------------------------------
-    def shapes(self, l) -> tuple[np.ndarray, np.ndarray]:
+    def shapes(self, l: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         """Areas and perimeters of the four cells in closed form, for scalar or array ``l``.
 
         Returns
@@ -323,7 +327,14 @@ class FourCellCluster:
                 )
         return np.stack(areas, axis=-1), np.stack(perims, axis=-1)
 
-    def energy(self, l, kappa: float = DEFAULT_KAPPA, p0: float = DEFAULT_P0, *, method="closed"):
+    def energy(
+        self,
+        l: ArrayLike,
+        kappa: float = DEFAULT_KAPPA,
+        p0: float = DEFAULT_P0,
+        *,
+        method: str = "closed",
+    ) -> float | np.ndarray:
         """Total energy ``u_mf(l)`` of the four cells.
 
         Parameters
@@ -353,7 +364,9 @@ class FourCellCluster:
         """``du_mf = max_{0 <= l <= L} u(l) - u(L)``, the pre-flip barrier (``>= 0``)."""
         return self.saddle(kappa, p0)[1]
 
-    def saddle(self, kappa: float = DEFAULT_KAPPA, p0: float = DEFAULT_P0, *, n: int = 513):
+    def saddle(
+        self, kappa: float = DEFAULT_KAPPA, p0: float = DEFAULT_P0, *, n: int = 513
+    ) -> tuple[float, float]:
         """Where the pre-flip path peaks: ``(l_max, du_mf)``.
 
         The maximum of ``u(l) - u(L)`` over ``0 <= l <= L``, found on an ``n``-point grid and
@@ -443,13 +456,13 @@ def cluster_for_qs(
 
 
 def du_mf(
-    q_s,
+    q_s: ArrayLike,
     kappa: float = DEFAULT_KAPPA,
     p0: float = DEFAULT_P0,
     *,
     q_on: str = "ends",
     start: str = "edge",
-):
+) -> np.ndarray:
     """Mean-field barrier ``du_mf(Q_S)`` for the even split of ``Q_S`` (scalar or array).
 
     For an unequal split, use ``cluster_for_qs(q_s, split).barrier(kappa, p0)``.
@@ -465,10 +478,10 @@ def du_mf(
 
 
 def du_mf_cells(
-    z_e1,
-    z_e2,
-    z_s1,
-    z_s2,
+    z_e1: ArrayLike,
+    z_e2: ArrayLike,
+    z_s1: ArrayLike,
+    z_s2: ArrayLike,
     kappa: float = DEFAULT_KAPPA,
     p0: float = DEFAULT_P0,
     *,
@@ -606,15 +619,15 @@ def _ratio(num, den):
 
 
 def compare_barriers(
-    q_s,
-    du,
+    q_s: ArrayLike,
+    du: ArrayLike,
     kappa: float = DEFAULT_KAPPA,
     p0: float = DEFAULT_P0,
     *,
-    q_values=None,
+    q_values: ArrayLike | None = None,
     q_on: str = "ends",
     start: str = "edge",
-    du_mf_edges=None,
+    du_mf_edges: ArrayLike | None = None,
 ) -> BarrierTable:
     """Group simulated barriers by ``Q_S`` and set them against ``du_mf(Q_S)``.
 

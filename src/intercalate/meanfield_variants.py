@@ -24,11 +24,16 @@ of ``Q_S`` (even split on the end cells, the shared cells hexagons, as ``du_mf``
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from . import topology as topo
 from .energy import VertexModel, energy_and_gradient
 from .meanfield import DEFAULT_KAPPA, DEFAULT_P0, FourCellCluster, cluster_for_qs
+
+if TYPE_CHECKING:  # pragma: no cover
+    from collections.abc import Iterable, Sequence
 
 __all__ = [
     "cluster_mesh",
@@ -41,7 +46,9 @@ __all__ = [
 _BIG_BOX = np.array([1.0e4, 1.0e4])  # a box no cluster edge wraps in
 
 
-def cluster_mesh(cluster: FourCellCluster, tol: float = 1e-9):
+def cluster_mesh(
+    cluster: FourCellCluster, tol: float = 1e-9
+) -> tuple[np.ndarray, list[np.ndarray], int, int]:
     """The starting cluster as shared vertices and cells.
 
     Returns
@@ -112,7 +119,7 @@ def free_cluster_barrier(
     p0: float = DEFAULT_P0,
     *,
     K: int = 40,
-):
+) -> tuple[float, np.ndarray, np.ndarray, float]:
     """Barrier of the four cells alone with every vertex but the T1 edge's free.
 
     Parameters
@@ -187,7 +194,7 @@ def honeycomb_barrier(
     *,
     n: int = 8,
     accuracy: str = "default",
-    levels=("edge", 0, 1, 2, 3, None),
+    levels: Sequence[str | int | None] = ("edge", 0, 1, 2, 3, None),
 ) -> dict:
     """T1 barrier of one edge of a relaxed ``n x n`` honeycomb (the hexagonal environment).
 
@@ -209,7 +216,11 @@ def honeycomb_barrier(
 
 
 def variant_table(
-    q_values=(-2, -1, 0, 1, 2), kappa=DEFAULT_KAPPA, p0=DEFAULT_P0, *, K: int = 20
+    q_values: Iterable[int] = (-2, -1, 0, 1, 2),
+    kappa: float = DEFAULT_KAPPA,
+    p0: float = DEFAULT_P0,
+    *,
+    K: int = 20,
 ) -> dict:
     """Every cluster variant's barrier for each ``Q_S``: ``{variant: {Q_S: barrier}}``.
 
