@@ -53,6 +53,7 @@ escapes, the energy evaluation). The working state, its coordinates, merges and 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -62,6 +63,9 @@ from .energy import VertexModel, cell_geometry, energy_gradient_geometry
 from .presets import METHODS as PRESET_METHODS
 from .tissue import Tissue
 from .workstate import Coordinates, EdgeLength, Event, State
+
+if TYPE_CHECKING:  # pragma: no cover
+    from collections.abc import Callable, Iterable
 
 __all__ = [
     "EdgeLength",
@@ -282,8 +286,8 @@ class Minimizer:
         *,
         constraint: EdgeLength | None = None,
         allowed_pairs: set | None = None,
-        pinned=(),
-        protect=(),
+        pinned: Iterable[int] = (),
+        protect: Iterable[tuple[int, int]] = (),
         reference_pairs: set | None = None,
         certify: bool | str = False,
     ) -> MinimizeResult:
@@ -433,7 +437,7 @@ class Minimizer:
             return self.kernel(self._coeffs[2], x, state.corners, state.box)
         return self.kernel(self.model, x, state.corners, state.box)
 
-    def trial(self, z: np.ndarray, coords, x0: np.ndarray, state: State) -> tuple:
+    def trial(self, z: np.ndarray, coords: Coordinates, x0: np.ndarray, state: State) -> tuple:
         """Evaluate the minimiser's coordinates ``z`` (the step test of every stretch).
 
         Returns
@@ -466,7 +470,9 @@ class Minimizer:
         """Edges shorter than ``merge_length`` that their tension pulls shut, shortest first."""
         return descent.closing_edges(state, d_new, length_new, g, mask, self.merge_length)
 
-    def full_evaluation(self, x: np.ndarray, state: State):
+    def full_evaluation(
+        self, x: np.ndarray, state: State
+    ) -> tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Energy, gradient, edge vectors, lengths, areas, perimeters of positions ``x``.
 
         Shapes: scalar, (V, 2), (corners, 2), (corners,), (cells,), (cells,).
@@ -519,7 +525,9 @@ class Minimizer:
             raise topo.TopologyError(ev)
         return ev
 
-    def open_vertex(self, state: State, reference_pairs: set, *, iteration: int = 0):
+    def open_vertex(
+        self, state: State, reference_pairs: set, *, iteration: int = 0
+    ) -> Event | None:
         """Split one multi-fold vertex whose opening lowers the energy, in place.
 
         The same test and opening the minimiser applies after convergence
@@ -529,7 +537,9 @@ class Minimizer:
         """
         return self._try_splits(state, set(), None, reference_pairs, None, iteration)
 
-    def split_rates(self, state: State, v: int):
+    def split_rates(
+        self, state: State, v: int
+    ) -> list[tuple[float, tuple[int, int], np.ndarray | None]]:
         """For each way of splitting multi-fold vertex ``v``: (rate, pair, direction).
 
         ``rate = T - |g_B - g_A| / 2`` is the first-order energy change per length of
@@ -541,7 +551,13 @@ class Minimizer:
         return workstate.split_rates(self, state, v, constraint)
 
     def split(
-        self, state: State, v: int, pair, u, delta: float, keep_with: int | None = None
+        self,
+        state: State,
+        v: int,
+        pair: tuple[int, int],
+        u: np.ndarray,
+        delta: float,
+        keep_with: int | None = None,
     ) -> int:
         """Split multi-fold vertex ``v`` along ``u``: :func:`intercalate.workstate.split_vertex`."""
         return workstate.split_vertex(state, v, pair, u, delta, keep_with)
@@ -560,7 +576,7 @@ class Minimizer:
 _Coords = Coordinates  # the historical private name
 
 
-def select_kernel(name: str):
+def select_kernel(name: str) -> tuple[str, Callable[..., tuple]]:
     """The energy kernel for ``name``: ``(resolved name, function)``.
 
     Parameters

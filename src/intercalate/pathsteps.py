@@ -24,7 +24,9 @@ from .geometry import minimum_image
 from .workstate import EdgeLength, State, cells_at
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .minimize import MinimizeResult
+    from collections.abc import Callable, Collection, Sequence
+
+    from .minimize import Minimizer, MinimizeResult
 
 __all__ = [
     "EdgeStepper",
@@ -73,12 +75,20 @@ class EdgeStepper:
         self.linear = bool(linear)
         self.last = None
 
-    def warm_start(self, pair) -> None:
+    def warm_start(self, pair: tuple[int, int]) -> None:
         """Extrapolate the state linearly (if ``linear`` and the cells did not change)."""
         if self.linear and self.last is not None and self.last[1] is self.state.cells:
             extrapolate(self.minimizer, self.state, self.last[0], pair)
 
-    def step(self, p: int, q: int, length: float, allowed, reference, pinned=()) -> tuple:
+    def step(
+        self,
+        p: int,
+        q: int,
+        length: float,
+        allowed: set[tuple[int, int]] | None,
+        reference: set[tuple[int, int]] | None,
+        pinned: Collection[int] = (),
+    ) -> tuple[MinimizeResult, EdgeLength]:
         """Relax the state with ``|p - q| = length`` (length units).
 
         Parameters
@@ -109,7 +119,15 @@ class EdgeStepper:
 
 
 def shrink_edge(
-    stepper: EdgeStepper, a: int, b: int, L: float, K: int, allowed, reference, on_step, pinned=()
+    stepper: EdgeStepper,
+    a: int,
+    b: int,
+    L: float,
+    K: int,
+    allowed: set[tuple[int, int]] | None,
+    reference: set[tuple[int, int]] | None,
+    on_step: Callable[[int, float, MinimizeResult, EdgeLength], object],
+    pinned: Collection[int] = (),
 ) -> None:
     """Shrink edge ``a-b`` from ``L`` towards 0: constrained steps ``l_k = L (1 - k/K)``.
 
@@ -134,7 +152,12 @@ def shrink_edge(
 
 
 def close_edge(
-    stepper: EdgeStepper, a: int, b: int, allowed, reference, pinned=()
+    stepper: EdgeStepper,
+    a: int,
+    b: int,
+    allowed: set[tuple[int, int]] | None,
+    reference: set[tuple[int, int]] | None,
+    pinned: Collection[int] = (),
 ) -> MinimizeResult:
     """Merge edge ``a-b`` at its midpoint into vertex ``a`` and relax with ``a`` pinned.
 
@@ -171,7 +194,7 @@ def set_length(state: State, a: int, b: int, length: float) -> None:
     state.x[b] = m + 0.5 * length * u
 
 
-def extrapolate(mini, state: State, x_prev: np.ndarray, pair) -> bool:
+def extrapolate(mini: Minimizer, state: State, x_prev: np.ndarray, pair: tuple[int, int]) -> bool:
     """Move ``state`` on by its last step, ``x + (x - x_prev)``: a linear warm start.
 
     Refused (``state`` left as it is, returns False) if the vertex sets differ or if the
@@ -197,7 +220,14 @@ def extrapolate(mini, state: State, x_prev: np.ndarray, pair) -> bool:
     return True
 
 
-def split_for(mini, state: State, v: int, pair, delta: float, cells_s) -> int:
+def split_for(
+    mini: Minimizer,
+    state: State,
+    v: int,
+    pair: tuple[int, int],
+    delta: float,
+    cells_s: tuple[int, int],
+) -> int:
     """Split the four-fold vertex so that ``pair`` share a new edge of length ``delta``."""
     options = mini.split_rates(state, v)
     tried = []
@@ -227,7 +257,7 @@ def split_for(mini, state: State, v: int, pair, delta: float, cells_s) -> int:
     raise topo.TopologyError(f"could not split the four-fold vertex {v} towards cells {cells_s}")
 
 
-def merged_vertex(state: State, e1, e2, s1, s2) -> int:
+def merged_vertex(state: State, e1: int, e2: int, s1: int, s2: int) -> int:
     """The vertex shared by all four cells (the four-fold point)."""
     common = set(state.cells[e1].tolist()) & set(state.cells[e2].tolist())
     common &= set(state.cells[s1].tolist()) & set(state.cells[s2].tolist())
@@ -241,7 +271,7 @@ def snapshot(state: State) -> State:
     return state.snapshot()
 
 
-def shares_edge(cells, a, b) -> bool:
+def shares_edge(cells: Sequence[np.ndarray], a: int, b: int) -> bool:
     """Whether vertices ``a`` and ``b`` are both in exactly two cells (the edge between them)."""
     n = 0
     for verts in cells:
@@ -250,12 +280,12 @@ def shares_edge(cells, a, b) -> bool:
     return n == 2
 
 
-def has_pair(cells, c1, c2) -> bool:
+def has_pair(cells: Sequence[np.ndarray], c1: int, c2: int) -> bool:
     """Whether cells ``c1`` and ``c2`` share an edge."""
     return topo.cells_share_edge(cells, c1, c2)
 
 
-def same_positions(s1: State, s2: State, x2, tol: float = 1e-4) -> bool:
+def same_positions(s1: State, s2: State, x2: np.ndarray, tol: float = 1e-4) -> bool:
     """Whether ``s1`` has the live vertices of ``s2`` at positions ``x2`` (shape (V, 2)) to ``tol``,
     up to a rigid translation.
     """

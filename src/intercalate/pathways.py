@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -45,6 +46,11 @@ from .energy import VertexModel
 from .minimize import Minimizer, State
 from .pathsteps import EdgeStepper, close_edge, shares_edge, shrink_edge
 from .tissue import Tissue
+
+if TYPE_CHECKING:  # pragma: no cover
+    from collections.abc import Iterable
+
+    from .transition import T1Result
 
 __all__ = [
     "RosettePath",
@@ -140,7 +146,7 @@ class RosetteResult:
         }
 
 
-def rosette_partners(tissue: Tissue, e1) -> list[int]:
+def rosette_partners(tissue: Tissue, e1: int | tuple[int, int]) -> list[int]:
     """The edges that share an end with ``e1`` (two at each end of a trivalent edge)."""
     e = tissue.resolve_edge(e1)
     a, b = (int(v) for v in tissue.edges[e])
@@ -184,7 +190,9 @@ class RosettePath:
             self.minimizer.model = model
         self.passive_t1 = bool(passive_t1)
 
-    def run(self, tissue: Tissue, e1, e2) -> RosetteResult:
+    def run(
+        self, tissue: Tissue, e1: int | tuple[int, int], e2: int | tuple[int, int]
+    ) -> RosetteResult:
         """The rosette of edges ``e1`` then ``e2`` (indices or pairs of cells).
 
         Raises
@@ -300,7 +308,7 @@ class RosettePath:
         )
 
 
-def t1_fourfold_barrier(result) -> float:
+def t1_fourfold_barrier(result: T1Result) -> float:
     """The highest energy of a :class:`~intercalate.transition.T1Result` from A up to and
     including its four-fold state, minus ``U_A`` (the part of the T1 a rosette shares)."""
     e = np.asarray(result.energies)[: result.flip_index + 1]
@@ -310,8 +318,8 @@ def t1_fourfold_barrier(result) -> float:
 def compare_rosette(
     tissue: Tissue,
     model: VertexModel,
-    e1,
-    partners=None,
+    e1: int | tuple[int, int],
+    partners: Iterable[int | tuple[int, int]] | None = None,
     *,
     K: int = 20,
     minimizer: Minimizer | None = None,
@@ -365,7 +373,9 @@ def compare_rosette(
     return out
 
 
-def rosette_table(tissue: Tissue, model: VertexModel, first_edges, *, K: int = 20) -> list[dict]:
+def rosette_table(
+    tissue: Tissue, model: VertexModel, first_edges: Iterable[int | tuple[int, int]], *, K: int = 20
+) -> list[dict]:
     """:func:`compare_rosette` for several first edges, flattened to one row per rosette."""
     rows = []
     for e1 in first_edges:
