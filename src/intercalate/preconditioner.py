@@ -54,6 +54,7 @@ method.
 from __future__ import annotations
 
 from collections import OrderedDict
+from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.sparse as sp
@@ -61,6 +62,12 @@ import scipy.sparse as sp
 from .descent import CountedTrial, backtrack
 from .hessian import assembler_for
 from .newton import factor_with_inertia
+
+if TYPE_CHECKING:  # pragma: no cover
+    from collections.abc import Collection
+
+    from .minimize import Minimizer
+    from .workstate import Coordinates, State
 
 __all__ = [
     "PRECONDITIONER_OPTIONS",
@@ -164,7 +171,7 @@ class HessianPreconditioner:
                 self._factor_arrays = (*out, *perms)
         return self._factor_arrays
 
-    def compiled_solver(self, coords) -> tuple:
+    def compiled_solver(self, coords: Coordinates) -> tuple:
         """What the compiled stretch needs to apply :meth:`solve` in ``coords``.
 
         Returns
@@ -208,11 +215,13 @@ class HessianPreconditioner:
             got = self._mc[pair] = (ia, ib, mc)
         return got
 
-    def layout(self, coords) -> np.ndarray:
+    def layout(self, coords: Coordinates) -> np.ndarray:
         """Positions of ``coords.free`` among the movable vertices."""
         return np.searchsorted(self.movable, coords.free)
 
-    def solve(self, r: np.ndarray, coords, z: np.ndarray, where: np.ndarray) -> np.ndarray:
+    def solve(
+        self, r: np.ndarray, coords: Coordinates, z: np.ndarray, where: np.ndarray
+    ) -> np.ndarray:
         """``(J^T M J)^-1 r`` in the minimiser's coordinates ``z`` (``r`` without a factor).
 
         ``J = dx/dz`` (free vertices, and the midpoint and scaled angle of the constrained
@@ -292,7 +301,7 @@ def _coefficients(mini, n_cells: int):
 
 
 def preconditioner_for(
-    mini, state, coords, x, rebuild: bool = False
+    mini: Minimizer, state: State, coords: Coordinates, x: np.ndarray, rebuild: bool = False
 ) -> tuple[HessianPreconditioner, _Entry]:
     """The cached preconditioner of this layout, or a new one built at ``x``.
 
@@ -338,7 +347,9 @@ def preconditioner_for(
     return pre, ent
 
 
-def plbfgs_stretch(mini, state, coords, protect):
+def plbfgs_stretch(
+    mini: Minimizer, state: State, coords: Coordinates, protect: Collection[tuple[int, int]]
+) -> tuple[str, float, float, int, int, list[tuple[int, int]]]:
     """One preconditioned L-BFGS stretch: the compiled loop with the numba kernel
     (:func:`plbfgs_stretch_compiled`), else the Python loop (:func:`plbfgs_stretch_python`).
 
@@ -349,7 +360,9 @@ def plbfgs_stretch(mini, state, coords, protect):
     return plbfgs_stretch_python(mini, state, coords, protect)
 
 
-def plbfgs_stretch_compiled(mini, state, coords, protect):
+def plbfgs_stretch_compiled(
+    mini: Minimizer, state: State, coords: Coordinates, protect: Collection[tuple[int, int]]
+) -> tuple[str, float, float, int, int, list[tuple[int, int]]]:
     """The preconditioned L-BFGS stretch in one compiled loop per factor.
 
     The loop of :func:`plbfgs_stretch_python` in numba
@@ -395,7 +408,9 @@ def plbfgs_stretch_compiled(mini, state, coords, protect):
         return status, f, fmax, it, nev, closing
 
 
-def plbfgs_stretch_python(mini, state, coords, protect):
+def plbfgs_stretch_python(
+    mini: Minimizer, state: State, coords: Coordinates, protect: Collection[tuple[int, int]]
+) -> tuple[str, float, float, int, int, list[tuple[int, int]]]:
     """One preconditioned L-BFGS stretch of :class:`~intercalate.minimize.Minimizer` (the
     reference loop, in Python).
 

@@ -68,6 +68,12 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .energy import VertexModel
+    from .minimize import Minimizer
+    from .transition import T1Path
 
 #: The minimiser methods an accuracy may name (those of :data:`intercalate.minimize.METHODS`).
 METHODS = ("lbfgs", "fire", "newton", "plbfgs")
@@ -140,14 +146,14 @@ class Accuracy:
             "match_by_cells": self.match_by_cells,
         }
 
-    def minimizer(self, model, **kwargs):
+    def minimizer(self, model: VertexModel, **kwargs: Any) -> Minimizer:
         """The :class:`~intercalate.minimize.Minimizer` of this accuracy (fixed topology)."""
         from .minimize import Minimizer
 
         kwargs.setdefault("topology", "fixed")
         return Minimizer(model, self.method, ftol=self.tolerance, **kwargs)
 
-    def t1_path(self, model, **kwargs):
+    def t1_path(self, model: VertexModel, **kwargs: Any) -> T1Path:
         """The :class:`~intercalate.transition.T1Path` of this accuracy.
 
         Keyword arguments go to ``T1Path`` (e.g. ``passive_t1=True``).

@@ -54,6 +54,7 @@ from __future__ import annotations
 
 from collections import OrderedDict
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.sparse as sp
@@ -62,6 +63,12 @@ from scipy.sparse.linalg import ArpackNoConvergence
 from . import topology as topo
 from .hessian import assembler_for, lowest_eigenvalues, reduced_hessian, translation_modes
 from .newton import factor_with_inertia, is_sum_of_squares
+
+if TYPE_CHECKING:  # pragma: no cover
+    from collections.abc import Collection
+
+    from .minimize import Minimizer
+    from .workstate import Coordinates, EdgeLength, State
 
 __all__ = [
     "ZERO_EIGENVALUE_RTOL",
@@ -78,7 +85,7 @@ __all__ = [
 ZERO_EIGENVALUE_RTOL = 1e-8
 
 
-def hessian_scale(h, index=None) -> float:
+def hessian_scale(h: sp.spmatrix | np.ndarray, index: np.ndarray | None = None) -> float:
     """The scale of a Hessian in the zero-eigenvalue rule: its largest ``|diagonal entry|``.
 
     Parameters
@@ -152,7 +159,9 @@ class Certificate:
         return self.kind != "saddle"
 
 
-def reduced_hessian_of(mini, state, coords):
+def reduced_hessian_of(
+    mini: Minimizer, state: State, coords: Coordinates
+) -> tuple[sp.csr_matrix, np.ndarray, tuple[np.ndarray, ...]]:
     """``(H_z, z)``: the exact Hessian at ``state`` in the coordinates ``coords``."""
     nf = len(state.cells)
     coeffs = tuple(np.asarray(q, dtype=float) * np.ones(nf) for q in mini.model.quadratic_form(nf))
@@ -187,7 +196,14 @@ def _certificate_key(mini, state, coords, energy, pinned, eigenvalue) -> tuple:
     )
 
 
-def certify(mini, state, coords, energy: float, pinned=(), eigenvalue: bool = True) -> Certificate:
+def certify(
+    mini: Minimizer,
+    state: State,
+    coords: Coordinates,
+    energy: float,
+    pinned: Collection[int] = (),
+    eigenvalue: bool = True,
+) -> Certificate:
     """The :class:`Certificate` of a converged state.
 
     The last few certificates are kept, keyed by every input they depend on (the model,
@@ -282,7 +298,13 @@ def _certify(mini, state, coords, energy, pinned, eigenvalue) -> Certificate:
     return Certificate(kind, 0, mu, tol, note)
 
 
-def escape_saddle(mini, state, coords, protect=(), vector=None) -> bool:
+def escape_saddle(
+    mini: Minimizer,
+    state: State,
+    coords: Coordinates,
+    protect: Collection[tuple[int, int]] = (),
+    vector: np.ndarray | None = None,
+) -> bool:
     """Step ``state`` down the lowest eigenvector of the reduced Hessian (in place).
 
     ``vector``: that eigenvector if known (a saddle's :class:`Certificate` carries it).
@@ -331,7 +353,7 @@ def escape_saddle(mini, state, coords, protect=(), vector=None) -> bool:
     return False
 
 
-def hessian_index(mini, state, constraint=None) -> int:
+def hessian_index(mini: Minimizer, state: State, constraint: EdgeLength | None = None) -> int:
     """Number of Hessian eigenvalues below ``-tol`` at ``state`` (the certificate's rule).
 
     Without a constraint this is the Morse index of the free energy: 1 at a simple saddle
