@@ -10,12 +10,18 @@ computed with numpy on views of the mesh arrays.
 from __future__ import annotations
 
 from functools import cached_property
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pyvista as pv
 
 from . import topology as topo
 from .geometry import minimum_image, wrap
+
+if TYPE_CHECKING:  # pragma: no cover
+    from collections.abc import Sequence
+
+    from numpy.typing import ArrayLike
 
 
 def _faces_to_cells(faces: np.ndarray) -> list[np.ndarray]:
@@ -27,7 +33,7 @@ def _faces_to_cells(faces: np.ndarray) -> list[np.ndarray]:
     return cells
 
 
-def vertex_indices(cell, i: int = 0) -> np.ndarray:
+def vertex_indices(cell: ArrayLike, i: int = 0) -> np.ndarray:
     """The vertex indices of cell ``i`` as int64, refusing non-integers instead of truncating.
 
     Examples
@@ -58,7 +64,7 @@ def _cells_to_faces(cells: list[np.ndarray]) -> np.ndarray:
     return np.concatenate([np.concatenate([[len(c)], c]) for c in cells]).astype(np.int64)
 
 
-def validate_box(box) -> np.ndarray:
+def validate_box(box: ArrayLike) -> np.ndarray:
     """Return the box as a float array ``(Lx, Ly)``; refuse anything not finite and positive."""
     b = np.asarray(box, dtype=float).reshape(-1)
     if b.shape != (2,):
@@ -123,7 +129,14 @@ class Tissue:
 
     # ------------------------------------------------------------------ construction
     @classmethod
-    def from_polygons(cls, vertices, cells, box, *, validate: bool = True) -> Tissue:
+    def from_polygons(
+        cls,
+        vertices: ArrayLike,
+        cells: Sequence[ArrayLike],
+        box: ArrayLike,
+        *,
+        validate: bool = True,
+    ) -> Tissue:
         """Build a tissue from plain arrays (e.g. a segmented image or another code).
 
         Parameters
@@ -150,7 +163,9 @@ class Tissue:
         return t
 
     @classmethod
-    def from_mesh(cls, mesh: pv.PolyData, box=None, *, validate: bool = True) -> Tissue:
+    def from_mesh(
+        cls, mesh: pv.PolyData, box: ArrayLike | None = None, *, validate: bool = True
+    ) -> Tissue:
         """Wrap a PolyData whose faces are the cells; the box from ``box`` or its field data."""
         if box is None:
             if "box" not in mesh.field_data:
@@ -184,7 +199,8 @@ class Tissue:
         return np.asarray(self.mesh.points)[:, :2]
 
     @vertices.setter
-    def vertices(self, x: np.ndarray) -> None:
+    def vertices(self, x: ArrayLike) -> None:
+        """Move the vertices to ``x``, shape (V, 2), wrapped into the box."""
         x = np.asarray(x, dtype=float)
         if x.shape != (self.n_vertices, 2):
             raise ValueError(f"vertices must have shape {(self.n_vertices, 2)}, got {x.shape}")
@@ -201,14 +217,17 @@ class Tissue:
 
     @property
     def n_cells(self) -> int:
+        """Number of cells ``F``."""
         return len(self._cells)
 
     @property
     def n_vertices(self) -> int:
+        """Number of vertices ``V`` (mesh points)."""
         return int(self.mesh.n_points)
 
     @property
     def n_edges(self) -> int:
+        """Number of edges ``E`` (each shared by two cells)."""
         return len(self.edges)
 
     # ------------------------------------------------------------------ topology caches
@@ -299,7 +318,7 @@ class Tissue:
                     out[k, s] = others[0]
         return out
 
-    def resolve_edge(self, edge) -> int:
+    def resolve_edge(self, edge: int | tuple[int, int]) -> int:
         """An edge index from an index or a pair of cells ``(i, j)``; clear error otherwise."""
         if isinstance(edge, (tuple, list, np.ndarray)) and len(edge) == 2:
             return self.edge(int(edge[0]), int(edge[1]))
@@ -309,7 +328,7 @@ class Tissue:
             return int(edge)
         raise ValueError(f"an edge is an index or a pair of cells, got {edge!r}")
 
-    def t1(self, edge, length: float | None = None) -> Tissue:
+    def t1(self, edge: int | tuple[int, int], length: float | None = None) -> Tissue:
         """The tissue after a T1 swap of one edge (a new tissue; this one is unchanged).
 
         E1 and E2 (the cells sharing the edge) stop sharing it; S1 and S2 (the cells at its

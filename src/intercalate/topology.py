@@ -19,7 +19,9 @@ class TopologyError(ValueError):
     """A topological operation or tiling that is not allowed (names the problem)."""
 
 
-def corner_arrays(cells: list[np.ndarray]):
+def corner_arrays(
+    cells: list[np.ndarray],
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Flat corner ("half-edge") arrays of a tiling, corners of one cell contiguous.
 
     Returns
@@ -53,7 +55,7 @@ def corner_arrays(cells: list[np.ndarray]):
     return corner_vertex, corner_cell, corner_next, corner_prev, offsets
 
 
-def edge_table(cells: list[np.ndarray]):
+def edge_table(cells: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
     """Unique edges of a tiling with the two cells that share each one.
 
     Returns
@@ -105,7 +107,9 @@ def vertex_cells(cells: list[np.ndarray], n_vertices: int) -> list[list[int]]:
     return out
 
 
-def ring(cells: list[np.ndarray], v: int, around: list[int] | None = None):
+def ring(
+    cells: list[np.ndarray], v: int, around: list[int] | None = None
+) -> list[tuple[int, int, int]]:
     """Cells around vertex ``v`` in counter-clockwise order, with their prev/next vertices.
 
     Parameters
@@ -261,7 +265,7 @@ def split_options(fan_cells: list[int]) -> list[tuple[int, int]]:
     return opts
 
 
-def t1_flip(cells: list[np.ndarray], a: int, b: int):
+def t1_flip(cells: list[np.ndarray], a: int, b: int) -> tuple[list[np.ndarray], dict]:
     """The T1 swap of edge ``a-b``: its two cells stop sharing it, its two end cells start.
 
     Returns
@@ -362,7 +366,7 @@ def vertex_degrees(cells: list[np.ndarray], n_vertices: int) -> np.ndarray:
     return np.bincount(np.concatenate(cells), minlength=n_vertices)
 
 
-def compact(cells: list[np.ndarray], n_vertices: int):
+def compact(cells: list[np.ndarray], n_vertices: int) -> tuple[list[np.ndarray], np.ndarray]:
     """Drop unused vertices and renumber.
 
     Returns

@@ -22,6 +22,7 @@ The functions that need the energy take the minimiser (its ``model``, its energy
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -29,6 +30,11 @@ from . import topology as topo
 from .energy import cell_geometry
 from .geometry import minimum_image, segments_intersect
 from .tissue import Tissue
+
+if TYPE_CHECKING:  # pragma: no cover
+    from collections.abc import Collection, Sequence
+
+    from .minimize import Minimizer
 
 __all__ = [
     "EdgeLength",
@@ -115,13 +121,13 @@ class State:
         return out
 
     @property
-    def corners(self):
+    def corners(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """The corner arrays of the cells (:func:`intercalate.topology.corner_arrays`), cached."""
         if self._corners is None:
             self._corners = topo.corner_arrays(self.cells)
         return self._corners
 
-    def set_cells(self, cells) -> None:
+    def set_cells(self, cells: list[np.ndarray]) -> None:
         """Replace the cells (after a merge or split); the cached corner arrays are dropped."""
         self.cells = cells
         self._corners = None
@@ -222,7 +228,12 @@ class Coordinates:
 
 
 def merge_vertices(
-    state: State, a: int, b: int, constraint=None, pinned=(), it: int = 0
+    state: State,
+    a: int,
+    b: int,
+    constraint: EdgeLength | None = None,
+    pinned: Collection[int] = (),
+    it: int = 0,
 ) -> Event | str | None:
     """Merge vertices ``a`` and ``b`` of ``state`` into one at the edge's midpoint, in place.
 
@@ -292,7 +303,9 @@ def _fan_coefficients(mini, state: State, fan_cells) -> tuple[dict, dict]:
     )
 
 
-def split_rates(mini, state: State, v: int, constraint: EdgeLength | None = None) -> list:
+def split_rates(
+    mini: Minimizer, state: State, v: int, constraint: EdgeLength | None = None
+) -> list[tuple[float, tuple[int, int], np.ndarray | None]]:
     """For each way of splitting multi-fold vertex ``v``: ``(rate, pair, direction A->B)``.
 
     ``rate = T - |g_B - g_A| / 2`` is the first-order energy change per length of opening
@@ -352,7 +365,14 @@ def split_rates(mini, state: State, v: int, constraint: EdgeLength | None = None
     return out
 
 
-def split_vertex(state: State, v: int, pair, u, delta: float, keep_with: int | None = None) -> int:
+def split_vertex(
+    state: State,
+    v: int,
+    pair: tuple[int, int],
+    u: np.ndarray,
+    delta: float,
+    keep_with: int | None = None,
+) -> int:
     """Split multi-fold vertex ``v`` along ``u`` into ``v`` and a new vertex.
 
     The new edge (shared by ``pair``) has length ``delta``; ``v`` moves to
@@ -417,7 +437,14 @@ def split_valid(state: State, a: int, b: int) -> bool:
 
 
 def try_splits(
-    mini, state: State, pinned, allowed_pairs, reference_pairs, constraint, it: int, history=None
+    mini: Minimizer,
+    state: State,
+    pinned: Collection[int],
+    allowed_pairs: set[tuple[int, int]] | None,
+    reference_pairs: set[tuple[int, int]],
+    constraint: EdgeLength | None,
+    it: int,
+    history: dict | None = None,
 ) -> Event | None:
     """Open one multi-fold vertex whose opening lowers the energy, in place.
 
@@ -492,7 +519,12 @@ def try_splits(
     return None
 
 
-def stalled_edge(mini, state: State, protect, stall_length: float = 0.05) -> tuple[int, int] | None:
+def stalled_edge(
+    mini: Minimizer,
+    state: State,
+    protect: Collection[tuple[int, int]],
+    stall_length: float = 0.05,
+) -> tuple[int, int] | None:
     """The shortest edge below ``stall_length`` that its tension pulls shut, if any.
 
     Returns
@@ -524,7 +556,7 @@ def cells_at(state: State, v: int) -> list[int]:
     return np.unique(cc[cv == v]).tolist()
 
 
-def joined(cells, a: int, b: int) -> bool:
+def joined(cells: Sequence[np.ndarray], a: int, b: int) -> bool:
     """Whether vertices ``a`` and ``b`` are consecutive in some cell."""
     for verts in cells:
         n = len(verts)
