@@ -38,6 +38,7 @@ import copy
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -345,7 +346,7 @@ class T1Path:
         *,
         threshold: float = 1e-6,
         max_iterations: int = 20_000,
-        **kwargs,
+        **kwargs: Any,
     ) -> T1Path:
         """The T1 path of an accuracy (``None``: the default preset).
 
@@ -411,7 +412,7 @@ class T1Path:
         return out
 
     # ---------------------------------------------------------------------------------
-    def run(self, tissue: Tissue, edge) -> T1Result:
+    def run(self, tissue: Tissue, edge: int | tuple[int, int]) -> T1Result:
         """Run the protocol on one edge (an index or the pair of cells sharing it).
 
         A path on which a relaxation fails is computed again with the ``fallback`` minimisers
@@ -530,18 +531,25 @@ class T1Run:
         )
 
     # ----------------------------------------------------------------- the trace
-    def count(self, res) -> None:
+    def count(self, res: MinimizeResult) -> None:
         """Add a minimisation's iterations and evaluations to the run's."""
         self.iters += res.iterations
         self.evals += res.evaluations
 
-    def fail(self, where: str, res) -> None:
+    def fail(self, where: str, res: MinimizeResult) -> None:
         """Note the first minimisation that did not converge."""
         if not res.converged and self.ok:
             self.ok = False
             self.reason = f"{where}: {res.reason}"
 
-    def record(self, res, signed: float, step: int, relax=None, is_loose: bool = False) -> None:
+    def record(
+        self,
+        res: MinimizeResult,
+        signed: float,
+        step: int,
+        relax: tuple | None = None,
+        is_loose: bool = False,
+    ) -> None:
         """Append a relaxed state to the trace at signed length ``signed``."""
         self.count(res)
         for ev in res.events:
