@@ -26,6 +26,7 @@ The file layout is described in :mod:`intercalate.io.core`. The command line
 from __future__ import annotations
 
 import os
+from typing import TYPE_CHECKING, Any
 
 from . import csv, pvd, vtu
 from .core import (
@@ -39,6 +40,15 @@ from .core import (
 )
 from .csv import EnergyTrace
 from .pvd import PathFiles, PathSeries
+
+if TYPE_CHECKING:  # pragma: no cover
+    from collections.abc import Mapping
+
+    from numpy.typing import ArrayLike
+
+    from ..energy import VertexModel
+    from ..tissue import Tissue
+    from ..transition import T1Result
 
 __all__ = [
     "read",
@@ -69,11 +79,11 @@ def _ext(path) -> str:
 
 
 def read_snapshot(
-    path,
+    path: str | os.PathLike[str],
     *,
-    box=None,
+    box: ArrayLike | None = None,
     merge_tol: float = 1e-6,
-    use_vertex_id=None,
+    use_vertex_id: bool | None = None,
     orient: bool = True,
     file_format: str | None = None,
 ) -> Snapshot:
@@ -117,7 +127,7 @@ def read_snapshot(
     return from_meshio(mesh, source=p, **opts)
 
 
-def read(path, **options):
+def read(path: str | os.PathLike[str], **options: Any) -> Tissue:
     """The periodic :class:`~intercalate.tissue.Tissue` stored in a file.
 
     Options as :func:`read_snapshot`. ``read(write(path, t))`` gives ``t`` back: the same
@@ -127,14 +137,14 @@ def read(path, **options):
 
 
 def write(
-    path,
-    tissue,
+    path: str | os.PathLike[str],
+    tissue: Tissue,
     *,
-    model=None,
-    roles=None,
-    cell_data=None,
-    point_data=None,
-    field_data=None,
+    model: VertexModel | None = None,
+    roles: dict | None = None,
+    cell_data: Mapping[str, ArrayLike] | None = None,
+    point_data: Mapping[str, ArrayLike] | None = None,
+    field_data: Mapping[str, ArrayLike] | None = None,
     file_format: str | None = None,
 ) -> str:
     """Write a tissue for ParaView (``.vtu`` keeps everything; other meshio formats too).
@@ -176,14 +186,14 @@ def write(
 
 
 def write_path(
-    path,
-    result,
-    model=None,
+    path: str | os.PathLike[str],
+    result: T1Result,
+    model: VertexModel | None = None,
     *,
     time: str = "length",
     final: bool = True,
     frame: str = "centred",
-):
+) -> PathFiles:
     """Write a T1 path as ``.vtu`` snapshots + ``.pvd`` collection + energy CSV.
 
     See :func:`intercalate.io.pvd.write` (``frame``: ``"centred"`` on the T1 edge, the
@@ -192,16 +202,16 @@ def write_path(
     return pvd.write(path, result, model, time=time, final=final, frame=frame)
 
 
-def read_path(path) -> PathSeries:
+def read_path(path: str | os.PathLike[str]) -> PathSeries:
     """A path written by :func:`write_path` (see :func:`intercalate.io.pvd.read`)."""
     return pvd.read(path)
 
 
-def read_trace(path) -> EnergyTrace:
+def read_trace(path: str | os.PathLike[str]) -> EnergyTrace:
     """An energy trace CSV (see :mod:`intercalate.io.csv`)."""
     return csv.read(path)
 
 
-def write_trace(path, trace) -> str:
+def write_trace(path: str | os.PathLike[str], trace: EnergyTrace | T1Result) -> str:
     """Write an energy trace (or a T1Result's) to CSV."""
     return csv.write(path, trace)

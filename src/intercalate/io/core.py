@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import meshio
 import numpy as np
@@ -42,6 +43,13 @@ from scipy.spatial import cKDTree
 from ..geometry import minimum_image, wrap
 from ..tissue import Tissue, validate_box
 from ..topology import TopologyError
+
+if TYPE_CHECKING:  # pragma: no cover
+    from collections.abc import Mapping
+
+    from numpy.typing import ArrayLike
+
+    from ..energy import VertexModel
 
 __all__ = [
     "ROLE_CODES",
@@ -94,7 +102,7 @@ class Snapshot:
     field_data: dict = field(default_factory=dict)
     source: str = "<memory>"
 
-    def scalar(self, name: str, default=None):
+    def scalar(self, name: str, default: Any = None) -> Any:
         """A scalar from the field data (``default`` when absent)."""
         v = self.field_data.get(name)
         if v is None:
@@ -117,14 +125,16 @@ class Snapshot:
 
     @property
     def signed_length(self) -> float | None:
+        """The snapshot's signed T1 edge length (``signed_length`` field data), or None."""
         return self.scalar("signed_length")
 
     @property
     def step(self) -> int | None:
+        """The snapshot's step index on its path (``step`` field data), or None."""
         s = self.scalar("step")
         return None if s is None else int(s)
 
-    def cell_values(self, name: str, model=None) -> np.ndarray:
+    def cell_values(self, name: str, model: VertexModel | None = None) -> np.ndarray:
         """A cell quantity by name: from the file, else computed from the tissue.
 
         ``area``, ``perimeter``, ``shape_index``, ``neighbour_count``, ``cell_id`` can always be
@@ -203,7 +213,7 @@ def _placed_points(tissue: Tissue):
     return pts, cv, off
 
 
-def centred_points(tissue: Tissue, centre) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def centred_points(tissue: Tissue, centre: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Whole polygons of every cell drawn in the box-sized window centred on ``centre``.
 
     Each cell is translated by a whole number of boxes so that its centroid falls in
@@ -267,12 +277,12 @@ def _model_arrays(model, tissue: Tissue):
 def to_meshio(
     tissue: Tissue,
     *,
-    model=None,
+    model: VertexModel | None = None,
     roles: dict | None = None,
-    cell_data=None,
-    point_data=None,
-    field_data=None,
-    centre=None,
+    cell_data: Mapping[str, ArrayLike] | None = None,
+    point_data: Mapping[str, ArrayLike] | None = None,
+    field_data: Mapping[str, ArrayLike] | None = None,
+    centre: ArrayLike | None = None,
     tile: bool = False,
 ) -> meshio.Mesh:
     """The exported form of a tissue (see the module docstring for the layout).
@@ -462,7 +472,7 @@ def _merge_points(xy: np.ndarray, box: np.ndarray, tol: float) -> np.ndarray:
 def from_meshio(
     mesh: meshio.Mesh,
     *,
-    box=None,
+    box: ArrayLike | None = None,
     merge_tol: float = 1e-6,
     use_vertex_id: bool | None = None,
     orient: bool = True,
@@ -593,5 +603,6 @@ def from_meshio(
     return Snapshot(t, cell_data, point_data, field_data, source)
 
 
-def source_name(path) -> str:
+def source_name(path: str | os.PathLike[str]) -> str:
+    """The name of a file in messages (``os.fspath(path)``)."""
     return os.fspath(path)

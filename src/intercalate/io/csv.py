@@ -20,8 +20,14 @@ import csv as _csv
 import json
 import os
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:  # pragma: no cover
+    from collections.abc import Iterable
+
+    from ..transition import T1Result
 
 __all__ = ["EnergyTrace", "write", "read", "summary_path"]
 
@@ -69,10 +75,12 @@ class EnergyTrace:
 
     @property
     def u_a(self) -> float:
+        """Energy of state A, ``U_A`` (from the summary, else the first row's)."""
         return float(self.summary.get("u_a", self.energy[0]))
 
     @property
     def delta_energy(self) -> np.ndarray:
+        """Energy of each row minus ``U_A``, shape (S,)."""
         return self.energy - self.u_a
 
     @property
@@ -83,6 +91,7 @@ class EnergyTrace:
 
     @property
     def barrier_length(self) -> float:
+        """Signed length at the barrier (from the summary), else at the highest energy."""
         b = self.summary.get("barrier_length")
         if b is not None:
             return float(b)
@@ -97,6 +106,7 @@ class EnergyTrace:
 
     @property
     def flip_index(self) -> int:
+        """Row of the four-fold state (from the summary), else the first with length >= 0."""
         f = self.summary.get("flip_index")
         if f is not None:
             return int(f)
@@ -104,7 +114,7 @@ class EnergyTrace:
         return int(z[0]) if len(z) else len(self) - 1
 
     @classmethod
-    def from_result(cls, result, files=None) -> EnergyTrace:
+    def from_result(cls, result: T1Result, files: Iterable[str] | None = None) -> EnergyTrace:
         """The trace of a :class:`~intercalate.transition.T1Result`."""
         return cls(
             result.lengths,
@@ -115,7 +125,7 @@ class EnergyTrace:
         )
 
 
-def result_summary(result) -> dict:
+def result_summary(result: T1Result) -> dict:
     """JSON-ready scalars of a T1Result."""
 
     def f(x):
@@ -158,13 +168,13 @@ def _phases(lengths: np.ndarray, flip_index=None) -> list:
     return out
 
 
-def summary_path(path) -> str:
+def summary_path(path: str | os.PathLike[str]) -> str:
     """The JSON summary beside a trace CSV: ``x_energy.csv`` -> ``x_energy.json``."""
     root, _ = os.path.splitext(os.fspath(path))
     return root + ".json"
 
 
-def write(path, trace) -> str:
+def write(path: str | os.PathLike[str], trace: EnergyTrace | T1Result) -> str:
     """Write a trace (an :class:`EnergyTrace` or a ``T1Result``) to CSV; returns the path."""
     if not isinstance(trace, EnergyTrace):
         trace = EnergyTrace.from_result(trace)
@@ -190,7 +200,7 @@ def write(path, trace) -> str:
     return path
 
 
-def read(path) -> EnergyTrace:
+def read(path: str | os.PathLike[str]) -> EnergyTrace:
     """Read a trace CSV (and its JSON summary when it is there)."""
     path = os.fspath(path)
     with open(path, newline="") as fh:

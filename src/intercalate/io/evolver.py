@@ -51,11 +51,15 @@ import math
 import os
 import re
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ..energy import AreaElasticity, PerimeterElasticity, VertexModel
 from ..tissue import Tissue
+
+if TYPE_CHECKING:  # pragma: no cover
+    from numpy.typing import ArrayLike
 
 __all__ = [
     "EvolverLayout",
@@ -98,7 +102,9 @@ def _num(v) -> str:
     return repr(v)
 
 
-def edge_torus_area(tail, head_unwrapped, wrap_y, box) -> np.ndarray:
+def edge_torus_area(
+    tail: np.ndarray, head_unwrapped: np.ndarray, wrap_y: np.ndarray, box: ArrayLike
+) -> np.ndarray:
     """Evolver's ``edge_torus_area`` of edges in a rectangular torus.
 
     In affine coordinates ``u = x / L`` the method is
@@ -225,7 +231,7 @@ def evolver_datafile(
     tissue: Tissue,
     model: VertexModel | None = None,
     *,
-    fixed_edge=None,
+    fixed_edge: int | tuple[int, int] | None = None,
     fixed_length: float | None = None,
     title: str | None = None,
     read_section: str = "",
@@ -343,7 +349,7 @@ def evolver_datafile(
 
 
 def write_evolver(
-    path, tissue: Tissue, model: VertexModel | None = None, **kwargs
+    path: str | os.PathLike[str], tissue: Tissue, model: VertexModel | None = None, **kwargs: Any
 ) -> EvolverLayout:
     """Write a tissue and its vertex-model energy as a Surface Evolver datafile.
 
@@ -424,7 +430,9 @@ class EvolverData:
         return np.array([p[0, 0], p[1, 1]])
 
     # ------------------------------------------------------------------ geometry
-    def edge_geometry(self):
+    def edge_geometry(
+        self,
+    ) -> tuple[list[int], np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Evolver edge ids, tails and unwrapped heads (E, 2), wraps (E, 2) and vectors."""
         ids = sorted(self.edges)
         box = self.box if self.torus else np.zeros(2)
@@ -569,7 +577,7 @@ def _logical_lines(text: str):
     return [ln.strip() for ln in text.splitlines()]
 
 
-def parse_datafile(source) -> EvolverData:
+def parse_datafile(source: str | os.PathLike[str]) -> EvolverData:
     """Parse an Evolver datafile or dump (the subset :func:`write_evolver` writes).
 
     Reads ``STRING``, ``SPACE_DIMENSION``, ``TORUS``/``TORUS_FILLED``, ``PERIODS``,
@@ -700,7 +708,7 @@ def _parse_edge(data: EvolverData, words) -> None:
     data.edges[eid] = {"v": (tail, head), "wrap": tuple(wrap), "tension": tension, "names": names}
 
 
-def read_evolver(path) -> Tissue:
+def read_evolver(path: str | os.PathLike[str]) -> Tissue:
     """Read an Evolver datafile or ``dump`` (string model, torus) back into a :class:`Tissue`.
 
     Cells are the facets in facet-id order; vertex ids are renumbered from 0 in Evolver-id

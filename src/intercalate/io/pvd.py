@@ -25,12 +25,20 @@ from __future__ import annotations
 import os
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from . import csv as trace_csv
 from . import vtu
 from .core import Snapshot, TilingError, frame_centre
+
+if TYPE_CHECKING:  # pragma: no cover
+    from collections.abc import Iterable
+
+    from ..energy import VertexModel
+    from ..tissue import Tissue
+    from ..transition import T1Result
 
 __all__ = [
     "FRAMES",
@@ -74,7 +82,9 @@ def _stem(path) -> tuple[str, str]:
     return path, "t1"
 
 
-def write_collection(path, entries, comment: str | None = None) -> str:
+def write_collection(
+    path: str | os.PathLike[str], entries: Iterable[tuple[float, str]], comment: str | None = None
+) -> str:
     """Write a ``.pvd`` collection from ``(time, file)`` pairs (files relative to it);
     ``comment`` goes into the file as an XML comment (what time means, say)."""
     root = ET.Element("VTKFile", type="Collection", version="0.1", byte_order="LittleEndian")
@@ -92,7 +102,7 @@ def write_collection(path, entries, comment: str | None = None) -> str:
     return path
 
 
-def read_collection(path) -> tuple[np.ndarray, list]:
+def read_collection(path: str | os.PathLike[str]) -> tuple[np.ndarray, list]:
     """``(times, absolute file paths)`` of a ``.pvd`` collection, in file order."""
     path = os.fspath(path)
     try:
@@ -110,9 +120,9 @@ def read_collection(path) -> tuple[np.ndarray, list]:
 
 
 def write(
-    path,
-    result,
-    model=None,
+    path: str | os.PathLike[str],
+    result: T1Result,
+    model: VertexModel | None = None,
     *,
     time: str = "length",
     final: bool = True,
@@ -261,7 +271,8 @@ class PathSeries:
     def __iter__(self):
         return (self.snapshot(i) for i in range(len(self)))
 
-    def tissue(self, i: int):
+    def tissue(self, i: int) -> Tissue:
+        """The tissue of snapshot ``i`` (:meth:`snapshot`)."""
         return self.snapshot(i).tissue
 
     def energy_trace(self) -> trace_csv.EnergyTrace:
@@ -281,7 +292,7 @@ class PathSeries:
         return self.trace
 
 
-def read(path, *, trace: bool = True) -> PathSeries:
+def read(path: str | os.PathLike[str], *, trace: bool = True) -> PathSeries:
     """Read a ``.pvd`` collection written by :func:`write` (or any collection of tissues)."""
     path = os.fspath(path)
     if not os.path.exists(path):

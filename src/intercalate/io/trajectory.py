@@ -23,15 +23,29 @@ Examples
 from __future__ import annotations
 
 import os
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from . import pvd, vtu
 
+if TYPE_CHECKING:  # pragma: no cover
+    from collections.abc import Iterable
+
+    from numpy.typing import ArrayLike
+
+    from ..energy import VertexModel
+    from ..tissue import Tissue
+
 __all__ = ["write", "read"]
 
 
-def write(path, tissues, times, model=None) -> str:
+def write(
+    path: str | os.PathLike[str],
+    tissues: Iterable[Tissue],
+    times: ArrayLike,
+    model: VertexModel | None = None,
+) -> str:
     """Write frames ``tissues`` at ``times`` as ``.vtu`` files plus a ``.pvd`` collection.
 
     Parameters
@@ -70,7 +84,7 @@ def write(path, tissues, times, model=None) -> str:
     return pvd.write_collection(path, entries)
 
 
-def read(path):
+def read(path: str | os.PathLike[str]) -> tuple[np.ndarray, list[Tissue]]:
     """``(times, tissues)`` of a trajectory written by :func:`write`."""
     times, files = pvd.read_collection(path)
     return times, [vtu.read(f) for f in files]

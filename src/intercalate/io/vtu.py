@@ -21,6 +21,7 @@ from __future__ import annotations
 import os
 import re
 import tempfile
+from typing import TYPE_CHECKING, Any
 from xml.sax.saxutils import quoteattr
 
 import meshio
@@ -28,13 +29,21 @@ import numpy as np
 
 from .core import ROLE_NAMES, Snapshot, TilingError, from_meshio, to_meshio
 
+if TYPE_CHECKING:  # pragma: no cover
+    from collections.abc import Mapping, Sequence
+
+    from numpy.typing import ArrayLike
+
+    from ..energy import VertexModel
+    from ..tissue import Tissue
+
 __all__ = ["write", "read", "read_snapshot", "write_mesh"]
 
 
 _STRING_ARRAY = re.compile(rb'<DataArray type="String"[^>]*>[^<]*</DataArray>')
 
 
-def string_array_xml(name: str, values) -> str:
+def string_array_xml(name: str, values: Sequence[str]) -> str:
     """A VTK XML ``String`` data array (ASCII: each string's bytes, then a 0)."""
     codes = []
     for v in values:
@@ -69,7 +78,7 @@ def _field_data_xml(field_data: dict) -> str:
 
 
 def write_mesh(
-    path,
+    path: str | os.PathLike[str],
     mesh: meshio.Mesh,
     *,
     compression: str | None = "zlib",
@@ -116,16 +125,16 @@ def write_mesh(
 
 
 def write(
-    path,
-    tissue,
+    path: str | os.PathLike[str],
+    tissue: Tissue,
     *,
-    model=None,
-    roles=None,
-    cell_data=None,
-    point_data=None,
-    field_data=None,
+    model: VertexModel | None = None,
+    roles: dict | None = None,
+    cell_data: Mapping[str, ArrayLike] | None = None,
+    point_data: Mapping[str, ArrayLike] | None = None,
+    field_data: Mapping[str, ArrayLike] | None = None,
     compression: str | None = "zlib",
-    centre=None,
+    centre: ArrayLike | None = None,
     tile: bool = False,
 ) -> str:
     """Write a tissue to a ``.vtu`` file; returns the path.
@@ -188,11 +197,11 @@ def _read_mesh(path) -> meshio.Mesh:
         raise TilingError(f"{path}: not a readable VTU file ({why})") from exc
 
 
-def read_snapshot(path, **options) -> Snapshot:
+def read_snapshot(path: str | os.PathLike[str], **options: Any) -> Snapshot:
     """The tissue of a ``.vtu`` file and all its arrays (options: :func:`from_meshio`)."""
     return from_meshio(_read_mesh(path), source=os.fspath(path), **options)
 
 
-def read(path, **options):
+def read(path: str | os.PathLike[str], **options: Any) -> Tissue:
     """The tissue of a ``.vtu`` file (options: box, merge_tol, use_vertex_id, orient)."""
     return read_snapshot(path, **options).tissue
