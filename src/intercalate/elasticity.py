@@ -563,6 +563,8 @@ def relax_under_strain(
         Largest gradient component at convergence.
     newton_steps : int, default 4
         Newton steps after L-BFGS (dense Hessian by differences: small tissues only).
+    maxiter : int, default 200000
+        Iteration limit of the L-BFGS-B stage.
 
     Returns
     -------

@@ -110,4 +110,4 @@ def segments_intersect(p1: ArrayLike, p2: ArrayLike, q1: ArrayLike, q2: ArrayLik
     d2 = orient(q1, q2, p2)
     d3 = orient(p1, p2, q1)
     d4 = orient(p1, p2, q2)
-    return (d1 * d2 < 0) and (d3 * d4 < 0)
+    return bool((d1 * d2 < 0) and (d3 * d4 < 0))

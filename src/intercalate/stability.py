@@ -162,7 +162,8 @@ class Certificate:
 def reduced_hessian_of(
     mini: Minimizer, state: State, coords: Coordinates
 ) -> tuple[sp.csr_matrix, np.ndarray, tuple[np.ndarray, ...]]:
-    """``(H_z, z)``: the exact Hessian at ``state`` in the coordinates ``coords``."""
+    """``(H_z, z, coeffs)``: the exact Hessian at ``state`` in the coordinates ``coords``, the
+    packed coordinates, and the per-cell coefficients of the model's quadratic form."""
     nf = len(state.cells)
     coeffs = tuple(np.asarray(q, dtype=float) * np.ones(nf) for q in mini.model.quadratic_form(nf))
     z = coords.pack(state)

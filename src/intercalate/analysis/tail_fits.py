@@ -199,8 +199,20 @@ class ExponentialTailFit:
 def fit_from_sample(
     s: BarrierSample, rule: TailRule, *, warn: bool = True
 ) -> tuple[ExponentialTailFit, np.ndarray]:
-    """The :class:`ExponentialTailFit` of a prepared sample by ``rule`` (``warn``: when the
-    threshold rule cannot keep ``min_tail``).
+    """The :class:`ExponentialTailFit` of a prepared sample by ``rule``, and the tail excesses.
+
+    Parameters
+    ----------
+    s : BarrierSample
+    rule : TailRule
+    warn : bool, default True
+        Warn when the threshold rule cannot keep ``min_tail`` barriers.
+
+    Returns
+    -------
+    fit : ExponentialTailFit
+    y : ndarray
+        The excesses ``du - u_min`` of the barriers in the tail (energy units).
     """
     xs = np.sort(s.positive)
     if xs.size < 2:
