@@ -12,7 +12,8 @@ Prints tables; asserts nothing.
    preconditioned L-BFGS ``plbfgs`` and Newton, at the ``default`` preset), the median CPU
    time and evaluations per barrier of a few edges of one relaxed tissue, the sparse
    factorisations per barrier and their CPU time (SuperLU, counted by wrapping
-   ``intercalate.newton.factor_with_inertia``: certificates, Newton steps, preconditioners),
+   ``intercalate.newton.factor_with_inertia``: certificates, Newton steps, preconditioners;
+   ``counters.SecondOrderCounter``, shared with ``bench_limit.py``),
    and the ratio to the first N (all in one run; every method's compiled loops are
    compiled or loaded before the first timing).
 """
@@ -21,8 +22,10 @@ from __future__ import annotations
 
 import argparse
 import platform
+import sys
 import time
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import scipy.sparse as sp
@@ -34,6 +37,10 @@ from intercalate.minimize import Minimizer, select_kernel
 from intercalate.newton import factor_with_inertia
 from intercalate.presets import PRESETS
 from intercalate.transition import T1Path
+
+sys.path.insert(0, str(Path(__file__).parent))
+
+from counters import SecondOrderCounter  # noqa: E402
 
 
 def evals_per_second(kernel, args, seconds=0.5):
@@ -115,35 +122,12 @@ def main(argv=None):
         scaling(args)
 
 
-class FactorCounter:
-    """Counts the sparse factorisations (and their CPU time) of every caller."""
-
-    def __init__(self):
-        import intercalate.newton as newton
-        import intercalate.preconditioner as pre
-        import intercalate.stability as stab
-
-        self.n, self.cpu = 0, 0.0
-        orig = newton.factor_with_inertia
-
-        def counted(a):
-            c0 = time.process_time()
-            try:
-                return orig(a)
-            finally:
-                self.cpu += time.process_time() - c0
-                self.n += 1
-
-        for mod in (newton, pre, stab):
-            mod.factor_with_inertia = counted
-
-
 def scaling(args):
     """Cost per barrier against N for each method (default preset), one run."""
     sizes = [int(v) for v in args.scaling.split(",")]
     methods = [m.strip() for m in args.methods.split(",") if m.strip()]
     model = VertexModel()
-    counter = FactorCounter()
+    counter = SecondOrderCounter().install()
     out = {}
     print()
     print(f"default preset, {args.edges} edges per tissue (median), relaxed RSA tissue seed 1")
@@ -172,13 +156,13 @@ def scaling(args):
             edges = np.linspace(0, relaxed.n_edges - 1, args.edges + 2).astype(int)[1:-1]
             cpu, evals, nfac, tfac, ok = [], [], [], [], True
             for e in edges:
-                n0, f0 = counter.n, counter.cpu
+                n0, f0 = counter.n_factorisations, counter.cpu_factorisations
                 c0 = time.process_time()
                 r = path.run(relaxed, int(e))
                 cpu.append(time.process_time() - c0)
                 evals.append(r.evaluations)
-                nfac.append(counter.n - n0)
-                tfac.append(counter.cpu - f0)
+                nfac.append(counter.n_factorisations - n0)
+                tfac.append(counter.cpu_factorisations - f0)
                 ok &= r.converged
             med = float(np.median(cpu))
             out[(n, method)] = med
