@@ -42,3 +42,27 @@ def test_flat_landscape_table_is_the_saved_output_and_has_no_failure():
     assert all(p[3] == "0" and p[4] == "0" for p in points)
     # every path the output lists converged ("ok"), none "FAILED"
     assert not any("FAILED" in line for line in saved)
+
+
+def test_limit_table_rows_are_lines_of_the_saved_output():
+    saved_text = (ROOT / "docs" / "guide" / "limit_output.txt").read_text()
+    saved = set(saved_text.splitlines())
+    rows = [
+        line
+        for line in section(PAGE.read_text(), "**Towards the limit**").splitlines()
+        if line.startswith("| ")
+    ]
+    # header and the reference protocol and three presets, with the Hessian work counted
+    assert len(rows) >= 5
+    assert "limit with Hessian work" in rows[0]
+    assert [r.split(" | ")[0] for r in rows[1:]] == [
+        "| reference protocol (plain, K=20, ftol=1e-9)",
+        "| preset fast",
+        "| preset default",
+        "| preset precise",
+    ]
+    missing = [r for r in rows if r not in saved]
+    assert not missing, missing
+    # the saved output is of the benchmark that counts the second-order work
+    assert "### Cost of the second-order pieces" in saved_text
+    assert "| sparse factorisations with inertia (SuperLU) |" in saved_text
