@@ -81,7 +81,7 @@ class SecondOrderCounter:
         setattr(owner, attr, self._wrap(name, fn))
 
     def install(self) -> SecondOrderCounter:
-        """Wrap the entry points (idempotent: a second install without uninstall is refused)."""
+        """Wrap the entry points (a second install before :meth:`uninstall` raises)."""
         if self._saved:
             raise RuntimeError("SecondOrderCounter is already installed")
         import intercalate.hessian as hessian
