@@ -2,6 +2,8 @@
 
 * :func:`t1_path` -- the relaxed 64-cell tissue and a short T1 path on it (K=4), built once
   per process;
+* :func:`same_tissue` -- two tissues have the same cells, box and (exactly or to 1e-12)
+  vertices;
 * the image-regression scenes: small tissues stored as ``.vtu`` next to their reference PNGs
   in ``tests/reference_images/``, rendered at 200 x 200. The tissues are files, so the
   references do not move when the physics (generator, minimiser) changes;
@@ -43,6 +45,18 @@ def t1_path(K: int = 4):
     relaxed = Minimizer(model).relax(voronoi_tissue(64, seed=1)).tissue
     res = T1Path(model, K=K).run(relaxed, 0)
     return model, relaxed, res
+
+
+def same_tissue(a, b, *, exact=True):
+    assert a.n_cells == b.n_cells
+    assert a.n_vertices == b.n_vertices
+    for ca, cb in zip(a.cells, b.cells, strict=True):
+        np.testing.assert_array_equal(ca, cb)
+    np.testing.assert_array_equal(a.box, b.box)
+    if exact:
+        np.testing.assert_array_equal(a.vertices, b.vertices)
+    else:
+        np.testing.assert_allclose(a.vertices, b.vertices, atol=1e-12)
 
 
 def _roles_of_edge(tissue, k: int = 0) -> dict:
