@@ -91,3 +91,27 @@ def test_bytes_that_are_no_archive_are_refused():
     np.savez(buf, other=np.zeros(2))
     with pytest.raises(CodecError):
         loads(buf.getvalue())
+
+
+def test_plain_data_entries_refuse_objects_and_foreign_classes():
+    import io as _io
+
+    from intercalate.scene import codec
+
+    buf = _io.BytesIO()  # an .npz whose array is an object array (a pickle inside)
+    np.savez(buf, __tree__=np.frombuffer(b'{"$array":0}', np.uint8), a0=np.array([{}], object))
+    with pytest.raises(codec.CodecError):
+        codec.loads(buf.getvalue())
+    tree = b'{"$dataclass":"os:system","fields":{}}'
+    buf = _io.BytesIO()
+    np.savez(buf, __tree__=np.frombuffer(tree, np.uint8))
+    with pytest.raises(codec.CodecError, match="outside intercalate"):
+        codec.loads(buf.getvalue())
+    with pytest.raises(codec.CodecError, match="cannot store"):
+        codec.dumps({"f": open})
+    from intercalate.generate import voronoi_tissue
+
+    t = voronoi_tissue(16, seed=2)
+    back = codec.loads(codec.dumps({"t": t, "n": np.int64(3), "b": b"\x00\x01"}))
+    np.testing.assert_array_equal(back["t"].vertices, t.vertices)
+    assert back["n"] == 3 and back["n"].dtype == np.int64 and back["b"] == b"\x00\x01"
