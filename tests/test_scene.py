@@ -22,7 +22,6 @@ from intercalate.scene import (
     plan,
     run_scene,
 )
-from intercalate.scene.stages import model_params
 
 
 def build_model(params, n_cells, seed):
@@ -346,27 +345,6 @@ def test_two_concurrent_runs_compute_each_stage_once(tmp_path):
 # ------------------------------------------------------------------------------------------
 # effects are real physics, and absent when left out
 # ------------------------------------------------------------------------------------------
-
-
-def test_effects_map_onto_energy_terms():
-    s = parse_scene("""
-        [tissue]
-        cells = 16
-        [effects]
-        area_elasticity = { k = 2.0 }
-        line_tension = { gamma = 0.1 }
-        preferred_area_variation = { spread = 0.2 }
-        [outputs]
-        trace = true
-    """)
-    mp = model_params(s.effects)
-    assert mp == {"area_k": 2.0, "a0": 1.0, "kappa": None, "gamma": 0.1, "a0_spread": 0.2}
-    m = build_model(mp, 16, 1)
-    assert [type(t).__name__ for t in m.terms] == ["AreaElasticity", "LineTension"]
-    a0 = m.terms[0].a0
-    assert a0.shape == (16,) and abs(a0.mean() - 1) < 1e-12 and a0.std() > 0.05
-    plain = build_model(model_params(load_scene("paper").effects), 64, 1)
-    assert [type(t).__name__ for t in plain.terms] == ["AreaElasticity", "PerimeterElasticity"]
 
 
 def test_passive_t1_effect_reaches_the_path_and_does_not_change_the_results(tmp_path):

@@ -9,6 +9,8 @@ import math
 import numpy as np
 import pytest
 
+from intercalate.recipe import ModelSpec
+from intercalate.scene import load_scene, parse_scene
 from intercalate.scene.stages.base import (
     Context,
     Result,
@@ -96,3 +98,28 @@ def test_png_of_a_figure_is_a_png():
     assert data[:8] == b"\x89PNG\r\n\x1a\n"
     width, height = int.from_bytes(data[16:20], "big"), int.from_bytes(data[20:24], "big")
     assert (width, height) == (100, 50)
+
+
+def build_model(params, n_cells, seed):
+    return ModelSpec.from_params(params).model(n_cells, seed)
+
+
+def test_effects_map_onto_energy_terms():
+    s = parse_scene("""
+        [tissue]
+        cells = 16
+        [effects]
+        area_elasticity = { k = 2.0 }
+        line_tension = { gamma = 0.1 }
+        preferred_area_variation = { spread = 0.2 }
+        [outputs]
+        trace = true
+    """)
+    mp = model_params(s.effects)
+    assert mp == {"area_k": 2.0, "a0": 1.0, "kappa": None, "gamma": 0.1, "a0_spread": 0.2}
+    m = build_model(mp, 16, 1)
+    assert [type(t).__name__ for t in m.terms] == ["AreaElasticity", "LineTension"]
+    a0 = m.terms[0].a0
+    assert a0.shape == (16,) and abs(a0.mean() - 1) < 1e-12 and a0.std() > 0.05
+    plain = build_model(model_params(load_scene("paper").effects), 64, 1)
+    assert [type(t).__name__ for t in plain.terms] == ["AreaElasticity", "PerimeterElasticity"]

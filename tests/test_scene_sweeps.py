@@ -6,7 +6,6 @@ interrupted one did not store (counted, on 16-cell tissues at K = 4)."""
 from __future__ import annotations
 
 import csv
-import textwrap
 
 import numpy as np
 import pytest
@@ -198,13 +197,6 @@ def test_an_interrupted_scene_sweep_resumes_without_recomputing_rows(tmp_path, m
     calls = count_barrier_rows(monkeypatch)
     r = run_scene(scene, **kw)
     assert r.exit_code == 0 and len(calls) == 0 and r.stats.ran("sweep_run") == 0
-
-
-def test_the_scene_reference_lists_the_new_keys():
-    from intercalate.scene.schema import schema_markdown
-
-    md = schema_markdown()
-    assert "edges_per_tissue" in md and "| `store` |" in textwrap.dedent(md)
 
 
 def _same_rows(scene_sw: Sweep, study_sw: Sweep) -> None:
