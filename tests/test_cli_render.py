@@ -6,19 +6,9 @@ from __future__ import annotations
 import subprocess
 import sys
 
-import pytest
-from render_conftest_helpers import read_png, t1_path
+from render_conftest_helpers import read_png
 
-from intercalate import io
 from intercalate.cli.render import main as render_main
-
-
-@pytest.fixture(scope="module")
-def exported(tmp_path_factory):
-    model, _, res = t1_path()
-    d = tmp_path_factory.mktemp("render")
-    files = io.write_path(d / "t1.pvd", res, model)
-    return res, files
 
 
 def test_render_command_line(exported, tmp_path):
