@@ -126,3 +126,65 @@ def test_invalid_tilings_give_clear_errors(tmp_path):
         io.read(tmp_path / "junk.vtu")
     with pytest.raises(ValueError, match="read_path"):
         io.read(tmp_path / "x.pvd")
+
+
+def test_role_array_codes_the_four_cells_and_ignores_the_rest():
+    from intercalate.io.core import ROLE_CODES, ROLE_NAMES, role_array
+
+    got = role_array(6, {"E1": 4, "E2": 0, "S1": 2, "S2": None, "other": 5, "X": 1})
+    assert got.dtype == np.int64
+    np.testing.assert_array_equal(got, [2, 0, 3, 0, 1, 0])
+    np.testing.assert_array_equal(role_array(3, None), [0, 0, 0])
+    np.testing.assert_array_equal(role_array(3, {"E1": 3, "E2": -1}), [0, 0, 0])  # out of range
+    assert {ROLE_NAMES[c] for c in ROLE_CODES.values()} == set(ROLE_CODES)
+
+
+def test_snapshot_scalars_roles_and_cell_values():
+    t = voronoi_tissue(16, seed=3)
+    s = io.Snapshot(
+        t,
+        cell_data={"extra": np.arange(16.0)},
+        field_data={"step": np.array([3.0]), "signed_length": np.array([-0.25]),
+                    "t1_roles": np.array([[5, 6, 7, 8]]), "empty": np.array([])},
+        source="x.vtu",
+    )  # fmt: skip
+    assert s.step == 3 and type(s.step) is int and s.signed_length == -0.25
+    assert s.scalar("empty", "d") == "d" and s.scalar("missing") is None
+    assert s.roles == {"E1": 5, "E2": 6, "S1": 7, "S2": 8}
+    np.testing.assert_array_equal(s.cell_values("extra"), np.arange(16.0))
+    np.testing.assert_allclose(s.cell_values("area"), t.areas())
+    np.testing.assert_array_equal(s.cell_values("cell_id"), np.arange(16))
+    np.testing.assert_allclose(s.cell_values("energy", model=MODEL), MODEL.cell_energies(t))
+    assert s.cell_values("role")[[5, 6, 7, 8]].tolist() == [1, 2, 3, 4]
+    with pytest.raises(KeyError, match=r"x\.vtu: no cell quantity 'pressure'; available: area"):
+        s.cell_values("pressure")
+    with pytest.raises(KeyError, match="'energy'"):
+        s.cell_values("energy")  # no array and no model
+    assert io.Snapshot(t, field_data={"t1_roles": np.array([1, 2])}).roles is None
+
+
+def test_frame_centre_is_the_midpoint_of_the_shared_edge_and_centred_points_put_it_mid_box():
+    from intercalate.io.core import centred_points, frame_centre
+
+    t = voronoi_tissue(25, seed=9)
+    u, v = (int(i) for i in t.edges[0])
+    shared = [c for c in range(t.n_cells) if u in t.cells[c] and v in t.cells[c]]
+    assert len(shared) == 2  # the two cells on either side of edge 0
+    roles = {"E1": shared[0], "E2": shared[1]}  # frame_centre needs two cells sharing an edge
+    mid = frame_centre(t, roles)
+    d = t.vertices[v] - t.vertices[u]
+    d -= np.round(d / t.box) * t.box
+    expect = np.mod(t.vertices[u] + d / 2, t.box)
+    np.testing.assert_allclose(mid, expect, atol=1e-12)
+    pts, cv, off = centred_points(t, mid)
+    assert len(off) == t.n_cells + 1 and off[-1] == len(pts) == len(cv)
+    cents = np.array([pts[off[i] : off[i + 1]].mean(axis=0) for i in range(t.n_cells)])
+    assert np.all(cents >= 0) and np.all(cents < t.box)  # every centroid inside the window
+    areas = [
+        0.5 * abs(np.dot(p[:, 0], np.roll(p[:, 1], -1)) - np.dot(np.roll(p[:, 0], -1), p[:, 1]))
+        for p in (pts[off[i] : off[i + 1]] for i in range(t.n_cells))
+    ]
+    np.testing.assert_allclose(areas, t.areas(), rtol=1e-12)  # whole polygons
+    # the shared edge's two cells lie around the box centre
+    for c in shared:
+        assert np.linalg.norm(cents[c] - t.box / 2) < 1.5
