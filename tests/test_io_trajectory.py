@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from intercalate.dynamics import Dynamics
 from intercalate.energy import VertexModel
@@ -24,3 +25,27 @@ def test_trajectory_round_trip_keeps_positions(tmp_path):
     for a, b in zip(frames, f2, strict=True):
         assert np.allclose(np.sort(a.areas()), np.sort(b.areas()), atol=1e-9)
         assert abs(m.energy(a) - m.energy(b)) < 1e-9
+
+
+def test_frames_are_named_after_the_collection_and_bad_input_is_refused(tmp_path):
+    import xml.etree.ElementTree as ET
+
+    t = voronoi_tissue(9, seed=2)
+    p = trajectory.write(tmp_path / "new" / "run.pvd", [t, t], [0.0, 0.5])
+    assert p == str(tmp_path / "new" / "run.pvd")
+    ds = ET.parse(p).getroot().findall("./Collection/DataSet")
+    assert [(float(d.get("timestep")), d.get("file")) for d in ds] == [
+        (0.0, "run_0000.vtu"),
+        (0.5, "run_0001.vtu"),
+    ]
+    times, frames = trajectory.read(p)
+    np.testing.assert_array_equal(times, [0.0, 0.5])
+    np.testing.assert_array_equal(frames[1].vertices, t.vertices)
+    with pytest.raises(ValueError, match=r"\.pvd file, got '.*run\.vtu'"):
+        trajectory.write(tmp_path / "run.vtu", [t], [0.0])
+    with pytest.raises(ValueError, match="one time per frame"):
+        trajectory.write(tmp_path / "a.pvd", [t, t], [0.0])
+    with pytest.raises(ValueError, match="one time per frame"):
+        trajectory.write(tmp_path / "b.pvd", [], [])
+    with pytest.raises(ValueError, match="must increase"):
+        trajectory.write(tmp_path / "c.pvd", [t, t], [1.0, 1.0])
