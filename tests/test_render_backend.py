@@ -80,3 +80,14 @@ def test_broken_egl_names_the_packages(tmp_path):
 def test_unknown_backend_name():
     with pytest.raises(backend.RenderBackendError, match="unknown render backend"):
         backend.ensure_offscreen("vulkan")
+
+
+def test_missing_packages_are_those_whose_libraries_are_not_found():
+    found = {p: f"/usr/lib/{lib}" for p, lib in backend.LIBRARIES.items()}
+    assert all(backend.missing_packages(b, found) == [] for b in backend.PACKAGES)
+    no_mesa = {**found, "libegl-mesa0": None, "libosmesa6": None}
+    assert backend.missing_packages("egl", no_mesa) == ["libegl-mesa0"]
+    assert backend.missing_packages("osmesa", no_mesa) == ["libosmesa6"]
+    assert backend.missing_packages("x", {}) == list(backend.PACKAGES["x"])
+    assert set(backend.LIBRARIES) == {p for ps in backend.PACKAGES.values() for p in ps}
+    assert set(backend.AUTO_ORDER) <= set(backend.PACKAGES)

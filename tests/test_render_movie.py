@@ -100,3 +100,42 @@ def test_one_colour_range_for_every_frame_of_a_path(tmp_path):
     assert lo == min(a for a, _ in per) and hi == max(b for _, b in per)
     assert any(a > lo or b < hi for a, b in per)  # a frame's own range would differ
     assert global_clim(series, "role") is None
+
+
+@pytest.mark.parametrize(
+    ("layout", "tissue", "trace"),
+    [
+        ("right", (168, 100), (132, 100)),
+        ("below", (300, 66), (300, 34)),
+        ("none", (300, 100), None),
+    ],
+)
+def test_frame_layout_splits_the_frame_without_losing_pixels(layout, tissue, trace):
+    from intercalate.render.movie import frame_layout
+
+    assert frame_layout((300, 100), layout) == (tissue, trace)  # 0.56 of the width, 0.66 of h
+    assert frame_layout((300.0, 100.0), layout) == (tissue, trace)
+
+
+def test_unknown_layout_names_the_choices():
+    from intercalate.render.movie import frame_layout
+
+    with pytest.raises(ValueError, match="layout must be one of right, below, none, got 'left'"):
+        frame_layout((10, 10), "left")
+
+
+def test_write_movie_gif_round_trip_and_unknown_format(tmp_path):
+    import imageio.v2 as iio
+
+    from intercalate.render.movie import write_movie
+
+    rng = np.random.default_rng(0)
+    frames = [np.full((24, 32, 3), v, dtype=np.uint8) for v in (0, 128, 255)]
+    frames[1][5:10, 5:10] = rng.integers(0, 255, (5, 5, 3), dtype=np.uint8)
+    p = write_movie(tmp_path / "sub" / "m.gif", iter(frames), fps=4)
+    assert p == str(tmp_path / "sub" / "m.gif")
+    back = iio.mimread(p)
+    assert len(back) == 3 and all(f.shape[:2] == (24, 32) for f in back)
+    assert back[0][..., :3].max() == 0 and back[2][..., :3].min() == 255
+    with pytest.raises(ValueError, match=r"unknown movie format '\.avi'"):
+        write_movie(tmp_path / "m.avi", frames)
