@@ -7,9 +7,11 @@ have no test file of their own (``tests/test_<name>.py``).
 Public: a module-level function or a method of a module-level class whose names do not start
 with ``_``, in a module whose path has no part starting with ``_`` (``__init__`` and
 ``__main__`` count). Full hints: every parameter but ``self``/``cls`` annotated (``*args`` and
-``**kwargs`` too) and a return annotation. A module's test file is ``test_<module>.py``,
-``test_<package>_<module>.py`` or ``test_<all parts>.py`` (leading ``_`` dropped); a package
-is its ``__init__``.
+``**kwargs`` too) and a return annotation. A module's test file is ``test_<all parts>.py``
+or ``test_<package>_<module>.py`` (leading ``_`` dropped), or ``test_<module>.py`` for the
+shallowest module of that name if it is the only one that deep (``test_tissue.py`` is
+``tissue.py``'s; ``render/tissue.py`` needs ``test_render_tissue.py``); a package is its
+``__init__``.
 """
 
 from __future__ import annotations
@@ -59,7 +61,7 @@ def public_functions(src: Path) -> list[tuple[str, bool, bool]]:
 def untested_modules(src: Path, tests: Path) -> list[str]:
     """Source modules without a test file of their own."""
     have = {p.stem for p in tests.glob("test_*.py")}
-    missing = []
+    modules = []
     for f in sorted(src.rglob("*.py")):
         parts = list(f.relative_to(src).with_suffix("").parts)
         if parts[-1] == "__main__":
@@ -68,8 +70,19 @@ def untested_modules(src: Path, tests: Path) -> list[str]:
             parts = parts[:-1]
             if not parts:
                 continue
+        modules.append(parts)
+    # a bare ``test_<name>.py`` belongs to the shallowest module of that name only (so
+    # ``test_tissue.py`` is ``tissue.py``'s, and ``render/tissue.py`` needs its own)
+    depth: dict[str, list[int]] = {}
+    for parts in modules:
+        depth.setdefault(parts[-1].lstrip("_"), []).append(len(parts))
+    missing = []
+    for parts in modules:
         clean = [p.lstrip("_") for p in parts]
-        names = {"test_" + "_".join(clean), "test_" + clean[-1], "test_" + "_".join(clean[-2:])}
+        names = {"test_" + "_".join(clean), "test_" + "_".join(clean[-2:])}
+        ds = depth[clean[-1]]
+        if len(parts) == min(ds) and ds.count(len(parts)) == 1:
+            names.add("test_" + clean[-1])
         if not names & have:
             missing.append("/".join(parts))
     return missing
