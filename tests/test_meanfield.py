@@ -411,21 +411,3 @@ def test_gallery_script_runs_without_a_survey(tmp_path, monkeypatch):
         "fig2c_meanfield.png",
         "meanfield_cluster.png",
     ]
-
-
-def test_collapse_profiles_are_distinguishable():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from intercalate.render.figures.meanfield import plot_collapse
-
-    fig, ax = plt.subplots()
-    plot_collapse((), ax, q_s=range(-4, 1))
-    looks = {(ln.get_linestyle(), ln.get_marker(), ln.get_color()) for ln in ax.lines[:5]}
-    assert len(looks) == 5  # five profiles, five looks
-    (zoom,) = ax.child_axes  # the zoom of the band
-    y0, y1 = zoom.get_ylim()
-    assert 0 < y1 - y0 < 1  # zoomed: the band is far narrower than the main axis
-    plt.close(fig)

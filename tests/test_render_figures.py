@@ -1,163 +1,53 @@
-"""The figures (``intercalate.render.figures``) render off-screen to PNGs that have content
-(no image regression)."""
+"""The figures package (``intercalate.render.figures``): it exports the common helpers, and no
+figure module goes through ``pyplot`` (no window, no global state). Each figure module has its
+own file (test_render_figures_<module>.py)."""
 
 from __future__ import annotations
 
+import ast
+from pathlib import Path
+
 import numpy as np
-import pytest
-from matplotlib.image import imread
-from scipy.spatial import Delaunay
 
-from intercalate.analysis.barriers import bootstrap_tail, threshold_scan
-from intercalate.analysis.topology import aboav_weaire, qs_statistics
-from intercalate.meanfield import HEXAGON_UNIT_EDGE, FourCellCluster, compare_barriers, du_mf
-from intercalate.render.figures.barriers import (
-    figure_2b,
-    figure_2c,
-    figure_edge_lengths,
-    figure_s1,
-    new_figure,
-    plot_aboav_weaire,
-    plot_barrier_distribution,
-    plot_threshold_scan,
-    save_figure,
-)
-from intercalate.render.figures.meanfield import plot_barrier_vs_qs, plot_cluster, plot_collapse
+import intercalate.render.figures as figures
+from intercalate.render.figures import common
 
 
-def delaunay_edges(n_points: int, seed: int) -> np.ndarray:
-    """Cell pairs of a (non-periodic) Voronoi tiling of random points: its Delaunay edges."""
-    pts = np.random.default_rng(seed).random((n_points, 2))
-    tri = Delaunay(pts).simplices
-    e = np.sort(np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [0, 2]]]), axis=1)
-    return np.unique(e, axis=0)
+def test_the_package_exports_the_common_helpers():
+    assert sorted(figures.__all__) == ["new_figure", "png_bytes", "save_figure"]
+    for name in figures.__all__:
+        assert getattr(figures, name) is getattr(common, name)
 
 
-@pytest.fixture(scope="module")
-def survey():
-    """A synthetic survey: barriers falling with Q_S, growing with L."""
-    rng = np.random.default_rng(0)
-    n = 800
-    q = rng.choice([-2, -1, 0, 1, 2], n, p=[0.1, 0.25, 0.35, 0.2, 0.1])
-    L = np.clip(rng.normal(0.5, 0.15, n), 0.02, None)
-    du = (0.2 + rng.exponential(1.0, n)) * np.exp(-0.5 * q) * (0.2 + L**2)
-    return {"q": q, "L": L, "du": du}
-
-
-def assert_png_has_content(path, min_size=(200, 200)):
-    img = imread(path)
-    h, w = img.shape[:2]
-    assert h >= min_size[0] and w >= min_size[1]
-    rgb = img[..., :3]
-    non_white = np.any(rgb < 0.95, axis=-1).mean()
-    assert non_white > 0.02, f"{path} is nearly blank ({non_white:.1%} drawn)"
-    assert len(np.unique(rgb.reshape(-1, 3), axis=0)) > 20  # more than a few flat colours
-
-
-def test_figure_2b(survey, tmp_path):
-    b = bootstrap_tail(survey["du"], n_boot=100, seed=1)
-    fig = figure_2b(survey["du"], bootstrap=b)
-    ax = fig.axes[0]
-    assert ax.get_yscale() == "log"
-    labels = [t.get_text() for t in ax.get_legend().get_texts()]
-    assert any(f"{b.fit.c:.2f}" in t and "95% interval" in t for t in labels)
-    path = save_figure(fig, tmp_path / "fig2b.png")
-    assert_png_has_content(path)
-
-
-def test_figure_2c(survey, tmp_path):
-    fig = figure_2c(survey["q"], survey["du"])
-    assert len(fig.axes) >= 4  # heat map, f(Q_S), P(du), colour bar
-    path = save_figure(fig, tmp_path / "fig2c.png", dpi=100)
-    assert_png_has_content(path)
-    # given statistics are drawn as they are; a linear colour scale works too
-    st = qs_statistics(survey["q"], survey["du"], scale="mean", n_boot=0)
-    fig = figure_2c(survey["q"], survey["du"], stats=st, log_color=False)
-    assert_png_has_content(save_figure(fig, tmp_path / "fig2c_lin.png", dpi=80))
-
-
-def test_figure_s1(tmp_path):
-    edges = delaunay_edges(300, seed=2)
-    path = save_figure(figure_s1(edges), tmp_path / "figS1.png")
-    assert_png_has_content(path)
-    aw = aboav_weaire(edges)
-    ax = plot_aboav_weaire(aw, mu2_fixed=True)
-    assert any("measured" in t.get_text() for t in ax.get_legend().get_texts())
-
-
-def test_threshold_scan_and_edge_lengths(survey, tmp_path):
-    ax = plot_threshold_scan(threshold_scan(survey["du"]))
-    assert_png_has_content(save_figure(ax.figure, tmp_path / "scan.png"))
-    fig = figure_edge_lengths(survey["L"], survey["du"])
-    assert len(fig.axes) == 2
-    assert_png_has_content(save_figure(fig, tmp_path / "lengths.png", dpi=80))
-    assert len(figure_edge_lengths(survey["L"]).axes) == 1
-
-
-def test_plot_on_given_axes(survey, tmp_path):
-    fig = new_figure((8, 3))
-    a, b = fig.subplots(1, 2)
-    assert plot_barrier_distribution(survey["du"], ax=a, reference=False) is a
-    assert plot_threshold_scan(survey["du"], ax=b) is b
-    path = save_figure(fig, tmp_path / "sub" / "two.png", dpi=60)
-    assert path.exists()
-    assert_png_has_content(path, min_size=(150, 400))
-
-
-def synthetic_traces():
-    """Traces e = e0 + B (1 - x^2) on x = l / L in [1, -1]: peak B at the flip."""
-    x = np.linspace(1, -1, 41)
-    return [(x * L0, e0 + B * (1 - x**2), L0) for L0, e0, B in [(0.5, 3.0, 0.2), (1.1, -7.0, 2.5)]]
-
-
-def test_plots_draw_what_they_are_given():
-    ax = plot_collapse(synthetic_traces(), q_s=(-4, -2, 0, 2))
-    grey = [ln for ln in ax.lines if ln.get_color() == "0.6"]
-    assert len(grey) == 2
-    labels = [ln.get_label() for ln in ax.lines if ln.get_label().startswith("MF")]
-    assert labels == ["MF $Q_S$=-4", "MF $Q_S$=-2", "MF $Q_S$=0"]  # Q_S = 2 has no barrier
-    ax = plot_collapse(synthetic_traces(), barriers=[0.4, 5.0], q_s=(0,))
-    grey = [ln for ln in ax.lines if ln.get_color() == "0.6"]
-    np.testing.assert_allclose([g.get_ydata().max() for g in grey], [0.5, 0.5])
-    t = compare_barriers([-2, -2, 0], [0.5, 0.7, 0.2])
-    ax = plot_barrier_vs_qs(t)
-    x, y = ax.lines[0].get_data()
-    np.testing.assert_array_equal(x, [-2, 0])
-    np.testing.assert_allclose(y, du_mf([-2, 0]))
-    assert len(ax.containers) == 1  # the simulated error bars
-    ax = plot_cluster(FourCellCluster((5, 5)), 0.3 * HEXAGON_UNIT_EDGE)
-    assert len(ax.lines) == 4
-
-
-def test_rigidity_sizes_figure_counts_what_is_left_out(tmp_path):
-    from intercalate.render.figures.rigidity import figure_rigidity_sizes
-
-    def rows(n_unc):
-        return [
-            {
-                "p0": p, "n_G": 4, "n_rigid": r, "frac_rigid": r / 4, "mean_G": g, "se_G": 0.1 * g,
-                "n_uncertified": n_unc, "n_relax_failed": 0, "n_not_computed": 0,
-                "n_barriers": 4, "mean_du": d, "se_du": 0.1 * d, "failed": 1,
-            }
-            for p, r, g, d in [(3.80, 4, 1e-2, 2e-2), (3.84, 2, 1e-3, 5e-3), (3.88, 0, 1e-9, 1e-3)]
-        ]  # fmt: skip
-
-    report = {
-        "published": 3.81,
-        "rigid_G_tol": 1e-7,
-        "points": {"64": rows(1), "256": rows(0)},
-        "p0_star": {"64": {"G_half": {"value": 3.84}}},
-        "collapses": [
-            {"observable": "rigid", "p0_star": 3.84, "p0_star_ci": [3.83, 3.85], "exponent": 0.5}
-        ],
+def test_no_figure_module_imports_pyplot():
+    root = Path(figures.__file__).parent
+    modules = sorted(root.glob("*.py"))
+    assert {"barriers.py", "meanfield.py", "migration.py", "rigidity.py"} <= {
+        p.name for p in modules
     }
-    fig = figure_rigidity_sizes(report)
-    a, b = fig.axes[0], fig.axes[1]
-    labels = [t.get_text() for t in a.get_legend().get_texts()]
-    assert "N = 64 (up to 4 tissues; 3 uncertified or failed)" in labels
-    assert "N = 256 (up to 4 tissues; 0 uncertified or failed)" in labels
-    assert "10^{-7}" in b.get_ylabel()
-    c_labels = [t.get_text() for t in fig.axes[2].get_legend().get_texts()]
-    assert "N = 64: 12 barriers, 3 failed paths" in c_labels
-    save_figure(fig, tmp_path / "r.png")
-    assert imread(tmp_path / "r.png").std() > 0.01
+    offenders = []
+    for p in modules:
+        for node in ast.walk(ast.parse(p.read_text())):
+            if isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom):
+                names = [node.module or ""] + [f"{node.module}.{a.name}" for a in node.names]
+            else:
+                continue
+            if any(n == "matplotlib.pyplot" for n in names):
+                offenders.append(p.name)
+    assert offenders == []
+
+
+def test_a_figure_leaves_pyplot_state_alone(tmp_path):
+    import matplotlib.pyplot as plt
+
+    from intercalate.render.figures.barriers import figure_2b
+
+    before = plt.get_fignums()
+    fig = figure_2b(np.random.default_rng(0).exponential(0.1, 300))
+    assert plt.get_fignums() == before  # not registered with pyplot
+    png = figures.png_bytes(fig, dpi=40)
+    assert png.startswith(b"\x89PNG") and len(png) > 1000
+    assert figures.save_figure(fig, tmp_path / "f.png", dpi=40).read_bytes() == png
+    assert plt.get_fignums() == before

@@ -1,0 +1,42 @@
+"""``intercalate.render.figures.rigidity``: the finite-size rigidity figure counts what it
+leaves out."""
+
+from __future__ import annotations
+
+from matplotlib.image import imread
+
+from intercalate.render.figures.barriers import save_figure
+
+
+def test_rigidity_sizes_figure_counts_what_is_left_out(tmp_path):
+    from intercalate.render.figures.rigidity import figure_rigidity_sizes
+
+    def rows(n_unc):
+        return [
+            {
+                "p0": p, "n_G": 4, "n_rigid": r, "frac_rigid": r / 4, "mean_G": g, "se_G": 0.1 * g,
+                "n_uncertified": n_unc, "n_relax_failed": 0, "n_not_computed": 0,
+                "n_barriers": 4, "mean_du": d, "se_du": 0.1 * d, "failed": 1,
+            }
+            for p, r, g, d in [(3.80, 4, 1e-2, 2e-2), (3.84, 2, 1e-3, 5e-3), (3.88, 0, 1e-9, 1e-3)]
+        ]  # fmt: skip
+
+    report = {
+        "published": 3.81,
+        "rigid_G_tol": 1e-7,
+        "points": {"64": rows(1), "256": rows(0)},
+        "p0_star": {"64": {"G_half": {"value": 3.84}}},
+        "collapses": [
+            {"observable": "rigid", "p0_star": 3.84, "p0_star_ci": [3.83, 3.85], "exponent": 0.5}
+        ],
+    }
+    fig = figure_rigidity_sizes(report)
+    a, b = fig.axes[0], fig.axes[1]
+    labels = [t.get_text() for t in a.get_legend().get_texts()]
+    assert "N = 64 (up to 4 tissues; 3 uncertified or failed)" in labels
+    assert "N = 256 (up to 4 tissues; 0 uncertified or failed)" in labels
+    assert "10^{-7}" in b.get_ylabel()
+    c_labels = [t.get_text() for t in fig.axes[2].get_legend().get_texts()]
+    assert "N = 64: 12 barriers, 3 failed paths" in c_labels
+    save_figure(fig, tmp_path / "r.png")
+    assert imread(tmp_path / "r.png").std() > 0.01
