@@ -3,6 +3,7 @@ recomputed, never executed), one computation of an entry across threads and proc
 
 from __future__ import annotations
 
+import fcntl
 import os
 import signal
 import subprocess
@@ -97,8 +98,20 @@ def test_a_killed_run_leaves_no_lock_and_no_entry(tmp_path):
         c.get_or_compute({key!r}, compute)
     """)
     proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+    lock_file = root / "locks" / f"{key}.lock"
+
+    def lock_is_free():
+        with open(lock_file, "a+b") as fh:
+            try:
+                fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                return False
+            fcntl.flock(fh.fileno(), fcntl.LOCK_UN)
+            return True
+
     try:
         assert proc.stdout.readline().strip() == "computing"  # it holds the lock now
+        assert not lock_is_free()
         os.kill(proc.pid, signal.SIGKILL)
         proc.wait(10)
     finally:
@@ -107,9 +120,10 @@ def test_a_killed_run_leaves_no_lock_and_no_entry(tmp_path):
             proc.wait()
     cache = Cache(root)
     assert not cache.has(key)
-    t0 = time.perf_counter()
+    # the kernel dropped the dead run's lock: taking it does not wait (the file stays)
+    assert lock_file.is_file() and lock_is_free()
     value, status = cache.get_or_compute(key, lambda: 42)
-    assert (value, status) == (42, "computed") and time.perf_counter() - t0 < 5
+    assert (value, status) == (42, "computed")
     # a temporary file left by a kill is ignored, then pruned
     stale = cache.path(key).parent / f".{key}.123.tmp"
     stale.write_bytes(b"half")
