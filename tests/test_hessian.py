@@ -166,3 +166,38 @@ def test_pattern_cache_is_keyed_by_the_cells_not_the_arrays():
     for st, asm in ((s1b, a1), (s2, a2)):
         want = hessian(model, st.x, st.corners, st.box)
         assert abs(asm.matrix(model, st.x, st.box) - want).max() < 1e-12
+
+
+def _by_products(h, coords, nz):
+    """``J^T h J`` by the two sparse products (the general path of ``reduced_hessian``)."""
+    import scipy.sparse as sp
+
+    free = coords.free
+    rows = np.concatenate([2 * free, 2 * free + 1])
+    cols = np.concatenate([2 * np.arange(len(free)), 2 * np.arange(len(free)) + 1])
+    jac = sp.csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(h.shape[0], nz))
+    return (jac.T @ h @ jac).tocsr()
+
+
+@pytest.mark.parametrize("merged", [False, True])
+def test_unconstrained_reduced_hessian_is_the_free_block_exactly(merged):
+    """Without a constraint the reduced Hessian is read off as the free vertices' block:
+    bitwise the matrix of the two products (same entries, zeros dropped, same order), also
+    with an unused vertex slot (a merged edge) and frozen vertices."""
+    model = VertexModel(p0=3.75)
+    st = State.from_tissue(voronoi_tissue(16, seed=3))
+    if merged:
+        a, b = (int(v) for v in voronoi_tissue(16, seed=3).edges[0])
+        st.x[a] = st.x[a] + 0.5 * st.edge_vector(a, b)
+        st.set_cells(topo.merge_edge(st.cells, a, b))
+        st.frozen = frozenset({int(st.live()[3]), int(st.live()[7])})
+    coords = Coordinates(st, None)
+    z = coords.pack(st)
+    h = hessian(model, st.x, st.corners, st.box)
+    h.data[::50] = 0.0  # explicit zeros are dropped as the products drop them
+    got = reduced_hessian(h, np.zeros_like(st.x), coords, z)
+    want = _by_products(h, coords, len(z))
+    assert got.shape == want.shape
+    assert np.array_equal(got.indptr, want.indptr)
+    assert np.array_equal(got.indices, want.indices)
+    assert np.array_equal(got.data, want.data)

@@ -62,13 +62,18 @@ def corner_geometry(x, cv, cn, off, box, d, length, area, perim):
     nc = cv.shape[0]
     nf = off.shape[0] - 1
     lx, ly = box[0], box[1]
+    hx, hy = 0.5 * lx, 0.5 * ly
     for k in range(nc):
         i = cv[k]
         j = cv[cn[k]]
         dx = x[j, 0] - x[i, 0]
         dy = x[j, 1] - x[i, 1]
-        dx -= lx * np.round(dx / lx)
-        dy -= ly * np.round(dy / ly)
+        # the minimum image d - L round(d / L); a nonzero |d| < L/2 is its own image (round
+        # gives +-0 there), which skips the rounding for all but the edges across the box
+        if not (abs(dx) < hx and dx != 0.0):
+            dx -= lx * np.round(dx / lx)
+        if not (abs(dy) < hy and dy != 0.0):
+            dy -= ly * np.round(dy / ly)
         d[k, 0] = dx
         d[k, 1] = dy
         length[k] = np.sqrt(dx * dx + dy * dy)

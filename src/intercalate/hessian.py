@@ -92,7 +92,7 @@ class HessianAssembler:
         rows = np.concatenate([r1, *r2])
         cols = np.concatenate([c1, *c2])
         keys = rows.astype(np.int64) * self.n + cols
-        uniq, self._inv = np.unique(keys, return_inverse=True)
+        uniq, self._inv = _unique_inverse(keys, self.n * self.n)
         self._rows = uniq // self.n
         self._cols = uniq % self.n
         self.indptr = np.searchsorted(self._rows, np.arange(self.n + 1)).astype(np.int64)
@@ -146,6 +146,27 @@ class HessianAssembler:
         vals = np.concatenate([*v1, *v2])
         data = np.bincount(self._inv, vals, minlength=len(self._rows))
         return sp.csr_matrix((data, self.indices, self.indptr), shape=(self.n, self.n))
+
+
+#: Largest number of coordinate pairs ``(2V)**2`` for which :func:`_unique_inverse` marks
+#: them in a table instead of sorting (a table of 1 MB of flags).
+_TABLE_LIMIT = 1 << 20
+
+
+def _unique_inverse(keys: np.ndarray, size: int) -> tuple[np.ndarray, np.ndarray]:
+    """``np.unique(keys, return_inverse=True)`` for int keys in ``[0, size)``.
+
+    The same two arrays; for ``size`` up to :data:`_TABLE_LIMIT` by a table of the keys
+    present (no sort: several times faster on the small tissues of a survey).
+    """
+    if size > _TABLE_LIMIT:
+        return np.unique(keys, return_inverse=True)
+    present = np.zeros(size, dtype=bool)
+    present[keys] = True
+    uniq = np.flatnonzero(present)
+    where = np.empty(size, dtype=np.intp)
+    where[uniq] = np.arange(len(uniq))
+    return uniq, where[keys]
 
 
 #: The patterns of the last few cell layouts (see :func:`assembler_for`).
@@ -241,10 +262,14 @@ def reduced_hessian(
     nz = len(z)
     nfree = coords.nfree
     free = coords.free
+    c = coords.constraint
+    if c is None or not c.length > 0:
+        hz = _free_block(h, free, nz)
+        if hz is not None:
+            return hz
     rows = np.concatenate([2 * free, 2 * free + 1])
     cols = np.concatenate([2 * np.arange(nfree), 2 * np.arange(nfree) + 1])
     vals = np.ones(len(rows))
-    c = coords.constraint
     extra = 0.0
     if c is not None and c.length > 0:
         n = 2 * nfree
@@ -268,6 +293,34 @@ def reduced_hessian(
     if extra != 0.0:
         hz = hz + sp.csr_matrix(([extra], ([nz - 1], [nz - 1])), shape=(nz, nz))
     return hz
+
+
+def _free_block(h: sp.spmatrix, free: np.ndarray, nz: int) -> sp.csr_matrix | None:
+    """``J^T h J`` for coordinates that are the free vertices' positions alone, or None.
+
+    Without a constraint ``J`` picks the coordinates of the free vertices, so ``J^T h J`` is
+    the block of ``h`` on them, read off here instead of by two sparse products: the same
+    matrix (the products multiply by 1 and drop the entries that are exactly zero; so does
+    this). Only for free vertices in increasing order (None otherwise), where the block's
+    entries keep their order.
+    """
+    free = np.asarray(free, dtype=np.int64)
+    if nz != 2 * len(free) or not sp.isspmatrix_csr(h) or np.any(np.diff(free) <= 0):
+        return None
+    n = h.shape[0]
+    where = np.full(n, -1, dtype=np.int64)
+    where[2 * free] = np.arange(0, nz, 2)
+    where[2 * free + 1] = np.arange(1, nz, 2)
+    counts = np.diff(h.indptr)
+    r = where[np.repeat(np.arange(n), counts)]
+    c = where[h.indices]
+    keep = (r >= 0) & (c >= 0) & (h.data != 0)
+    r, c = r[keep], c[keep]
+    if len(r) > 1 and np.any((r[1:] == r[:-1]) & (c[1:] <= c[:-1])):
+        return None  # h's columns were not sorted within a row
+    indptr = np.zeros(nz + 1, dtype=np.int64)
+    np.cumsum(np.bincount(r, minlength=nz), out=indptr[1:])
+    return sp.csr_matrix((h.data[keep], c, indptr), shape=(nz, nz))
 
 
 def translation_modes(coords: Coordinates, nz: int) -> np.ndarray:

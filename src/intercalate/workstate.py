@@ -106,19 +106,28 @@ class State:
         """A working state of ``tissue`` (its vertices, cells and box, copied)."""
         return cls(tissue.vertices, tissue.cells, tissue.box)
 
+    @classmethod
+    def _of_arrays(cls, x, cells, box, frozen, corners, live) -> State:
+        """A state of arrays already converted (float positions, int64 cells): no copies."""
+        out = cls.__new__(cls)
+        out.x, out.cells, out.box, out.frozen = x, cells, box, frozen
+        out._corners, out._live = corners, live
+        return out
+
     def copy(self) -> State:
         """An independent copy (positions and cells), sharing the corner arrays."""
-        out = State(self.x.copy(), [c.copy() for c in self.cells], self.box.copy())
         # the same cells: share the (never modified) corner arrays and live vertices
-        out._corners, out._live = self._corners, self._live
-        out.frozen = self.frozen
-        return out
+        cells = [np.array(c, dtype=np.int64) for c in self.cells]
+        return State._of_arrays(
+            self.x.copy(), cells, self.box.copy(), self.frozen, self._corners, self._live
+        )
 
     def snapshot(self) -> State:
         """A recorded copy: its own positions, the same (never modified) cell arrays."""
-        out = State(self.x.copy(), list(self.cells), self.box)
-        out._corners, out._live = self._corners, self._live
-        return out
+        cells = [c if c.dtype == np.int64 else np.asarray(c, dtype=np.int64) for c in self.cells]
+        return State._of_arrays(
+            self.x.copy(), cells, self.box, frozenset(), self._corners, self._live
+        )
 
     @property
     def corners(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -150,7 +159,9 @@ class State:
 
     def edge_vector(self, a: int, b: int) -> np.ndarray:
         """Minimum-image vector from vertex ``a`` to vertex ``b``, shape (2,)."""
-        return minimum_image(self.x[b] - self.x[a], self.box)
+        # minimum_image's arithmetic without its conversions (the box is a float array)
+        d = self.x[b] - self.x[a]
+        return d - self.box * (d / self.box).round()
 
 
 class Coordinates:
