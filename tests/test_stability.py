@@ -235,3 +235,32 @@ def test_escape_saddle_survives_a_stalled_lanczos(monkeypatch):
     assert escape_saddle(mini, st, Coordinates(st, None))
     assert len(calls) == 2 and calls[1] >= 144  # the sparse try, then the dense one
     assert model.energy(st.to_tissue()[0]) < model.energy(t)
+
+
+def test_shifted_is_the_sparse_sum_bitwise():
+    """``shifted(h, s)`` is ``h + s I`` entry for entry, the form the factorisation reads
+    (its CSC arrays), for both signs, and for a matrix with a diagonal entry missing."""
+    import scipy.sparse as sp
+
+    from intercalate.hessian import hessian, reduced_hessian
+    from intercalate.stability import shifted
+
+    model = VertexModel(p0=3.7)
+    st = State.from_tissue(voronoi_tissue(16, seed=2))
+    coords = Coordinates(st, None)
+    z = coords.pack(st)
+    hz = reduced_hessian(hessian(model, st.x, st.corners, st.box), None, coords, z)
+    n = hz.shape[0]
+    holed = hz.tolil()
+    holed[3, 3] = 0.0
+    holed = holed.tocsr()
+    holed.eliminate_zeros()
+    for h in (hz, holed):
+        for s in (1e-7, -1e-7, 0.25):
+            want = (
+                h - (-s) * sp.identity(n, format="csc") if s < 0 else h + s * sp.identity(n)
+            ).tocsc()
+            got = shifted(h, s).tocsc()
+            assert np.array_equal(got.indptr, want.indptr)
+            assert np.array_equal(got.indices, want.indices)
+            assert np.array_equal(got.data, want.data)

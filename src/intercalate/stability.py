@@ -60,7 +60,6 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.linalg import ArpackNoConvergence
 
-from . import topology as topo
 from .hessian import assembler_for, lowest_eigenvalues, reduced_hessian, translation_modes
 from .newton import factor_with_inertia, is_sum_of_squares
 
@@ -78,6 +77,7 @@ __all__ = [
     "hessian_index",
     "hessian_scale",
     "reduced_hessian_of",
+    "shifted",
     "zero_eigenvalue_tol",
 ]
 
@@ -244,7 +244,7 @@ def certify(
 
 def _certify(mini, state, coords, energy, pinned, eigenvalue) -> Certificate:
     """:func:`certify` without the cache."""
-    deg = topo.vertex_degrees(state.cells, len(state.x))
+    deg = state.degrees()
     pinned = [v for v in pinned if 0 <= v < len(deg) and deg[v] > 3]
     free_multi = int(np.count_nonzero(deg > 3)) - len(pinned)
     notes = []
@@ -268,16 +268,15 @@ def _certify(mini, state, coords, energy, pinned, eigenvalue) -> Certificate:
         return Certificate("global minimum", -1, float("nan"), tol, note)
     if n == 0:
         return Certificate("minimum", 0, float("nan"), tol, note)
-    eye = sp.identity(n, format="csc")
     modes = translation_modes(coords, n)
     low = -1
     if not eigenvalue:
         # One factorisation settles the common case: if only the translations (exact zero
         # modes) lie below +tol, no eigenvalue is below -tol and the rest are above +tol.
-        _, low = factor_with_inertia(hz - tol * eye)
+        _, low = factor_with_inertia(shifted(hz, -tol))
         if 0 <= low <= modes.shape[1]:
             return Certificate("minimum", 0, float("nan"), tol, note)
-    _, neg = factor_with_inertia(hz + tol * eye)
+    _, neg = factor_with_inertia(shifted(hz, tol))
     if not eigenvalue and neg >= 0:
         if neg > 0:
             return Certificate("saddle", neg, float("nan"), tol, note)
@@ -297,6 +296,37 @@ def _certify(mini, state, coords, energy, pinned, eigenvalue) -> Certificate:
         return Certificate("saddle", max(neg, 1), mu, tol, note, v[:, 0])
     kind = "minimum" if mu > tol else "degenerate minimum"
     return Certificate(kind, 0, mu, tol, note)
+
+
+def shifted(h: sp.spmatrix, s: float) -> sp.csr_matrix:
+    """``h + s I`` of a square sparse matrix: bitwise ``h + s * identity``, cheaper.
+
+    For a CSR matrix in canonical form with every diagonal entry stored (a Hessian's) the
+    diagonal is shifted in a copy of the data, which is what the sparse sum computes entry
+    by entry; otherwise (or where a shifted entry would be exactly zero, which the sum
+    drops) the sparse sum itself.
+
+    Parameters
+    ----------
+    h : sparse matrix, shape (n, n)
+    s : float
+
+    Returns
+    -------
+    scipy.sparse.csr_matrix
+    """
+    n = h.shape[0]
+    if sp.isspmatrix_csr(h) and h.has_canonical_format:
+        rows = np.repeat(np.arange(n), np.diff(h.indptr))
+        diag = np.flatnonzero(h.indices == rows)
+        if len(diag) == n:
+            data = h.data.copy()
+            data[diag] = data[diag] + s
+            if np.all(data[diag] != 0):
+                return sp.csr_matrix((data, h.indices, h.indptr), shape=h.shape)
+    if s < 0:
+        return h - (-s) * sp.identity(n, format="csc")
+    return h + s * sp.identity(n, format="csc")
 
 
 def escape_saddle(
@@ -369,5 +399,5 @@ def hessian_index(mini: Minimizer, state: State, constraint: EdgeLength | None =
     if n == 0:
         return 0
     tol = zero_eigenvalue_tol(hessian_scale(hz), mini.ftol)
-    _, neg = factor_with_inertia(hz + tol * sp.identity(n, format="csc"))
+    _, neg = factor_with_inertia(shifted(hz, tol))
     return neg

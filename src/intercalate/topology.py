@@ -346,17 +346,35 @@ def cells_share_edge(cells: list[np.ndarray], c1: int, c2: int) -> bool:
 
 
 def adjacency_pairs(cells: list[np.ndarray]) -> set[tuple[int, int]]:
-    """Set of cell pairs ``(i, j)``, ``i < j``, that share at least one edge."""
-    owner = {}
-    for c, verts in enumerate(cells):
-        for k in range(len(verts)):
-            owner[(int(verts[k]), int(verts[(k + 1) % len(verts)]))] = c
-    pairs = set()
-    for (u, v), c in owner.items():
-        d = owner.get((v, u))
-        if d is not None and d != c:
-            pairs.add((min(c, d), max(c, d)))
-    return pairs
+    """Set of cell pairs ``(i, j)``, ``i < j``, that share at least one edge.
+
+    Every directed edge ``u -> v`` of a cell belongs to that cell (the last one listing it,
+    were there several); two cells are a pair when one owns ``u -> v`` and the other
+    ``v -> u``. Computed on arrays of the corners (a sort, no loop over them).
+    """
+    sizes = np.fromiter((len(c) for c in cells), dtype=np.int64, count=len(cells))
+    if not sizes.sum():
+        return set()
+    u = np.concatenate([np.asarray(c, dtype=np.int64) for c in cells])
+    owner = np.repeat(np.arange(len(cells), dtype=np.int64), sizes)
+    starts = np.cumsum(sizes) - sizes
+    nxt = np.arange(1, len(u) + 1, dtype=np.int64)
+    full = sizes > 0
+    nxt[(starts + sizes - 1)[full]] = starts[full]
+    v = u[nxt]
+    m = int(max(u.max(), 0)) + 1
+    keys = u * m + v
+    order = np.argsort(keys, kind="stable")
+    keys, owner = keys[order], owner[order]
+    last = np.r_[keys[1:] != keys[:-1], True]  # the last owner of each directed edge
+    keys, owner = keys[last], owner[last]
+    back = (keys % m) * m + keys // m
+    pos = np.minimum(np.searchsorted(keys, back), len(keys) - 1)
+    other = owner[pos]
+    hit = (keys[pos] == back) & (other != owner)
+    lo = np.minimum(owner, other)[hit]
+    hi = np.maximum(owner, other)[hit]
+    return set(zip(lo.tolist(), hi.tolist(), strict=True))
 
 
 def vertex_degrees(cells: list[np.ndarray], n_vertices: int) -> np.ndarray:

@@ -152,6 +152,11 @@ class State:
             self._live = (n, live)
         return self._live[1]
 
+    def degrees(self) -> np.ndarray:
+        """Number of cells at each vertex slot, shape (V,) (:func:`topology.vertex_degrees`,
+        from the cached corner arrays)."""
+        return np.bincount(self.corners[0], minlength=len(self.x))
+
     def to_tissue(self, validate: bool = True) -> tuple[Tissue, np.ndarray]:
         """Compact into a :class:`Tissue`; also returns the old index of each kept vertex."""
         cells, keep = topo.compact(self.cells, len(self.x))
@@ -485,7 +490,7 @@ def try_splits(
     Event or None
         The split, or None if no vertex wants to open.
     """
-    deg = topo.vertex_degrees(state.cells, len(state.x))
+    deg = state.degrees()
     e0 = None
     history = {} if history is None else history
     for v in np.flatnonzero(deg > 3):
