@@ -5,9 +5,10 @@ Two source trees are measured in one run, each in its own process: this checkout
 For each tree:
 
 * **speed**: 60 barriers of seed 1 (edges 1-60 of the relaxed 64-cell RSA tissue, default
-  preset, edge 0 run first as a warm-up), CPU time (``time.process_time``) unprofiled, then
-  once more under ``cProfile`` with a CPU-time clock for the split by component (profiling
-  inflates the Python-heavy parts; the unprofiled total is the number to quote);
+  preset, edge 0 run first as a warm-up), CPU time (``time.process_time``) unprofiled, in
+  ``--rounds`` fresh processes per tree, the trees alternating (the median is quoted: the
+  load of a shared machine drifts), then once more under ``cProfile`` with a CPU-time clock
+  for the split by component (profiling inflates the Python-heavy parts);
 * **results**: every edge of seeds 1 and 2 (``--seeds``): barrier, protocol barrier, U_A,
   U_C, convergence, and every certificate of the path (``(kind, index)``, in order).
 
@@ -49,7 +50,7 @@ COMPONENTS = (
     ("  factor_with_inertia", "newton.py", "factor_with_inertia"),
     ("hessian_index (barrier state)", "stability.py", "hessian_index"),
     ("split tests (try_splits)", "workstate.py", "try_splits"),
-    ("Coordinates.__init__", "workstate.py", "__init__"),
+    ("State/Coordinates __init__", "workstate.py", "__init__"),
     ("warm starts (extrapolate)", "pathsteps.py", "extrapolate"),
     ("T1Run.__init__", "transition.py", "__init__"),
     ("flip (split_for)", "pathsteps.py", "split_for"),
@@ -58,8 +59,9 @@ COMPONENTS = (
 
 
 # --------------------------------------------------------------------------- worker
-def _worker(out: str, seeds: list[int], n_edges: int) -> None:
-    """Measure the tree on ``sys.path`` and write the numbers to ``out`` (JSON)."""
+def _worker(out: str, seeds: list[int], n_edges: int, speed_only: bool = False) -> None:
+    """Measure the tree on ``sys.path`` and write the numbers to ``out`` (JSON); with
+    ``speed_only``, the unprofiled time alone."""
     from intercalate import stability
     from intercalate.presets import PRESETS
     from intercalate.recipe import TissueSpec, model_for, relax
@@ -87,6 +89,9 @@ def _worker(out: str, seeds: list[int], n_edges: int) -> None:
     for e in edges:
         path.run(t, e)
     total = time.process_time() - t0
+    if speed_only:
+        Path(out).write_text(json.dumps({"ms_per_barrier": 1e3 * total / len(edges)}))
+        return
     prof = cProfile.Profile(time.process_time)
     prof.enable()
     for e in edges:
@@ -146,12 +151,14 @@ def _tree_of(ref: str) -> Path:
     return dest / "src"
 
 
-def _measure(src: Path, seeds: list[int], n_edges: int) -> dict:
+def _measure(src: Path, seeds: list[int], n_edges: int, speed_only: bool = False) -> dict:
+    """Run a worker on the tree ``src`` (a fresh process) and read its numbers."""
     with tempfile.NamedTemporaryFile(suffix=".json", delete=False) as f:
         out = f.name
     env = dict(os.environ, PYTHONPATH=str(src))
     cmd = [sys.executable, __file__, "--worker", out, "--seeds", ",".join(map(str, seeds))]
-    subprocess.run([*cmd, "--edges", str(n_edges)], env=env, check=True)
+    cmd += ["--edges", str(n_edges)] + (["--speed-only"] if speed_only else [])
+    subprocess.run(cmd, env=env, check=True)
     data = json.loads(Path(out).read_text())
     os.unlink(out)
     return data
@@ -183,14 +190,26 @@ def main(argv=None) -> None:
         action="store_true",
         help="reuse the reference tree's last numbers (while iterating; quote a fresh run)",
     )
+    ap.add_argument(
+        "--rounds",
+        type=int,
+        default=3,
+        help="timings of each tree, alternating (the median is quoted)",
+    )
     ap.add_argument("--worker", help=argparse.SUPPRESS)
+    ap.add_argument("--speed-only", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     seeds = [int(s) for s in args.seeds.split(",") if s]
     if args.worker:
-        _worker(args.worker, seeds, args.edges)
+        _worker(args.worker, seeds, args.edges, args.speed_only)
         return
     print(f"load average before: {os.getloadavg()}")
     src = _tree_of(args.before)
+    # the unprofiled time, the two trees alternating (the machine's load drifts)
+    times: dict = {"before": [], "after": []}
+    for _ in range(args.rounds):
+        for name, tree in (("before", src), ("after", ROOT / "src")):
+            times[name].append(_measure(tree, seeds, args.edges, True)["ms_per_barrier"])
     saved = src.parent / f"before-{args.seeds}-{args.edges}.json"
     if args.reuse_before and saved.is_file():
         before = json.loads(saved.read_text())
@@ -200,12 +219,23 @@ def main(argv=None) -> None:
     after = _measure(ROOT / "src", seeds, args.edges)
     print(f"load average after:  {os.getloadavg()}")
     print(f"\nms CPU per barrier, {args.edges} barriers of seed 1 (default preset, 64 cells)")
-    print(f"{'component':36s} {'before':>9s} {'after':>9s} {'ratio':>7s}")
-    rows = [("TOTAL (unprofiled)", before["ms_per_barrier"], after["ms_per_barrier"])]
+    for name, ts in times.items():
+        print(f"  {name}: unprofiled runs " + ", ".join(f"{t:.1f}" for t in ts) + " ms")
+    print(f"{'component':38s} {'before':>9s} {'after':>9s} {'ratio':>7s}")
+    rows = [
+        (
+            "TOTAL (unprofiled, median)",
+            float(np.median(times["before"])),
+            float(np.median(times["after"])),
+        )
+    ]
+    rows += [
+        ("TOTAL (unprofiled, with the profile)", before["ms_per_barrier"], after["ms_per_barrier"])
+    ]
     rows += [(k, before["components"][k], after["components"][k]) for k, *_ in COMPONENTS]
     for label, b, a in rows:
         ratio = f"{b / a:7.2f}" if a > 0 else "      -"
-        print(f"{label:36s} {b:9.2f} {a:9.2f} {ratio}")
+        print(f"{label:38s} {b:9.2f} {a:9.2f} {ratio}")
     worst, cert_diff, other_diff, n = _compare(before, after)
     print(f"\nevery edge of seeds {args.seeds}: {n} paths compared")
     for name, w in zip(("barrier", "protocol barrier", "U_A", "U_C"), worst, strict=True):

@@ -56,14 +56,16 @@ KERNEL_STAMP = source_stamp(__file__)
 
 
 @njit(cache=True, fastmath=False, error_model="numpy")
-def corner_geometry(x, cv, cn, off, box, d, length, area, perim):
-    """Edge vectors ``d`` (C, 2) and lengths (C,) of every corner's outgoing edge (minimum
-    image in the periodic ``box``), and cell areas and perimeters (F,), written in place."""
-    nc = cv.shape[0]
-    nf = off.shape[0] - 1
+def _cell_geometry(c, x, cv, cn, off, box, d, length, area, perim):
+    """Cell ``c``: the edge vector and length of each of its corners (minimum image), then
+    its area and perimeter, written in place."""
     lx, ly = box[0], box[1]
     hx, hy = 0.5 * lx, 0.5 * ly
-    for k in range(nc):
+    rx = 0.0
+    ry = 0.0
+    a = 0.0
+    p = 0.0
+    for k in range(off[c], off[c + 1]):
         i = cv[k]
         j = cv[cn[k]]
         dx = x[j, 0] - x[i, 0]
@@ -77,55 +79,72 @@ def corner_geometry(x, cv, cn, off, box, d, length, area, perim):
         d[k, 0] = dx
         d[k, 1] = dy
         length[k] = np.sqrt(dx * dx + dy * dy)
-    for c in range(nf):
-        rx = 0.0
-        ry = 0.0
-        a = 0.0
-        p = 0.0
-        for k in range(off[c], off[c + 1]):
-            a += rx * d[k, 1] - ry * d[k, 0]
-            rx += d[k, 0]
-            ry += d[k, 1]
-            p += length[k]
-        area[c] = 0.5 * a
-        perim[c] = p
+        a += rx * d[k, 1] - ry * d[k, 0]
+        rx += d[k, 0]
+        ry += d[k, 1]
+        p += length[k]
+    area[c] = 0.5 * a
+    perim[c] = p
+
+
+@njit(cache=True, fastmath=False, error_model="numpy")
+def _cell_energy(c, area, perim, ka, a0, kp, p0, lam, ua, up):
+    """Cell ``c``'s energy, returned; ``dU/dA`` and ``dU/dP`` into ``ua[c]``, ``up[c]``."""
+    da = area[c] - a0[c]
+    dp = perim[c] - p0[c]
+    ua[c] = 2.0 * ka[c] * da
+    up[c] = 2.0 * kp[c] * dp + lam[c]
+    return ka[c] * da * da + kp[c] * dp * dp + lam[c] * perim[c]
+
+
+@njit(cache=True, fastmath=False, error_model="numpy")
+def _corner_gradient(k, c, cv, cp, d, length, ua, up, g):
+    """Add corner ``k``'s (of cell ``c``) part of the gradient to its vertex's row of ``g``."""
+    q = cp[k]
+    sx = d[q, 0] + d[k, 0]
+    sy = d[q, 1] + d[k, 1]
+    wa = 0.5 * ua[c]
+    wp = up[c]
+    tqx = d[q, 0] / length[q]
+    tqy = d[q, 1] / length[q]
+    tkx = d[k, 0] / length[k]
+    tky = d[k, 1] / length[k]
+    v = cv[k]
+    g[v, 0] += wa * sy + wp * (tqx - tkx)
+    g[v, 1] += -wa * sx + wp * (tqy - tky)
+
+
+@njit(cache=True, fastmath=False, error_model="numpy")
+def corner_geometry(x, cv, cn, off, box, d, length, area, perim):
+    """Edge vectors ``d`` (C, 2) and lengths (C,) of every corner's outgoing edge (minimum
+    image in the periodic ``box``), and cell areas and perimeters (F,), written in place."""
+    for c in range(off.shape[0] - 1):
+        _cell_geometry(c, x, cv, cn, off, box, d, length, area, perim)
 
 
 @njit(cache=True, fastmath=False, error_model="numpy")
 def energy_gradient_into(cv, cc, cp, d, length, area, perim, ka, a0, kp, p0, lam, ua, up, g):
     """The energy of the quadratic form ``(ka, a0, kp, p0, lam)`` (per cell), returned, and
     its gradient, written into ``g`` (V, 2); ``ua``, ``up`` (F,) are scratch space."""
-    nc = cv.shape[0]
-    nf = area.shape[0]
     e = 0.0
-    for c in range(nf):
-        da = area[c] - a0[c]
-        dp = perim[c] - p0[c]
-        e += ka[c] * da * da + kp[c] * dp * dp + lam[c] * perim[c]
-        ua[c] = 2.0 * ka[c] * da
-        up[c] = 2.0 * kp[c] * dp + lam[c]
+    for c in range(area.shape[0]):
+        e += _cell_energy(c, area, perim, ka, a0, kp, p0, lam, ua, up)
     g[:, :] = 0.0
-    for k in range(nc):
-        c = cc[k]
-        q = cp[k]
-        sx = d[q, 0] + d[k, 0]
-        sy = d[q, 1] + d[k, 1]
-        wa = 0.5 * ua[c]
-        wp = up[c]
-        tqx = d[q, 0] / length[q]
-        tqy = d[q, 1] / length[q]
-        tkx = d[k, 0] / length[k]
-        tky = d[k, 1] / length[k]
-        v = cv[k]
-        g[v, 0] += wa * sy + wp * (tqx - tkx)
-        g[v, 1] += -wa * sx + wp * (tqy - tky)
+    for k in range(cv.shape[0]):
+        _corner_gradient(k, cc[k], cv, cp, d, length, ua, up, g)
     return e
 
 
 @njit(cache=True, fastmath=False, error_model="numpy")
 def kernel(x, cv, cc, cn, cp, off, box, ka, a0, kp, p0, lam):
     """Energy, gradient (V, 2), edge vectors (C, 2), lengths (C,), areas and perimeters (F,)
-    of positions ``x``, for the quadratic form ``(ka, a0, kp, p0, lam)`` (per cell)."""
+    of positions ``x``, for the quadratic form ``(ka, a0, kp, p0, lam)`` (per cell).
+
+    :func:`corner_geometry` and :func:`energy_gradient_into` in one pass over the cells
+    (each cell's corners are contiguous, and a corner's previous corner is of its own cell):
+    the same operations in the same order (energy summed cell by cell, the gradient corner
+    by corner), so bitwise the same results, with each cell's data read once.
+    """
     nc = cv.shape[0]
     nf = off.shape[0] - 1
     d = np.empty((nc, 2))
@@ -134,9 +153,13 @@ def kernel(x, cv, cc, cn, cp, off, box, ka, a0, kp, p0, lam):
     perim = np.empty(nf)
     ua = np.empty(nf)
     up = np.empty(nf)
-    g = np.empty((x.shape[0], 2))
-    corner_geometry(x, cv, cn, off, box, d, length, area, perim)
-    e = energy_gradient_into(cv, cc, cp, d, length, area, perim, ka, a0, kp, p0, lam, ua, up, g)
+    g = np.zeros((x.shape[0], 2))
+    e = 0.0
+    for c in range(nf):
+        _cell_geometry(c, x, cv, cn, off, box, d, length, area, perim)
+        e += _cell_energy(c, area, perim, ka, a0, kp, p0, lam, ua, up)
+        for k in range(off[c], off[c + 1]):
+            _corner_gradient(k, c, cv, cp, d, length, ua, up, g)
     return e, g, d, length, area, perim
 
 
