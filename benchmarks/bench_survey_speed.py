@@ -1,7 +1,8 @@
 """Cost per barrier of the paper's survey at the default preset, before and after a change.
 
 Two source trees are measured in one run, each in its own process: this checkout's ``src``
-("after") and ``git archive REF src`` of a reference commit ("before", default ``main``).
+("after") and ``git archive REF src`` of a reference commit ("before", default the commit
+where this branch left ``main``).
 For each tree:
 
 * **speed**: 60 barriers of seed 1 (edges 1-60 of the relaxed 64-cell RSA tissue, default
@@ -18,7 +19,7 @@ paths whose certificates differ. Nothing is asserted: this is a measurement.
 
 Usage::
 
-    python benchmarks/bench_survey_speed.py [--before main] [--seeds 1,2] [--edges 60] \\
+    python benchmarks/bench_survey_speed.py [--before REF] [--seeds 1,2] [--edges 60] \\
         [--reuse-before]
 """
 
@@ -182,7 +183,11 @@ def _compare(before: dict, after: dict) -> tuple[np.ndarray, int, int, int]:
 
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--before", default="main", help="reference commit (default main)")
+    ap.add_argument(
+        "--before",
+        default=None,
+        help="reference commit (default: where this branch left main, git merge-base HEAD main)",
+    )
     ap.add_argument("--seeds", default="1,2", help="tissues whose every edge is compared")
     ap.add_argument("--edges", type=int, default=60, help="barriers timed (seed 1)")
     ap.add_argument(
@@ -203,7 +208,14 @@ def main(argv=None) -> None:
     if args.worker:
         _worker(args.worker, seeds, args.edges, args.speed_only)
         return
-    print(f"load average before: {os.getloadavg()}")
+    if args.before is None:
+        args.before = subprocess.run(
+            ["git", "-C", str(ROOT), "merge-base", "HEAD", "main"],
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout.strip()
+    print(f"before: {args.before}; load average: {os.getloadavg()}")
     src = _tree_of(args.before)
     # the unprofiled time, the two trees alternating (the machine's load drifts)
     times: dict = {"before": [], "after": []}
