@@ -107,7 +107,15 @@ class State:
         return cls(tissue.vertices, tissue.cells, tissue.box)
 
     @classmethod
-    def _of_arrays(cls, x, cells, box, frozen, corners, live) -> State:
+    def _of_arrays(
+        cls,
+        x: np.ndarray,
+        cells: list[np.ndarray],
+        box: np.ndarray,
+        frozen: frozenset,
+        corners: tuple | None,
+        live: tuple | None,
+    ) -> State:
         """A state of arrays already converted (float positions, int64 cells): no copies."""
         out = cls.__new__(cls)
         out.x, out.cells, out.box, out.frozen = x, cells, box, frozen
