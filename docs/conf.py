@@ -192,9 +192,11 @@ def setup(app):
 
 
 # --- HTML ----------------------------------------------------------------------------------
-html_theme = "pydata_sphinx_theme"
+# INTERCALATE_DOCS_THEME=basic: Sphinx's plain theme, the same pages, anchors and references
+# in about a quarter of the time (tests/test_docs.py checks those; the site is pydata's).
+html_theme = os.environ.get("INTERCALATE_DOCS_THEME", "pydata_sphinx_theme")
 html_title = f"intercalate {release}"
-html_theme_options = {
+PYDATA_OPTIONS = {
     "navigation_depth": 3,
     "show_toc_level": 2,
     "header_links_before_dropdown": 6,
@@ -203,6 +205,7 @@ html_theme_options = {
     "footer_start": ["copyright"],
     "footer_end": ["sphinx-version"],
 }
+html_theme_options = PYDATA_OPTIONS if html_theme == "pydata_sphinx_theme" else {}
 # Gallery pages: code at 100 columns and wide figures need the room of the left sidebar.
 html_sidebars = {"index": [], "gallery/*": []}
 html_show_sourcelink = False
