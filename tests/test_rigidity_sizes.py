@@ -53,6 +53,44 @@ def test_collapse_recovers_the_transition_and_the_exponent_of_exact_curves():
     assert q_off > 100 * max(q_true, 1e-12)
 
 
+def test_a_collapse_whose_best_point_is_the_end_of_the_search_says_it_is_not_located():
+    fine = np.round(np.arange(3.70, 3.9001, 0.002), 4)
+    series = [SizeSeries(n, fine, [master(fine, n)], None, "exact") for n in (64, 256, 1024)]
+    inside = collapse(series, steps=(71, 41), n_boot=0)
+    assert inside.details["at_bound"] is False
+    # the true point 3.82 lies beyond a search range that stops at 3.80: its end is the best
+    short = collapse(series, p0_range=(3.70, 3.80), steps=(51, 41), n_boot=0)
+    assert short.p0_star == pytest.approx(3.80) and short.details["at_bound"] is True
+    # the study's report (the committed JSON) with this collapse: the table says so
+    import json
+    from pathlib import Path
+
+    from intercalate.scene.readme import render_rigidity
+
+    doc = Path(__file__).resolve().parents[1] / "docs" / "guide" / "rigidity_sizes.json"
+    report = json.loads(doc.read_text())
+    report["collapses"] = [{**vars_of(short), "observable": "rigid"}]
+    line = next(x for x in render_rigidity(report).splitlines() if "collapse of rigid" in x)
+    assert "not located: best 3.800, at the end of the search range" in line
+    report["collapses"] = [{**vars_of(inside), "observable": "rigid"}]
+    line = next(x for x in render_rigidity(report).splitlines() if "collapse of rigid" in x)
+    assert "not located" not in line and f"{inside.p0_star:.3f}" in line
+
+
+def vars_of(est):
+    return {
+        "sizes": list(est.sizes),
+        "p0_star": est.p0_star,
+        "p0_star_ci": list(est.p0_star_ci),
+        "exponent": est.exponent,
+        "exponent_ci": list(est.exponent_ci),
+        "quality": est.quality,
+        "n_pairs": est.n_pairs,
+        "n_boot": est.n_boot,
+        **est.details,
+    }
+
+
 def test_collapse_interval_covers_the_truth_with_sampled_tissues():
     series = [
         bernoulli_series(n, t, seed) for n, t, seed in ((64, 80, 1), (256, 60, 2), (1024, 40, 3))

@@ -381,7 +381,9 @@ def collapse(
     -------
     CollapseEstimate
         ``details``: ``p0_step`` and ``exponent_step`` of the grid (an interval narrower than
-        a step is not resolved).
+        a step is not resolved) and ``at_bound``: the best ``p0*`` is an end of its search
+        range, or ``a`` the largest searched, so the minimum lies at or beyond the range and
+        the collapse does not locate ``p0*`` (the report says so instead of a number).
     """
     if len(series) < 2:
         raise ValueError("a collapse needs at least two sizes")
@@ -422,6 +424,8 @@ def collapse(
         details={
             "p0_step": float(p0_grid[1] - p0_grid[0]),
             "exponent_step": float(a_grid[1] - a_grid[0]),
+            # (a = 0, no size dependence, is an answer; the largest a searched is not)
+            "at_bound": bool(p_best in (p0_grid[0], p0_grid[-1]) or a_best == a_grid[-1]),
         },
     )
 

@@ -399,10 +399,13 @@ def render_rigidity(report: Mapping) -> str:
     for c in report.get("collapses", []):
         lo, hi = c["p0_star_ci"]
         alo, ahi = c["exponent_ci"]
+        v = fmt(c["p0_star"], ".3f")
+        if c.get("at_bound"):
+            v = f"not located: best {v}, at the end of the search range"
         out.append(
             f"| collapse of {c['observable']} in (p0 - p0*) N^a, a = {fmt(c['exponent'], '.2f')} "
             f"[{fmt(alo, '.2f')}, {fmt(ahi, '.2f')}], misfit {fmt(c['quality'], '.2f')} "
-            f"| {', '.join(map(str, c['sizes']))} | {fmt(c['p0_star'], '.3f')} "
+            f"| {', '.join(map(str, c['sizes']))} | {v} "
             f"| {fmt(lo, '.3f')} .. {fmt(hi, '.3f')} |"
         )
     proto = report.get("protocol")

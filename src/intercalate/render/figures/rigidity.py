@@ -108,9 +108,11 @@ def figure_rigidity_sizes(report: Mapping) -> Figure:
                 label=f"N = {n}",
             )  # fmt: skip
         lo, hi = col["p0_star_ci"]
-        ax.set_title(
-            rf"(d) collapse: $p_0^*$ = {ps:.3f} [{lo:.3f}, {hi:.3f}], $a$ = {a:.2f}", fontsize=9
-        )
+        if col.get("at_bound"):
+            title = rf"(d) best collapse at the search bound: $p_0^*$ not located ($a$ = {a:.2f})"
+        else:
+            title = rf"(d) collapse: $p_0^*$ = {ps:.3f} [{lo:.3f}, {hi:.3f}], $a$ = {a:.2f}"
+        ax.set_title(title, fontsize=9)
         ax.axvline(0.0, color="0.7", lw=0.8)
         ax.legend(fontsize=7, frameon=False, loc="lower left")
     else:
