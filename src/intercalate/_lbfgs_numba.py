@@ -207,6 +207,95 @@ def _closing(cv, cn, d_new, length_new, g, mask, merge_length, seen, w1, w2, out
 
 
 # --------------------------------------------------------------------------- the loop
+@njit(cache=True, inline="always")
+def _two_loop_newest(q, alphas, s_hist, y_hist, rho, head, count, mem):
+    """First loop of the L-BFGS two-loop recursion, newest pair first, on ``q`` in place
+    (``alphas[j]`` kept for the second loop)."""
+    n = q.shape[0]
+    for j in range(count):
+        idx = (head + count - 1 - j) % mem
+        a_ = rho[idx] * np.dot(s_hist[idx], q)
+        alphas[j] = a_
+        for i in range(n):
+            q[i] -= a_ * y_hist[idx, i]
+
+
+@njit(cache=True, inline="always")
+def _two_loop_oldest(q, alphas, s_hist, y_hist, rho, head, count, mem):
+    """Second loop of the two-loop recursion, oldest pair first, on ``q`` in place."""
+    n = q.shape[0]
+    for j in range(count):
+        idx = (head + j) % mem
+        a_ = alphas[count - 1 - j]
+        b_ = rho[idx] * np.dot(y_hist[idx], q)
+        c_ = a_ - b_
+        for i in range(n):
+            q[i] += c_ * s_hist[idx, i]
+
+
+@njit(cache=True)
+def _line_search(
+    z, p, step, slope, f, g, d, length, zn, xn, gzn, mask, free, has_con, ca, cb, clen, h, w1,
+    w2, cv, cc, cn, cp, off, box, ka, a0, kp, p0, lam,
+):  # fmt: skip
+    """Backtracking from ``step`` along ``p``: Armijo, or near the minimum (a decrease below
+    rounding) the approximate Wolfe conditions (Hager & Zhang 2005); at most 40 halvings.
+
+    The trial point is left in ``zn`` / ``xn`` (and its reduced gradient in ``gzn`` when the
+    Wolfe test ran). Returns ``(accepted, fn, gn, dn, ln, evaluations)``: the trial's energy,
+    gradient, edge vectors and lengths (``g``, ``d``, ``length`` if nothing was evaluated).
+    """
+    n = z.shape[0]
+    accepted = False
+    fn = 0.0
+    gn = g
+    dn = d
+    ln = length
+    nev = 0
+    for _ in range(40):
+        for i in range(n):
+            zn[i] = z[i] + step * p[i]
+        nev += 1
+        _unpack(zn, xn, free, has_con, ca, cb, clen, h)
+        fn, gn, dn, ln, an, _ = kernel(xn, cv, cc, cn, cp, off, box, ka, a0, kp, p0, lam)
+        if not _is_bad(fn, ln, an) and not _reverses(d, dn, mask):
+            if fn <= f + 1e-4 * step * slope:
+                accepted = True
+                break
+            if fn <= f + 1e-13 * (abs(f) + 1.0):
+                _pull(gn, zn, gzn, free, has_con, ca, cb, clen, h, w1, w2)
+                dphi = np.dot(gzn, p)
+                if 0.9 * slope <= dphi and dphi <= -0.8 * slope:
+                    accepted = True
+                    break
+        step *= 0.5
+    return accepted, fn, gn, dn, ln, nev
+
+
+@njit(cache=True, inline="always")
+def _push_pair(z, zn, gz, gzn, sk, yk, s_hist, y_hist, rho, head, count, mem):
+    """Store the step's pair ``(s, y)`` in the ring buffer if its curvature ``s . y`` is
+    positive (beyond rounding); returns the new ``(head, count)``."""
+    n = z.shape[0]
+    for i in range(n):
+        sk[i] = zn[i] - z[i]
+        yk[i] = gzn[i] - gz[i]
+    sy = np.dot(sk, yk)
+    if sy > 1e-16 * np.dot(sk, sk) ** 0.5 * np.dot(yk, yk) ** 0.5 and sy > 0:
+        if mem > 0:
+            if count < mem:
+                idx = (head + count) % mem
+                count += 1
+            else:
+                idx = head
+                head = (head + 1) % mem
+            for i in range(n):
+                s_hist[idx, i] = sk[i]
+                y_hist[idx, i] = yk[i]
+            rho[idx] = 1.0 / sy
+    return head, count
+
+
 @njit(cache=True)
 def _lbfgs_loop(
     z0,
@@ -319,24 +408,13 @@ def _lbfgs_loop(
         # two-loop recursion, newest pair first
         for i in range(n):
             q[i] = gz[i]
-        for j in range(count):
-            idx = (head + count - 1 - j) % mem
-            a_ = rho[idx] * np.dot(s_hist[idx], q)
-            alphas[j] = a_
-            for i in range(n):
-                q[i] -= a_ * y_hist[idx, i]
+        _two_loop_newest(q, alphas, s_hist, y_hist, rho, head, count, mem)
         if count > 0:
             idx = (head + count - 1) % mem
             gamma = np.dot(s_hist[idx], y_hist[idx]) / np.dot(y_hist[idx], y_hist[idx])
             for i in range(n):
                 q[i] *= gamma
-        for j in range(count):
-            idx = (head + j) % mem
-            a_ = alphas[count - 1 - j]
-            b_ = rho[idx] * np.dot(y_hist[idx], q)
-            c_ = a_ - b_
-            for i in range(n):
-                q[i] += c_ * s_hist[idx, i]
+        _two_loop_oldest(q, alphas, s_hist, y_hist, rho, head, count, mem)
         for i in range(n):
             p[i] = -q[i]
         slope = np.dot(p, gz)
@@ -350,29 +428,11 @@ def _lbfgs_loop(
         step = _py_min(1.0, max_step / pmax) if pmax > 0 else 1.0
         if count == 0:
             step = _py_min(step, max_step / _py_max(pmax, 1e-300))
-        accepted = False
-        fn = 0.0
-        gn = g
-        dn = d
-        ln = length
-        for _ in range(40):
-            for i in range(n):
-                zn[i] = z[i] + step * p[i]
-            nev += 1
-            _unpack(zn, xn, free, has_con, ca, cb, clen, h)
-            fn, gn, dn, ln, an, _ = kernel(xn, cv, cc, cn, cp, off, box, ka, a0, kp, p0, lam)
-            if not _is_bad(fn, ln, an) and not _reverses(d, dn, mask):
-                if fn <= f + 1e-4 * step * slope:
-                    accepted = True
-                    break
-                # near the minimum: the approximate Wolfe conditions (Hager & Zhang 2005)
-                if fn <= f + 1e-13 * (abs(f) + 1.0):
-                    _pull(gn, zn, gzn, free, has_con, ca, cb, clen, h, w1, w2)
-                    dphi = np.dot(gzn, p)
-                    if 0.9 * slope <= dphi and dphi <= -0.8 * slope:
-                        accepted = True
-                        break
-            step *= 0.5
+        accepted, fn, gn, dn, ln, used = _line_search(
+            z, p, step, slope, f, g, d, length, zn, xn, gzn, mask, free, has_con, ca, cb, clen,
+            h, w1, w2, cv, cc, cn, cp, off, box, ka, a0, kp, p0, lam,
+        )  # fmt: skip
+        nev += used
         it += 1
         if not accepted:
             if count > 0:
@@ -381,22 +441,7 @@ def _lbfgs_loop(
                 continue
             return _KERNEL_STAMP, 2, x, f, fmax, it, nev, out_len[:0], out_pair[:0]
         _pull(gn, zn, gzn, free, has_con, ca, cb, clen, h, w1, w2)
-        for i in range(n):
-            sk[i] = zn[i] - z[i]
-            yk[i] = gzn[i] - gz[i]
-        sy = np.dot(sk, yk)
-        if sy > 1e-16 * np.dot(sk, sk) ** 0.5 * np.dot(yk, yk) ** 0.5 and sy > 0:
-            if mem > 0:
-                if count < mem:
-                    idx = (head + count) % mem
-                    count += 1
-                else:
-                    idx = head
-                    head = (head + 1) % mem
-                for i in range(n):
-                    s_hist[idx, i] = sk[i]
-                    y_hist[idx, i] = yk[i]
-                rho[idx] = 1.0 / sy
+        head, count = _push_pair(z, zn, gz, gzn, sk, yk, s_hist, y_hist, rho, head, count, mem)
         nclose = _closing(cv, cn, dn, ln, gn, mask, merge_length, seen, w1, w2, out_len, out_pair)
         z, zn = zn, z
         gz, gzn = gzn, gz
@@ -704,22 +749,11 @@ def _plbfgs_loop(
             return _KERNEL_STAMP, 5, x, f, fmax, it, nev, out_len[:0], out_pair[:0], z
         for i in range(n):
             q[i] = gz[i]
-        for j in range(count):
-            idx = (head + count - 1 - j) % mem
-            a_ = rho[idx] * np.dot(s_hist[idx], q)
-            alphas[j] = a_
-            for i in range(n):
-                q[i] -= a_ * y_hist[idx, i]
+        _two_loop_newest(q, alphas, s_hist, y_hist, rho, head, count, mem)
         for i in range(n):
             sk[i] = q[i]
         _pre_solve(sk, z, q, where, has_con, clen, h, has_lu, fac, ia, ib, mc0, mc1, pw, py, pwork)
-        for j in range(count):
-            idx = (head + j) % mem
-            a_ = alphas[count - 1 - j]
-            b_ = rho[idx] * np.dot(y_hist[idx], q)
-            c_ = a_ - b_
-            for i in range(n):
-                q[i] += c_ * s_hist[idx, i]
+        _two_loop_oldest(q, alphas, s_hist, y_hist, rho, head, count, mem)
         for i in range(n):
             p[i] = -q[i]
         slope = np.dot(p, gz)
@@ -738,28 +772,11 @@ def _plbfgs_loop(
                 slope = -np.dot(gz, gz)
         pmax = _absmax(p)
         step = _py_min(1.0, max_step / pmax) if pmax > 0 else 1.0
-        accepted = False
-        fn = 0.0
-        gn = g
-        dn = d
-        ln = length
-        for _ in range(40):
-            for i in range(n):
-                zn[i] = z[i] + step * p[i]
-            nev += 1
-            _unpack(zn, xn, free, has_con, ca, cb, clen, h)
-            fn, gn, dn, ln, an, _ = kernel(xn, cv, cc, cn, cp, off, box, ka, a0, kp, p0, lam)
-            if not _is_bad(fn, ln, an) and not _reverses(d, dn, mask):
-                if fn <= f + 1e-4 * step * slope:
-                    accepted = True
-                    break
-                if fn <= f + 1e-13 * (abs(f) + 1.0):
-                    _pull(gn, zn, gzn, free, has_con, ca, cb, clen, h, w1, w2)
-                    dphi = np.dot(gzn, p)
-                    if 0.9 * slope <= dphi and dphi <= -0.8 * slope:
-                        accepted = True
-                        break
-            step *= 0.5
+        accepted, fn, gn, dn, ln, used = _line_search(
+            z, p, step, slope, f, g, d, length, zn, xn, gzn, mask, free, has_con, ca, cb, clen,
+            h, w1, w2, cv, cc, cn, cp, off, box, ka, a0, kp, p0, lam,
+        )  # fmt: skip
+        nev += used
         it += 1
         if not accepted:
             if count > 0:
@@ -768,22 +785,7 @@ def _plbfgs_loop(
                 continue
             return _KERNEL_STAMP, 2, x, f, fmax, it, nev, out_len[:0], out_pair[:0], z
         _pull(gn, zn, gzn, free, has_con, ca, cb, clen, h, w1, w2)
-        for i in range(n):
-            sk[i] = zn[i] - z[i]
-            yk[i] = gzn[i] - gz[i]
-        sy = np.dot(sk, yk)
-        if sy > 1e-16 * np.dot(sk, sk) ** 0.5 * np.dot(yk, yk) ** 0.5 and sy > 0:
-            if mem > 0:
-                if count < mem:
-                    idx = (head + count) % mem
-                    count += 1
-                else:
-                    idx = head
-                    head = (head + 1) % mem
-                for i in range(n):
-                    s_hist[idx, i] = sk[i]
-                    y_hist[idx, i] = yk[i]
-                rho[idx] = 1.0 / sy
+        head, count = _push_pair(z, zn, gz, gzn, sk, yk, s_hist, y_hist, rho, head, count, mem)
         nclose = _closing(cv, cn, dn, ln, gn, mask, merge_length, seen, w1, w2, out_len, out_pair)
         z, zn = zn, z
         gz, gzn = gzn, gz
