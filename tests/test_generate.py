@@ -16,6 +16,36 @@ def test_rsa_points_respect_the_hard_core_and_are_seeded():
     assert not np.array_equal(p, gen.rsa_points(100, box, packing_fraction=0.45, seed=8))
 
 
+def brute_force_rsa(n, box, packing_fraction, seed):
+    """RSA by a scan of every placed disk for each candidate (the definition)."""
+    box = np.asarray(box, dtype=float)
+    rng = np.random.default_rng(seed)
+    d2 = (2 * np.sqrt(packing_fraction * box.prod() / (n * np.pi))) ** 2
+    pts, k = np.empty((n, 2)), 0
+    while k < n:
+        for c in rng.random((64, 2)) * box:
+            if k == 0 or np.min(np.sum(minimum_image(pts[:k] - c, box) ** 2, axis=1)) >= d2:
+                pts[k] = c
+                k += 1
+                if k == n:
+                    break
+    return pts
+
+
+@pytest.mark.parametrize(
+    "n, box, pf",
+    [
+        (64, (8.0, 8.0), 0.5),  # the paper's tissues: 10 bins a side
+        (300, (30.0, 10.0), 0.52),  # a long box, near jamming
+        (5, (np.sqrt(5), np.sqrt(5)), 0.5),  # fewer than 3 bins a side: the plain scan
+        (200, (20.0, 10.0), 0.0),  # points without a hard core
+    ],
+)
+def test_rsa_cell_list_gives_the_points_of_the_scan_of_every_disk(n, box, pf):
+    for seed in (1, 2, 3):
+        assert np.array_equal(gen.rsa_points(n, box, pf, seed), brute_force_rsa(n, box, pf, seed))
+
+
 def test_rsa_refuses_impossible_packing():
     with pytest.raises(ValueError, match="jams"):
         gen.rsa_points(10, (3, 3), packing_fraction=0.6)

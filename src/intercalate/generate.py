@@ -8,6 +8,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 import numpy as np
+from numba import njit
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import QhullError, Voronoi, cKDTree
@@ -78,6 +79,43 @@ def poisson_points(
     return rng.random((n, 2)) * box
 
 
+@njit(cache=True)
+def _rsa_place(cand, pts, k, n, box, d2, bins, head, nxt):
+    """Add the candidates ``cand`` in turn to the ``k`` disks of ``pts`` where they overlap
+    none (squared minimum-image distance ``>= d2`` to each, as in :func:`rsa_points`), with
+    the cell list ``head`` / ``nxt`` (first disk of each bin, next disk of the same bin);
+    stops at ``n`` disks. Returns ``(k, candidates used)``."""
+    nb0, nb1 = bins[0], bins[1]
+    used = 0
+    for j in range(cand.shape[0]):
+        used += 1
+        cx, cy = cand[j, 0], cand[j, 1]
+        bx = int(np.floor(cx / box[0] * nb0)) % nb0
+        by = int(np.floor(cy / box[1] * nb1)) % nb1
+        free = True
+        for ddx in range(-1, 2):
+            for ddy in range(-1, 2):
+                i = head[((bx + ddx) % nb0) * nb1 + (by + ddy) % nb1]
+                while free and i >= 0:
+                    dx = pts[i, 0] - cx
+                    dy = pts[i, 1] - cy
+                    dx = dx - box[0] * np.round(dx / box[0])
+                    dy = dy - box[1] * np.round(dy / box[1])
+                    if dx * dx + dy * dy < d2:
+                        free = False
+                    i = nxt[i]
+        if free:
+            pts[k, 0] = cx
+            pts[k, 1] = cy
+            b = bx * nb1 + by
+            nxt[k] = head[b]
+            head[b] = k
+            k += 1
+            if k == n:
+                break
+    return k, used
+
+
 def rsa_points(
     n: int,
     box: ArrayLike,
@@ -120,15 +158,26 @@ def rsa_points(
     k = 0
     attempts = 0
     limit = max_attempts if max_attempts is not None else 2000 * n
+    # a cell list of bins a little wider than a disk diameter (at least 3 a side): a disk
+    # overlapping the candidate is in its bin or the 8 around it, so the test is the scan of
+    # every disk's, in O(1) a candidate (compiled: _rsa_place)
+    bins = np.floor(box / (2 * r * (1 + 1e-6))).astype(np.int64) if r > 0 else np.zeros(2, int)
+    if np.all(bins >= 3):
+        head = np.full(int(bins.prod()), -1, dtype=np.int64)
+        nxt = np.full(n, -1, dtype=np.int64)
     while k < n:
         cand = rng.random((64, 2)) * box
-        for c in cand:
-            attempts += 1
-            if k == 0 or np.min(np.sum(minimum_image(pts[:k] - c, box) ** 2, axis=1)) >= d2:
-                pts[k] = c
-                k += 1
-                if k == n:
-                    break
+        if np.all(bins >= 3):
+            k, used = _rsa_place(cand, pts, k, n, box, d2, bins, head, nxt)
+            attempts += used
+        else:
+            for c in cand:
+                attempts += 1
+                if k == 0 or np.min(np.sum(minimum_image(pts[:k] - c, box) ** 2, axis=1)) >= d2:
+                    pts[k] = c
+                    k += 1
+                    if k == n:
+                        break
         if attempts > limit and k < n:
             raise ValueError(
                 f"random sequential addition placed only {k} of {n} disks in {attempts} "
