@@ -86,6 +86,37 @@ def test_rigidity_page_and_readme_blocks_are_exactly_the_committed_numbers():
     assert got == readme.render_rigidity_summary(report)
 
 
+RIGIDITY_STORE = ROOT / "data" / "rigidity_sizes.sqlite.gz"
+
+
+def test_rigidity_numbers_are_those_of_the_committed_store(tmp_path):
+    """The JSON behind the page and the README is the study's store as committed: every
+    point's counts and means recomputed from it (no bootstrap: intervals aside, nothing in a
+    point depends on one)."""
+    import gzip
+
+    from intercalate.analysis.rigidity_sizes import sizes_report
+    from intercalate.survey.studies import p0_sizes_study
+
+    store = tmp_path / "sizes.sqlite"
+    store.write_bytes(gzip.decompress(RIGIDITY_STORE.read_bytes()))
+    done = {k: s.collect(str(store)) for k, s in p0_sizes_study().items()}
+    got = sizes_report(done, n_boot=0)["points"]
+    want = json.loads(RIGIDITY_NUMBERS.read_text())["points"]
+    assert sorted(got) == sorted(want)
+    for n in want:
+        assert [r["p0"] for r in got[n]] == [r["p0"] for r in want[n]]
+        for g, w in zip(got[n], want[n], strict=True):
+            for key in ("n_tissues", "n_G", "n_rigid", "n_not_computed", "failed", "missing"):
+                assert g.get(key) == w.get(key), (n, w["p0"], key)
+            for key in ("mean_G", "mean_du", "frac_zero"):
+                if w.get(key) is None:
+                    assert g.get(key) is None or g[key] != g[key], (n, w["p0"], key)
+                else:
+                    want_v = pytest.approx(w[key], rel=1e-12, nan_ok=True)
+                    assert g[key] == want_v, (n, w["p0"], key)
+
+
 def _synthetic_report():
     est = {"value": 3.83, "ci": [3.82, 3.845]}
     row = {

@@ -75,6 +75,14 @@ def test_a_collapse_whose_best_point_is_the_end_of_the_search_says_it_is_not_loc
     report["collapses"] = [{**vars_of(inside), "observable": "rigid"}]
     line = next(x for x in render_rigidity(report).splitlines() if "collapse of rigid" in x)
     assert "not located" not in line and f"{inside.p0_star:.3f}" in line
+    assert inside.details["flat"] is False
+    # one size measured only where its curve is 0 fits any p0*: said, not a number
+    zero = SizeSeries(256, fine[:20], [np.zeros(20)], None, "exact")
+    flat = collapse([series[0], zero], steps=(21, 11), n_boot=0)
+    assert flat.details["flat"] is True
+    report["collapses"] = [{**vars_of(flat), "observable": "frac_zero"}]
+    line = next(x for x in render_rigidity(report).splitlines() if "collapse of frac_zero" in x)
+    assert "not located: a size's curve is constant where measured" in line
 
 
 def vars_of(est):

@@ -167,3 +167,38 @@ def test_dask_local_cluster():
             assert isinstance(o.error, ValueError)
         # the executor made a client for the cluster and closed only that
         assert cluster.status.name == "running"
+
+
+def _interrupted_in_compiled_code(item):
+    """What a SIGTERM during a numba call looks like: a SystemError whose context is the
+    KeyboardInterrupt the signal handler raised."""
+    try:
+        raise KeyboardInterrupt("signal 15")
+    except KeyboardInterrupt:
+        raise SystemError("returned a result with an exception set") from None
+
+
+def _interrupted_with_context(item):
+    try:
+        raise KeyboardInterrupt("signal 15")
+    except KeyboardInterrupt as stop:
+        raise SystemError("returned a result with an exception set") from stop
+
+
+def test_an_interrupted_item_is_not_reported_as_failed():
+    from collections import deque
+
+    from intercalate.survey.executors import SerialExecutor, raise_if_interrupted
+
+    with pytest.raises(KeyboardInterrupt):
+        list(SerialExecutor().run(_interrupted_with_context, deque([1, 2])))
+    # a plain error stays an item's failure
+    out = list(SerialExecutor().run(lambda i: 1 / 0, deque([1])))
+    assert isinstance(out[0].error, ZeroDivisionError)
+    raise_if_interrupted(ValueError("no interruption behind it"))  # returns
+    # `from None` hides the context from tracebacks but keeps it: still an interruption
+    try:
+        _interrupted_in_compiled_code(0)
+    except SystemError as exc:
+        with pytest.raises(KeyboardInterrupt):
+            raise_if_interrupted(exc)

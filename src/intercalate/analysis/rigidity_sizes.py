@@ -383,7 +383,9 @@ def collapse(
         ``details``: ``p0_step`` and ``exponent_step`` of the grid (an interval narrower than
         a step is not resolved) and ``at_bound``: the best ``p0*`` is an end of its search
         range, or ``a`` the largest searched, so the minimum lies at or beyond the range and
-        the collapse does not locate ``p0*`` (the report says so instead of a number).
+        the collapse does not locate ``p0*`` (the report says so instead of a number);
+        ``flat``: a size's curve is constant where it was measured, so any ``p0*`` fits it
+        and the collapse locates nothing either.
     """
     if len(series) < 2:
         raise ValueError("a collapse needs at least two sizes")
@@ -426,6 +428,13 @@ def collapse(
             "exponent_step": float(a_grid[1] - a_grid[0]),
             # (a = 0, no size dependence, is an answer; the largest a searched is not)
             "at_bound": bool(p_best in (p0_grid[0], p0_grid[-1]) or a_best == a_grid[-1]),
+            # a size whose curve is constant where it was measured (all 0, say) fits any
+            # p0* and a: the collapse then locates nothing
+            "flat": bool(
+                any(
+                    np.ptp(y[np.isfinite(y)]) == 0 for _, _, y, _ in curves_of([None] * len(series))
+                )
+            ),
         },
     )
 

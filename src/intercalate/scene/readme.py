@@ -400,7 +400,9 @@ def render_rigidity(report: Mapping) -> str:
         lo, hi = c["p0_star_ci"]
         alo, ahi = c["exponent_ci"]
         v = fmt(c["p0_star"], ".3f")
-        if c.get("at_bound"):
+        if c.get("flat"):
+            v = f"not located: a size's curve is constant where measured (best {v})"
+        elif c.get("at_bound"):
             v = f"not located: best {v}, at the end of the search range"
         out.append(
             f"| collapse of {c['observable']} in (p0 - p0*) N^a, a = {fmt(c['exponent'], '.2f')} "

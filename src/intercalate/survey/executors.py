@@ -40,6 +40,7 @@ __all__ = [
     "WorkerCrashed",
     "available_cores",
     "make_executor",
+    "raise_if_interrupted",
 ]
 
 
@@ -113,6 +114,33 @@ class Executor:
         return False
 
 
+def raise_if_interrupted(exc: BaseException) -> None:
+    """Re-raise the interruption behind an error, if there is one.
+
+    A SIGTERM or Ctrl-C that arrives while compiled (numba) code runs surfaces as a
+    ``SystemError`` ("returned a result with an exception set") whose context is the
+    ``KeyboardInterrupt``: that item was interrupted, not failed, and must not be stored as
+    a failure.
+
+    Parameters
+    ----------
+    exc : BaseException
+        The error caught.
+
+    Raises
+    ------
+    KeyboardInterrupt or SystemExit
+        The first one in ``exc``'s chain of causes and contexts.
+    """
+    seen = set()
+    e: BaseException | None = exc
+    while e is not None and id(e) not in seen:
+        seen.add(id(e))
+        if isinstance(e, (KeyboardInterrupt, SystemExit)):
+            raise e
+        e = e.__cause__ or e.__context__
+
+
 class SerialExecutor(Executor):
     """Runs every item in this process, one after the other (debugging, tiny surveys)."""
 
@@ -125,6 +153,7 @@ class SerialExecutor(Executor):
             try:
                 value = fn(item)
             except Exception as exc:
+                raise_if_interrupted(exc)
                 yield Outcome(item, error=exc)
             else:
                 yield Outcome(item, value=value)

@@ -63,7 +63,7 @@ from ..recipe import (
     with_accuracy_options,
 )
 from ..task import SurveySettings, failed_row
-from .executors import Executor, make_executor
+from .executors import Executor, make_executor, raise_if_interrupted
 from .runner import check_inputs, resolve_task, survey
 from .store import SurveyStore
 from .sweep_results import (
@@ -167,6 +167,7 @@ def tissue_task(
     try:
         t = relax(spec, settings.accuracy).tissue
     except Exception as exc:  # noqa: BLE001 - a failed relaxation is a result
+        raise_if_interrupted(exc)  # an interrupted relaxation is not a failed one
         yield failed_row(0, f"relaxation failed: {type(exc).__name__}: {exc}")
         return
     model = model_for(spec)

@@ -108,7 +108,7 @@ def figure_rigidity_sizes(report: Mapping) -> Figure:
                 label=f"N = {n}",
             )  # fmt: skip
         lo, hi = col["p0_star_ci"]
-        if col.get("at_bound"):
+        if col.get("at_bound") or col.get("flat"):
             title = rf"(d) best collapse at the search bound: $p_0^*$ not located ($a$ = {a:.2f})"
         else:
             title = rf"(d) collapse: $p_0^*$ = {ps:.3f} [{lo:.3f}, {hi:.3f}], $a$ = {a:.2f}"
