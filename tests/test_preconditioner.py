@@ -28,19 +28,25 @@ def jacobian(coords, z, x0, eps=1e-7):
     return np.column_stack(cols)
 
 
+def held_edge_state(t, edge: int, length):
+    """The state of ``t`` with edge ``edge`` set to ``length`` about its midpoint, and that
+    constraint (``None``: the state as it is, no constraint)."""
+    st = State.from_tissue(t)
+    if length is None:
+        return st, None
+    a, b = (int(v) for v in t.edges[edge])
+    d = st.edge_vector(a, b)
+    m, u = st.x[a] + 0.5 * d, d / np.linalg.norm(d)
+    st.x[a], st.x[b] = m - 0.5 * length * u, m + 0.5 * length * u
+    return st, EdgeLength(a, b, length)
+
+
 @pytest.mark.parametrize("length", [None, 0.2, 0.002])
 def test_solve_is_the_inverse_of_the_hessian_in_the_minimisers_coordinates(length):
     model = VertexModel(p0=3.7)
     t = Minimizer(model).relax(voronoi_tissue(16, seed=1)).tissue
-    st = State.from_tissue(t)
-    con = None
+    st, con = held_edge_state(t, 3, length)
     if length is not None:
-        a, b = (int(v) for v in t.edges[3])
-        con = EdgeLength(a, b, length)
-        d = st.edge_vector(a, b)
-        m = st.x[a] + 0.5 * d
-        u = d / np.linalg.norm(d)
-        st.x[a], st.x[b] = m - 0.5 * length * u, m + 0.5 * length * u
         # a path state: relaxed with the edge held at its length
         assert Minimizer(model, topology="fixed").minimize(st, constraint=con).converged
     coords = Coordinates(st, con)
@@ -240,14 +246,7 @@ def test_compiled_stretch_reaches_the_python_stretchs_point(length):
     pytest.importorskip("numba")
     model = VertexModel(p0=3.7)
     t = Minimizer(model).relax(voronoi_tissue(16, seed=2)).tissue
-    st = State.from_tissue(t)
-    con = None
-    if length is not None:
-        a, b = (int(v) for v in t.edges[5])
-        con = EdgeLength(a, b, length)
-        d = st.edge_vector(a, b)
-        m, u = st.x[a] + 0.5 * d, d / np.linalg.norm(d)
-        st.x[a], st.x[b] = m - 0.5 * length * u, m + 0.5 * length * u
+    st, con = held_edge_state(t, 5, length)
     (rc, sc), (rp, sp_) = _stretch_both(model, st, con)
     assert rc[0] == rp[0] == "converged"
     assert abs(rc[1] - rp[1]) < 1e-12

@@ -127,18 +127,14 @@ def test_inertia_only_certificate_gives_the_same_kind():
     assert kinds[:2] == ["saddle", "minimum"]
 
 
-def test_a_stalled_shift_invert_falls_back_on_dense_eigenvalues(monkeypatch):
-    # ARPACK can fail to converge near a cluster of zero eigenvalues (a relaxed 64-cell
-    # tissue at p0 = 3.84, seed 11, did): the certificate then comes from dense eigh
+def stall_sparse_eigensolver(monkeypatch) -> list:
+    """Make ``stability.lowest_eigenvalues`` fail like a stalled Lanczos whenever it would
+    use the sparse solver (the matrix above ``dense_below``); the ``dense_below`` of every
+    call is appended to the returned list."""
     from scipy.sparse.linalg import ArpackNoConvergence
 
     import intercalate.stability as stab
 
-    model = VertexModel(p0=3.7)
-    res = Minimizer(model).relax(voronoi_tissue(64, seed=3))
-    st, mini = res.state, Minimizer(model)
-    coords = Coordinates(st, None)
-    ref = certify(mini, st, coords, res.energy)
     real = stab.lowest_eigenvalues
     calls = []
 
@@ -149,6 +145,21 @@ def test_a_stalled_shift_invert_falls_back_on_dense_eigenvalues(monkeypatch):
         return real(hz, modes, k=k, dense_below=dense_below, sigma=sigma, tol=tol)
 
     monkeypatch.setattr(stab, "lowest_eigenvalues", stalled)
+    return calls
+
+
+def test_a_stalled_shift_invert_falls_back_on_dense_eigenvalues(monkeypatch):
+    # ARPACK can fail to converge near a cluster of zero eigenvalues (a relaxed 64-cell
+    # tissue at p0 = 3.84, seed 11, did): the certificate then comes from dense eigh
+
+    import intercalate.stability as stab
+
+    model = VertexModel(p0=3.7)
+    res = Minimizer(model).relax(voronoi_tissue(64, seed=3))
+    st, mini = res.state, Minimizer(model)
+    coords = Coordinates(st, None)
+    ref = certify(mini, st, coords, res.energy)
+    calls = stall_sparse_eigensolver(monkeypatch)
     monkeypatch.setattr(stab, "_CERTIFICATES", type(stab._CERTIFICATES)())  # not the cached one
     got = certify(mini, st, coords, res.energy)
     assert len(calls) == 2 and calls[1] >= 128  # the sparse try, then the dense one
@@ -214,22 +225,10 @@ def test_certificate_and_index_use_the_one_zero_eigenvalue_rule():
 def test_escape_saddle_survives_a_stalled_lanczos(monkeypatch):
     # the saddle's eigenvector by Lanczos can stall like the certificate's (a 64-cell T1 path
     # at p0 = 3.88, seed 5, edge 76, failed on "ARPACK error -1: No convergence"): dense eigh
-    from scipy.sparse.linalg import ArpackNoConvergence
-
-    import intercalate.stability as stab
 
     model = VertexModel(p0=3.8)
     mini = Minimizer(model)
-    real = stab.lowest_eigenvalues
-    calls = []
-
-    def stalled(hz, modes=None, k=1, dense_below=64, sigma=None, tol=1e-8):
-        calls.append(dense_below)
-        if dense_below < hz.shape[0]:
-            raise ArpackNoConvergence("no convergence", np.zeros(0), np.zeros((0, 0)))
-        return real(hz, modes, k=k, dense_below=dense_below, sigma=sigma, tol=tol)
-
-    monkeypatch.setattr(stab, "lowest_eigenvalues", stalled)
+    calls = stall_sparse_eigensolver(monkeypatch)
     t = honeycomb(6, 6)  # 72 vertices, 144 coordinates: above the dense cut of 64
     st = State.from_tissue(t)
     assert escape_saddle(mini, st, Coordinates(st, None))
