@@ -147,3 +147,21 @@ def test_unreadable_vtu_names_a_reason(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert rc != 0 and len(err.splitlines()) == 1
     assert "not a readable VTU file (" in err and "()" not in err
+
+
+def test_the_parser_imports_no_physics():
+    """``intercalate --help``, a usage error and a bad value answer before any physics is
+    imported: each subcommand imports what it runs when it runs (a fresh interpreter, so the
+    modules this test session has already imported do not count)."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys; from intercalate.cli import build_parser; build_parser()\n"
+        "heavy = ('intercalate.recipe', 'intercalate.energy', 'intercalate.survey', 'scipy',"
+        " 'numba', 'pyvista', 'matplotlib')\n"
+        "print(sorted(m for m in sys.modules if m.split('.')[0] in heavy or"
+        " any(m.startswith(h) for h in heavy)))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]", out.stdout

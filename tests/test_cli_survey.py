@@ -51,3 +51,11 @@ def test_command_line(tmp_path, capsys):
 
 def test_int_lists():
     assert int_list("1-3,7, 9-10") == [1, 2, 3, 7, 9, 10]
+
+
+def test_the_help_names_the_default_task():
+    """``--help`` spells the runner's default task out (to import no physics): the same name."""
+    from intercalate.cli.survey import DEFAULT_TASK_NAME
+    from intercalate.survey.runner import DEFAULT_TASK
+
+    assert DEFAULT_TASK_NAME == DEFAULT_TASK

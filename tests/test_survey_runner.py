@@ -483,6 +483,33 @@ def test_sigterm_cancels_cleanly(tmp_path, kill_task_dir):
         assert 4 <= st.count() < 72
 
 
+def test_sigterm_to_the_process_group_stores_no_failed_row(tmp_path, kill_task_dir):
+    """``timeout``, batch schedulers and ``kill -- -PGID`` signal every process: the workers
+    die first, and none of their items may be stored as failed (a crashed worker)."""
+    store, log = tmp_path / "survey.sqlite", tmp_path / "calls.log"
+    proc = subprocess.Popen(
+        _cli(store),
+        env=_env(kill_task_dir, log, 0.05),
+        start_new_session=True,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        _wait_for_rows(store, 4, proc)
+        os.killpg(proc.pid, signal.SIGTERM)
+        _, err = proc.communicate(timeout=20)
+        assert proc.returncode == 130, err
+        assert "Traceback" not in err
+    finally:
+        _reap(proc)
+    with SurveyStore(store) as st:
+        assert st.integrity_check() == "ok"
+        rows = st.rows()
+    assert 4 <= len(rows) < 72
+    assert [r for r in rows if r["status"] != "ok"] == []
+
+
 # -- command line ------------------------------------------------------------------------------
 
 

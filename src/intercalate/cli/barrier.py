@@ -10,9 +10,6 @@ import json
 import time
 from pathlib import Path
 
-from ..io.csv import write as write_trace
-from ..recipe import model_for, relax, select_edges
-from ..task import SurveySettings
 from .options import accuracy_of, model_args, path_args, spec_of, tissue_args
 
 __all__ = ["register", "run"]
@@ -40,6 +37,10 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Relax the tissue, run the T1 path of one edge, write trace.csv and barrier.json."""
+    from ..io.csv import write as write_trace
+    from ..recipe import model_for, relax, select_edges
+    from ..task import SurveySettings
+
     t0 = time.perf_counter()
     spec, acc = spec_of(args), accuracy_of(args)
     relaxed = relax(spec, acc)

@@ -6,9 +6,10 @@ import argparse
 import json
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from ..recipe import Accuracy, TissueSpec, resolve_accuracy, with_accuracy_options
+if TYPE_CHECKING:  # pragma: no cover
+    from ..recipe import Accuracy, TissueSpec
 
 __all__ = [
     "accuracy_of",
@@ -68,6 +69,8 @@ def path_args(p: argparse.ArgumentParser) -> None:
 
 def accuracy_of(args: argparse.Namespace) -> Accuracy:
     """The accuracy of :func:`path_args` options: the preset with ``-K``/``--ftol`` on it."""
+    from ..recipe import resolve_accuracy, with_accuracy_options
+
     acc = resolve_accuracy(args.accuracy)
     changes = {"K": args.steps, "tolerance": args.ftol, "method": args.minimizer}
     return with_accuracy_options(acc, {k: v for k, v in changes.items() if v is not None})
@@ -75,6 +78,8 @@ def accuracy_of(args: argparse.Namespace) -> Accuracy:
 
 def spec_of(args: argparse.Namespace) -> TissueSpec:
     """The recipe's tissue spec of :func:`tissue_args` and :func:`model_args` options."""
+    from ..recipe import TissueSpec
+
     params = {"kappa": args.kappa, "p0": args.p0}
     if args.mesh is not None:
         from ..io import read

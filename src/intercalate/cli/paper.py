@@ -10,15 +10,6 @@ from pathlib import Path
 
 import numpy as np
 
-from ..analysis.paper import (
-    edge_keys,
-    numbers_markdown,
-    paper_numbers,
-    passive_comparison,
-    relaxed_tissues,
-)
-from ..survey import SurveyStore
-
 __all__ = ["add_arguments", "main", "register", "run_from_args"]
 
 
@@ -53,6 +44,15 @@ def add_arguments(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
 
 def run_from_args(args: argparse.Namespace) -> int:
     """Print the tables :func:`add_arguments` asks for; the exit code."""
+    from ..analysis.paper import (
+        edge_keys,
+        numbers_markdown,
+        paper_numbers,
+        passive_comparison,
+        relaxed_tissues,
+    )
+    from ..survey import SurveyStore
+
     if args.paper_command == "numbers":
         numbers = {}
         for path in args.stores:

@@ -8,11 +8,6 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ..energy import VertexModel
-from ..generate import honeycomb, voronoi_tissue
-from ..minimize import Minimizer
-from ..pathways import rosette_table
-
 __all__ = ["add_arguments", "main", "register", "run_from_args"]
 
 
@@ -44,6 +39,11 @@ def add_arguments(ap: argparse.ArgumentParser) -> argparse.ArgumentParser:
 
 def run_from_args(args: argparse.Namespace) -> int:
     """Print the rosette table; the exit code."""
+    from ..energy import VertexModel
+    from ..generate import honeycomb, voronoi_tissue
+    from ..minimize import Minimizer
+    from ..pathways import rosette_table
+
     model = VertexModel(kappa=args.kappa, p0=args.p0)
     tissues = []
     if args.honeycomb:

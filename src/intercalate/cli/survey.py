@@ -11,10 +11,16 @@ import itertools
 import json
 import sys
 from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING
 
-from ..recipe import TissueSpec
-from ..survey.runner import DEFAULT_TASK, survey
 from .options import int_list, key_values
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ..recipe import TissueSpec
+
+#: ``survey.runner.DEFAULT_TASK``, spelled out so that ``--help`` imports no physics
+#: (``tests/test_cli_survey.py`` keeps the two in step).
+DEFAULT_TASK_NAME = "intercalate.recipe:barrier_task"
 
 __all__ = ["add_arguments", "main", "register", "run_from_args", "specs_from_args"]
 
@@ -62,7 +68,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
         help="processes (default), serial, dask, or a Dask scheduler address tcp://host:port",
     )
     p.add_argument("--chunk-size", type=int, default=8, help="edges per task (default 8)")
-    p.add_argument("--task", default=None, help=f"task as module:function (default {DEFAULT_TASK})")
+    p.add_argument(
+        "--task", default=None, help=f"task as module:function (default {DEFAULT_TASK_NAME})"
+    )
     p.add_argument("--retry-failed", action="store_true", help="compute failed rows again")
     p.add_argument("--csv", default=None, help="also export the rows to this CSV file")
     p.add_argument("--parquet", default=None, help="also export to Parquet (needs pyarrow)")
@@ -93,6 +101,8 @@ def specs_from_args(args: argparse.Namespace) -> tuple[list[TissueSpec], dict, l
     SystemExit
         When no tissue is described.
     """
+    from ..recipe import TissueSpec
+
     settings: dict = {}
     edges = None
     specs: list[TissueSpec] = []
@@ -139,6 +149,8 @@ def specs_from_args(args: argparse.Namespace) -> tuple[list[TissueSpec], dict, l
 
 def run_from_args(args: argparse.Namespace) -> int:
     """Run the survey described by parsed :func:`add_arguments` options; the exit code."""
+    from ..survey.runner import survey
+
     specs, settings, edges = specs_from_args(args)
     executor = args.executor
     if executor is None and args.jobs is not None:

@@ -9,12 +9,12 @@ import argparse
 import json
 import sys
 from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..analysis.rigidity_barriers import estimate_p0_star, p0_report, tail_by_point
-from ..survey.studies import p0_protocol_study, p0_sizes_study, p0_study, robustness_study
-from ..survey.sweep import Sweep, SweepResult, parse_values
+if TYPE_CHECKING:  # pragma: no cover
+    from ..survey.sweep import Sweep, SweepResult
 
 __all__ = ["add_arguments", "main", "register", "run_from_args"]
 
@@ -27,6 +27,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _print_p0_report(results: Mapping[str, SweepResult], n_boot: int, file=sys.stdout):
+    from ..analysis.rigidity_barriers import p0_report
+
     for r in results.values():
         print(r.sweep.describe(), file=file)
         print(r.text(), file=file)
@@ -37,6 +39,8 @@ def _print_p0_report(results: Mapping[str, SweepResult], n_boot: int, file=sys.s
 
 
 def _print_tail_report(name: str, result: SweepResult, n_boot: int, file=sys.stdout) -> list:
+    from ..analysis.rigidity_barriers import tail_by_point
+
     rows = tail_by_point(result, n_boot=n_boot)
     print(f"{name}: the exponential tail at each point", file=file)
     for r in rows:
@@ -142,6 +146,7 @@ def _sizes_outputs(done: Mapping[str, SweepResult], args: argparse.Namespace) ->
     """The three-size study's report: printed; ``--json``, ``--page``, ``--figure``."""
     from ..analysis.rigidity_sizes import protocol_report, sizes_report
     from ..scene.readme import render_rigidity, update_rigidity_page
+    from ..survey.studies import p0_protocol_study
 
     report = sizes_report(done, n_boot=args.n_boot)
     if "N64" in done:  # the protocol comparison, from what the store holds (never computed)
@@ -166,6 +171,8 @@ def _sizes_outputs(done: Mapping[str, SweepResult], args: argparse.Namespace) ->
 
 
 def _kv(items: Sequence[str] | None) -> dict[str, list]:
+    from ..survey.sweep import parse_values
+
     out: dict[str, list] = {}
     for it in items or []:
         k, eq, v = it.partition("=")
@@ -206,6 +213,10 @@ def select_sweeps(study: Mapping[str, Sweep], only: str | None) -> dict[str, Swe
 
 def run_from_args(args: argparse.Namespace) -> int:
     """Run the sweep (or study) described by :func:`add_arguments` options; the exit code."""
+    from ..analysis.rigidity_barriers import estimate_p0_star
+    from ..survey.studies import p0_protocol_study, p0_sizes_study, p0_study, robustness_study
+    from ..survey.sweep import Sweep, parse_values
+
     executor = args.executor if args.executor is not None else args.jobs
     kw = dict(
         executor=executor,
