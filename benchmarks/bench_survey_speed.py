@@ -53,7 +53,7 @@ COMPONENTS = (
     ("split tests (try_splits)", "workstate.py", "try_splits"),
     ("State/Coordinates __init__", "workstate.py", "__init__"),
     ("warm starts (extrapolate)", "pathsteps.py", "extrapolate"),
-    ("T1Run.__init__", "transition.py", "__init__"),
+    ("T1Run.__init__", "transition_run.py", "__init__"),
     ("flip (split_for)", "pathsteps.py", "split_for"),
     ("minimum_image", "geometry.py", "minimum_image"),
 )

@@ -189,7 +189,8 @@ def test_saddle_bisection_only_lowers_a_post_flip_barrier(relaxed64):
 
 def test_same_by_cells_ignores_vertex_ids(relaxed64):
     from intercalate.minimize import State
-    from intercalate.transition import _same_by_cells, _same_positions
+    from intercalate.pathsteps import same_by_cells as _same_by_cells
+    from intercalate.pathsteps import same_positions as _same_positions
 
     a = State.from_tissue(relaxed64)
     perm = np.random.default_rng(0).permutation(len(a.x))

@@ -32,6 +32,7 @@ import numpy as np
 from . import topology as topo
 from .energy import VertexModel, cell_geometry
 from .minimize import EdgeLength, Minimizer, State
+from .pathsteps import set_length
 from .tissue import Tissue
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -210,14 +211,6 @@ class RestrictedPath:
         return bool(self.events)
 
 
-def _set_length(state: State, a: int, b: int, length: float) -> None:
-    d = state.edge_vector(a, b)
-    m = state.x[a] + 0.5 * d
-    u = d / np.linalg.norm(d)
-    state.x[a] = m - 0.5 * length * u
-    state.x[b] = m + 0.5 * length * u
-
-
 def restricted_barrier(
     tissue: Tissue,
     model: VertexModel,
@@ -272,7 +265,7 @@ def restricted_barrier(
     ok, reason, events = True, "ok", []
     for k in range(1, int(K)):
         lk = L * (1.0 - k / K)
-        _set_length(state, a, b, lk)
+        set_length(state, a, b, lk)
         res = mini.minimize(state, constraint=EdgeLength(a, b, lk), allowed_pairs=ref)
         events += res.events
         if not res.converged and ok:

@@ -309,7 +309,7 @@ class RosettePath:
 
 
 def t1_fourfold_barrier(result: T1Result) -> float:
-    """The highest energy of a :class:`~intercalate.transition.T1Result` from A up to and
+    """The highest energy of a :class:`~intercalate.transition_run.T1Result` from A up to and
     including its four-fold state, minus ``U_A`` (the part of the T1 a rosette shares)."""
     e = np.asarray(result.energies)[: result.flip_index + 1]
     return float(max(e.max() - result.u_a, 0.0))

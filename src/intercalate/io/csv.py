@@ -115,7 +115,7 @@ class EnergyTrace:
 
     @classmethod
     def from_result(cls, result: T1Result, files: Iterable[str] | None = None) -> EnergyTrace:
-        """The trace of a :class:`~intercalate.transition.T1Result`."""
+        """The trace of a :class:`~intercalate.transition_run.T1Result`."""
         return cls(
             result.lengths,
             result.energies,
