@@ -329,3 +329,50 @@ def test_factor_arrays_reproduce_the_factor():
     pcm[np.arange(n), pcol] = 1.0
     want = h.toarray() + pre.shift * np.eye(n)
     assert np.allclose(prm.T @ lo @ uu @ pcm.T, want, atol=1e-10 * np.abs(want).max())
+
+
+def _sorted_triangle(m, lower):
+    """The construction ``factor_arrays`` used before ``strict_triangle``: scipy's own
+    triangle, converted and sorted by row within each column."""
+    import scipy.sparse as sp
+
+    m = m.tocsc()
+    strict = (sp.tril(m, -1) if lower else sp.triu(m, 1)).tocsc()
+    strict.sort_indices()
+    return (
+        strict.indptr.astype(np.int64),
+        strict.indices.astype(np.int64),
+        strict.data.astype(np.float64),
+        m.diagonal().astype(np.float64),
+    )
+
+
+def test_strict_triangle_holds_scipys_entries_column_by_column():
+    model = VertexModel(p0=3.7)
+    t = Minimizer(model).relax(voronoi_tissue(16, seed=2)).tissue
+    st = State.from_tissue(t)
+    pre = pc.HessianPreconditioner(hessian(model, st.x, st.corners, st.box), np.arange(len(st.x)))
+    for m, lower in ((pre.lu.L, True), (pre.lu.U, False)):
+        got, want = pc.strict_triangle(m, lower), _sorted_triangle(m, lower)
+        np.testing.assert_array_equal(got[0], want[0])  # the same count in every column
+        np.testing.assert_array_equal(got[3], want[3])  # the diagonal
+        for j in range(len(got[0]) - 1):
+            a, b = slice(got[0][j], got[0][j + 1]), slice(want[0][j], want[0][j + 1])
+            order = np.argsort(got[1][a])
+            np.testing.assert_array_equal(got[1][a][order], want[1][b])
+            np.testing.assert_array_equal(got[2][a][order], want[2][b])
+
+
+def test_unsorted_factor_columns_change_no_bit_of_a_relaxation(monkeypatch):
+    """The compiled solve updates distinct rows from one column: the order of a column's
+    entries cannot change a bit, so SuperLU's order (no sort) relaxes bitwise as the sorted."""
+    model = VertexModel(p0=3.8)
+    start = voronoi_tissue(64, seed=3)
+    got = {}
+    for name in ("unsorted", "sorted"):
+        if name == "sorted":
+            monkeypatch.setattr(pc, "strict_triangle", _sorted_triangle)
+        r = Minimizer(model, "plbfgs", ftol=1e-10).relax(start)
+        got[name] = (r.energy, r.iterations, r.tissue.vertices.copy())
+    assert got["unsorted"][:2] == got["sorted"][:2]
+    np.testing.assert_array_equal(got["unsorted"][2], got["sorted"][2])

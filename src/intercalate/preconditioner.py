@@ -71,6 +71,7 @@ if TYPE_CHECKING:  # pragma: no cover
 
 __all__ = [
     "PRECONDITIONER_OPTIONS",
+    "strict_triangle",
     "HessianPreconditioner",
     "preconditioner_for",
     "plbfgs_stretch",
@@ -153,17 +154,8 @@ class HessianPreconditioner:
                 ef = np.zeros(0)
                 self._factor_arrays = (ei, e0, ef, ef, ei, e0, ef, ef, e0, e0)
             else:
-                out = []
-                for m, k in ((self.lu.L, -1), (self.lu.U, 1)):
-                    m = m.tocsc()
-                    strict = (sp.tril(m, k) if k < 0 else sp.triu(m, k)).tocsc()
-                    strict.sort_indices()
-                    out += [
-                        np.ascontiguousarray(strict.indptr, dtype=np.int64),
-                        np.ascontiguousarray(strict.indices, dtype=np.int64),
-                        np.ascontiguousarray(strict.data, dtype=np.float64),
-                        np.ascontiguousarray(m.diagonal(), dtype=np.float64),
-                    ]
+                out = [*strict_triangle(self.lu.L, lower=True)]
+                out += strict_triangle(self.lu.U, lower=False)
                 perms = [
                     np.ascontiguousarray(q, dtype=np.int64)
                     for q in (self.lu.perm_r, self.lu.perm_c)
@@ -274,6 +266,52 @@ class HessianPreconditioner:
         out[n2 : n2 + 2] = 0.5 * (ya + yb)
         out[n2 + 2] = float(np.dot(yb - ya, perp)) / (2.0 * k) if k > 0 else 0.0
         return out
+
+
+def strict_triangle(m: sp.spmatrix, lower: bool) -> tuple[np.ndarray, ...]:
+    """The strict lower (or upper) triangle of a square CSC matrix, and its diagonal.
+
+    Entries keep their order within each column (SuperLU's, not sorted): a column-oriented
+    triangular solve updates distinct rows from one column, so the order does not change a
+    single bit of it, and no sort is paid for (it was 65% of a factorisation's cost at
+    N = 4096, ``benchmarks/bench_core.py``).
+
+    Parameters
+    ----------
+    m : scipy.sparse matrix, shape (n, n)
+        CSC (anything else is converted); no duplicate entries.
+    lower : bool
+        The strict lower triangle (rows below the diagonal), else the strict upper one.
+
+    Returns
+    -------
+    indptr, indices, data, diagonal : ndarray
+        The triangle in CSC form (int64 index pointers and row indices, float64 values) and
+        the diagonal (zeros where a column stores none), shape (n,).
+
+    Examples
+    --------
+    >>> a = sp.csc_matrix(np.array([[2.0, 1.0], [3.0, 4.0]]))
+    >>> [x.tolist() for x in strict_triangle(a, lower=True)]
+    [[0, 1, 1], [1], [3.0], [2.0, 4.0]]
+    """
+    if not (sp.issparse(m) and m.format == "csc"):
+        m = sp.csc_matrix(m)
+    n = m.shape[1]
+    col = np.repeat(np.arange(n, dtype=np.int64), np.diff(m.indptr))
+    rows = m.indices.astype(np.int64)
+    keep = rows > col if lower else rows < col
+    on = rows == col
+    diagonal = np.zeros(n)
+    diagonal[col[on]] = m.data[on]
+    indptr = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(np.bincount(col[keep], minlength=n), out=indptr[1:])
+    return (
+        indptr,
+        np.ascontiguousarray(rows[keep]),
+        np.ascontiguousarray(m.data[keep], dtype=np.float64),
+        diagonal,
+    )
 
 
 class _Entry:
