@@ -66,3 +66,18 @@ def test_limit_table_rows_are_lines_of_the_saved_output():
     # the saved output is of the benchmark that counts the second-order work
     assert "### Cost of the second-order pieces" in saved_text
     assert "| sparse factorisations with inertia (SuperLU) |" in saved_text
+
+
+def test_relax_table_rows_are_lines_of_the_saved_output():
+    saved = (ROOT / "docs" / "guide" / "relax_output.txt").read_text().splitlines()
+    rows = [
+        line
+        for line in section(PAGE.read_text(), "## Relaxing a large tissue").splitlines()
+        if line.startswith("| ")
+    ]
+    assert len(rows) >= 4 and "recipe.relax" in rows[0]
+    missing = [r for r in rows if r not in saved]
+    assert not missing, missing
+    # above the threshold the recipe relaxed in two stages; at it, by L-BFGS alone
+    cells = {int(r.split("|")[1]): r for r in rows[1:]}
+    assert "the recipe: lbfgs" in cells[1024] and "the recipe" not in cells[4096]

@@ -383,3 +383,36 @@ def test_select_edges_is_the_one_edge_picker():
         select_edges(t, 10_000)
     with pytest.raises(ValueError, match="unknown edge"):
         select_edges(t, "middle")
+
+
+def test_a_large_tissue_relaxes_in_two_stages(monkeypatch):
+    """Above TWO_STAGE_CELLS, L-BFGS to TWO_STAGE_FORCE and then the preconditioned L-BFGS:
+    the result is a relaxed tissue (every force below the tolerance by an independent
+    evaluation) that says how it was relaxed; at and below the threshold, L-BFGS alone."""
+    import dataclasses
+
+    from intercalate import recipe as rc
+    from intercalate.presets import TWO_STAGE_CELLS, TWO_STAGE_FORCE
+    from intercalate.workstate import State
+
+    assert TWO_STAGE_CELLS >= 1024  # every size of the stored studies relaxes by L-BFGS alone
+    spec = TissueSpec(64, seed=11)
+    alone = relax(spec)
+    assert alone.method == "lbfgs"
+    monkeypatch.setattr(rc, "TWO_STAGE_CELLS", 63)
+    rc._relax.cache_clear()
+    try:
+        two = relax(spec)
+    finally:
+        rc._relax.cache_clear()
+    assert two.method == "lbfgs+plbfgs" and two.info()["method"] == "lbfgs+plbfgs"
+    model = model_for(spec)
+    tol = PRESETS["default"].tolerance
+    st = State.from_tissue(two.tissue)
+    assert np.abs(Minimizer(model).evaluate(st.x, st)[1]).max() < tol
+    # the first stage alone stops at TWO_STAGE_FORCE, far above the tolerance: the second
+    # stage did the rest (and counted its iterations on top)
+    stage = dataclasses.replace(PRESETS["default"], tolerance=TWO_STAGE_FORCE)
+    first = stage.minimizer(model, topology=spec.relax).relax(voronoi_tissue(64, seed=11))
+    assert two.iterations > first.iterations and first.energy > two.energy
+    assert two.passive_t1 >= first.passive_t1

@@ -85,6 +85,8 @@ __all__ = [
     "DEFAULT_PRESET",
     "FLOPPY_ENERGY_TOL",
     "FALLBACK_METHODS",
+    "TWO_STAGE_CELLS",
+    "TWO_STAGE_FORCE",
     "resolve_accuracy",
 ]
 
@@ -191,6 +193,20 @@ FLOPPY_ENERGY_TOL = 1e-10
 #: than Newton on the flat landscapes of floppy tissues, ``benchmarks/bench_flat.py``), then
 #: Newton, which follows negative curvature.
 FALLBACK_METHODS: tuple[str, ...] = ("plbfgs", "newton")
+
+#: Tissues of more cells than this are relaxed (:func:`intercalate.recipe.relax`, with the
+#: L-BFGS of the presets) in two stages: L-BFGS while it is cheap, down to a largest force of
+#: :data:`TWO_STAGE_FORCE`, where the passive T1s of a fresh Voronoi tiling are done, then the
+#: preconditioned L-BFGS, which needs a handful of iterations from there where L-BFGS needs
+#: tens of thousands (its count grows with N): ``benchmarks/bench_relax.py``, its output in
+#: docs/guide/relax_output.txt. At 1024 cells and below L-BFGS alone is about as fast, and
+#: the stores of those sizes hold its tissues. A glassy landscape has many minima: the two
+#: ways may end in different ones, both minima.
+TWO_STAGE_CELLS = 1024
+
+#: The largest force at which the two-stage relaxation of :data:`TWO_STAGE_CELLS` hands
+#: over from L-BFGS to the preconditioned L-BFGS (force units).
+TWO_STAGE_FORCE = 1e-2
 
 
 def resolve_accuracy(spec: str | Mapping | Accuracy | None = None) -> Accuracy:

@@ -41,7 +41,15 @@ import numpy as np
 
 from .energy import AreaElasticity, LineTension, PerimeterElasticity, VertexModel
 from .keys import canonical_json, check_keys, plain, stable_key
-from .presets import DEFAULT_PRESET, FALLBACK_METHODS, PRESETS, Accuracy, resolve_accuracy
+from .presets import (
+    DEFAULT_PRESET,
+    FALLBACK_METHODS,
+    PRESETS,
+    TWO_STAGE_CELLS,
+    TWO_STAGE_FORCE,
+    Accuracy,
+    resolve_accuracy,
+)
 from .tissue import Tissue
 
 __all__ = [
@@ -472,8 +480,9 @@ class RelaxedTissue:
         Iterations of the relaxation that converged.
     converged : bool
     method : str
-        The minimiser that converged: the accuracy's own, or one of
-        :data:`~intercalate.presets.FALLBACK_METHODS` where it did not.
+        The minimiser that converged: the accuracy's own, ``"lbfgs+plbfgs"`` for the two
+        stages of a tissue of more than :data:`~intercalate.presets.TWO_STAGE_CELLS` cells,
+        or one of :data:`~intercalate.presets.FALLBACK_METHODS` where those did not.
     """
 
     tissue: Tissue
@@ -498,7 +507,20 @@ class RelaxedTissue:
 @lru_cache(maxsize=16)
 def _relax(spec: TissueSpec, method: str, tolerance: float) -> RelaxedTissue:
     acc = replace(PRESETS[DEFAULT_PRESET], method=method, tolerance=tolerance)
-    res = acc.minimizer(model_for(spec), topology=spec.relax).relax(initial_tissue(spec))
+    start = initial_tissue(spec)
+    if method == "lbfgs" and start.n_cells > TWO_STAGE_CELLS and tolerance < TWO_STAGE_FORCE:
+        res = _two_stage(acc, model_for(spec), spec.relax, start)
+        if res.converged:
+            return RelaxedTissue(
+                res.tissue,
+                float(res.energy),
+                int(res.passive_t1),
+                int(res.iterations),
+                True,
+                "lbfgs+plbfgs",
+            )
+    else:
+        res = acc.minimizer(model_for(spec), topology=spec.relax).relax(start)
     for fallback in FALLBACK_METHODS:
         # flat landscapes near the rigidity transition, where L-BFGS crawls: the same
         # relaxation from the same start by the second-order minimisers, in turn
@@ -514,6 +536,24 @@ def _relax(spec: TissueSpec, method: str, tolerance: float) -> RelaxedTissue:
     return RelaxedTissue(
         res.tissue, float(res.energy), int(res.passive_t1), int(res.iterations), True, method
     )
+
+
+def _two_stage(acc: Accuracy, model: VertexModel, topology: str, start: Tissue):
+    """L-BFGS to :data:`TWO_STAGE_FORCE`, then the preconditioned L-BFGS to ``acc``'s
+    tolerance (:data:`~intercalate.presets.TWO_STAGE_CELLS`); iterations and passive T1s of
+    both."""
+    # the first stage's end is no minimum to certify: the second relaxes on from it
+    first = replace(acc, tolerance=TWO_STAGE_FORCE).minimizer(
+        model, topology=topology, certify=False
+    )
+    r1 = first.relax(start)
+    if not r1.converged:
+        return r1
+    r2 = replace(acc, method="plbfgs").minimizer(model, topology=topology).relax(r1.tissue)
+    r2.iterations += r1.iterations
+    r2.evaluations += r1.evaluations
+    r2.events[:0] = r1.events  # the passive T1s of both stages
+    return r2
 
 
 def relax(spec: TissueSpec, accuracy: Accuracy | str | Mapping | None = None) -> RelaxedTissue:
