@@ -391,6 +391,7 @@ def test_a_large_tissue_relaxes_in_two_stages(monkeypatch):
     evaluation) that says how it was relaxed; at and below the threshold, L-BFGS alone."""
     import dataclasses
 
+    from intercalate import presets as presets_mod
     from intercalate import recipe as rc
     from intercalate.presets import TWO_STAGE_CELLS, TWO_STAGE_FORCE
     from intercalate.workstate import State
@@ -399,7 +400,7 @@ def test_a_large_tissue_relaxes_in_two_stages(monkeypatch):
     spec = TissueSpec(64, seed=11)
     alone = relax(spec)
     assert alone.method == "lbfgs"
-    monkeypatch.setattr(rc, "TWO_STAGE_CELLS", 63)
+    monkeypatch.setattr(presets_mod, "TWO_STAGE_CELLS", 63)
     rc._relax.cache_clear()
     try:
         two = relax(spec)

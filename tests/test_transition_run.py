@@ -96,3 +96,24 @@ def test_barrier_state_index_or_kink_note(relaxed16):
     r = T1Path(m, minimizer=Minimizer(m, "newton", topology="fixed")).run(relaxed16, 0)
     assert r.barrier_length == 0.0 and r.barrier_index is None
     assert "kink" in r.barrier_note
+
+
+def test_a_large_tissues_releases_run_in_two_stages(monkeypatch, relaxed16):
+    """Above TWO_STAGE_CELLS the release into C and the saddle test's releases run L-BFGS
+    and then the preconditioned L-BFGS: the same barriers (the states before the release are
+    untouched), the same saddle side, C to the tolerance."""
+    from intercalate import presets
+    from intercalate.minimize import in_two_stages
+
+    m = VertexModel()
+    path = T1Path(m, K=6)
+    ref = [path.run(relaxed16, e) for e in (0, 5, 9)]
+    assert not in_two_stages(path.minimizer, relaxed16.n_cells)
+    monkeypatch.setattr(presets, "TWO_STAGE_CELLS", relaxed16.n_cells - 1)
+    assert in_two_stages(path.minimizer, relaxed16.n_cells)
+    got = [path.run(relaxed16, e) for e in (0, 5, 9)]
+    for a, b in zip(got, ref, strict=True):
+        assert a.converged and b.converged
+        assert a.barrier == b.barrier and a.saddle_step == b.saddle_step
+        assert abs(a.u_c - b.u_c) < 1e-10
+        assert a.evaluations != b.evaluations  # the releases did run another way

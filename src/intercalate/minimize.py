@@ -77,6 +77,8 @@ __all__ = [
     "Event",
     "METHODS",
     "select_kernel",
+    "in_two_stages",
+    "two_stage_minimize",
 ]
 
 #: The minimisation methods (``"newton"``: :mod:`intercalate.newton`; ``"plbfgs"``: L-BFGS
@@ -605,3 +607,79 @@ def select_kernel(name: str) -> tuple[str, Callable[..., tuple]]:
 
 
 _select_kernel = select_kernel  # the historical private name
+
+
+def in_two_stages(mini: Minimizer, n_cells: int) -> bool:
+    """Whether a free relaxation by ``mini`` of ``n_cells`` cells runs in two stages.
+
+    L-BFGS (the presets' method) of a tissue of more than
+    :data:`~intercalate.presets.TWO_STAGE_CELLS` cells, to a tolerance below
+    :data:`~intercalate.presets.TWO_STAGE_FORCE` (:func:`two_stage_minimize`).
+
+    Parameters
+    ----------
+    mini : Minimizer
+    n_cells : int
+
+    Returns
+    -------
+    bool
+    """
+    from .presets import TWO_STAGE_CELLS, TWO_STAGE_FORCE
+
+    return mini.method == "lbfgs" and n_cells > TWO_STAGE_CELLS and mini.ftol < TWO_STAGE_FORCE
+
+
+def two_stage_minimize(
+    mini: Minimizer, state: State, *, certify: bool | str = False, **kwargs
+) -> MinimizeResult:
+    """L-BFGS down to :data:`~intercalate.presets.TWO_STAGE_FORCE`, then the preconditioned
+    L-BFGS to ``mini.ftol``: :meth:`Minimizer.minimize` in two stages.
+
+    L-BFGS is cheap while the forces are large (and does the topological events); near the
+    minimum its iterations grow with N, where the preconditioned L-BFGS needs a handful. The
+    result counts the iterations, evaluations and events of both; it is the first stage's if
+    that did not converge. ``reference_pairs`` should be given, so that both stages count
+    passive T1s against the same adjacency.
+
+    Parameters
+    ----------
+    mini : Minimizer
+        Its ``ftol`` is the final tolerance.
+    state : State
+        Modified in place.
+    certify : bool or "inertia"
+        Certify the final state (the second stage's).
+    **kwargs
+        The other options of :meth:`Minimizer.minimize`, for both stages.
+
+    Returns
+    -------
+    MinimizeResult
+
+    Examples
+    --------
+    >>> from intercalate.generate import voronoi_tissue
+    >>> from intercalate.energy import VertexModel
+    >>> st = State.from_tissue(voronoi_tissue(16, seed=0))
+    >>> ref = topo.adjacency_pairs(st.cells)
+    >>> res = two_stage_minimize(Minimizer(VertexModel()), st, reference_pairs=ref)
+    >>> res.converged, res.max_force < 1e-9
+    (True, True)
+    """
+    import copy
+
+    from .presets import TWO_STAGE_FORCE
+
+    first = copy.copy(mini)
+    first.ftol = max(TWO_STAGE_FORCE, mini.ftol)
+    r1 = first.minimize(state, **kwargs)
+    if not r1.converged:
+        return r1
+    second = copy.copy(mini)
+    second.method = "plbfgs"
+    r2 = second.minimize(state, certify=certify, **kwargs)
+    r2.iterations += r1.iterations
+    r2.evaluations += r1.evaluations
+    r2.events[:0] = r1.events
+    return r2

@@ -39,14 +39,14 @@ from typing import Any
 
 import numpy as np
 
+from . import topology as topo
 from .energy import AreaElasticity, LineTension, PerimeterElasticity, VertexModel
 from .keys import canonical_json, check_keys, plain, stable_key
+from .minimize import State, in_two_stages, two_stage_minimize
 from .presets import (
     DEFAULT_PRESET,
     FALLBACK_METHODS,
     PRESETS,
-    TWO_STAGE_CELLS,
-    TWO_STAGE_FORCE,
     Accuracy,
     resolve_accuracy,
 )
@@ -508,8 +508,15 @@ class RelaxedTissue:
 def _relax(spec: TissueSpec, method: str, tolerance: float) -> RelaxedTissue:
     acc = replace(PRESETS[DEFAULT_PRESET], method=method, tolerance=tolerance)
     start = initial_tissue(spec)
-    if method == "lbfgs" and start.n_cells > TWO_STAGE_CELLS and tolerance < TWO_STAGE_FORCE:
-        res = _two_stage(acc, model_for(spec), spec.relax, start)
+    mini = acc.minimizer(model_for(spec), topology=spec.relax)
+    if in_two_stages(mini, start.n_cells):
+        # L-BFGS, then the preconditioned L-BFGS (presets.TWO_STAGE_CELLS)
+        state = State.from_tissue(start)
+        ref = topo.adjacency_pairs(state.cells)
+        allowed = ref if mini.topology == "fixed" else None
+        res = two_stage_minimize(
+            mini, state, allowed_pairs=allowed, reference_pairs=ref, certify=mini.certify
+        )
         if res.converged:
             return RelaxedTissue(
                 res.tissue,
@@ -520,7 +527,7 @@ def _relax(spec: TissueSpec, method: str, tolerance: float) -> RelaxedTissue:
                 "lbfgs+plbfgs",
             )
     else:
-        res = acc.minimizer(model_for(spec), topology=spec.relax).relax(start)
+        res = mini.relax(start)
     for fallback in FALLBACK_METHODS:
         # flat landscapes near the rigidity transition, where L-BFGS crawls: the same
         # relaxation from the same start by the second-order minimisers, in turn
@@ -536,24 +543,6 @@ def _relax(spec: TissueSpec, method: str, tolerance: float) -> RelaxedTissue:
     return RelaxedTissue(
         res.tissue, float(res.energy), int(res.passive_t1), int(res.iterations), True, method
     )
-
-
-def _two_stage(acc: Accuracy, model: VertexModel, topology: str, start: Tissue):
-    """L-BFGS to :data:`TWO_STAGE_FORCE`, then the preconditioned L-BFGS to ``acc``'s
-    tolerance (:data:`~intercalate.presets.TWO_STAGE_CELLS`); iterations and passive T1s of
-    both."""
-    # the first stage's end is no minimum to certify: the second relaxes on from it
-    first = replace(acc, tolerance=TWO_STAGE_FORCE).minimizer(
-        model, topology=topology, certify=False
-    )
-    r1 = first.relax(start)
-    if not r1.converged:
-        return r1
-    r2 = replace(acc, method="plbfgs").minimizer(model, topology=topology).relax(r1.tissue)
-    r2.iterations += r1.iterations
-    r2.evaluations += r1.evaluations
-    r2.events[:0] = r1.events  # the passive T1s of both stages
-    return r2
 
 
 def relax(spec: TissueSpec, accuracy: Accuracy | str | Mapping | None = None) -> RelaxedTissue:

@@ -12,13 +12,20 @@ from __future__ import annotations
 import copy
 import time
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from . import pathsteps as steps
 from . import topology as topo
-from .minimize import EdgeLength, Minimizer, MinimizeResult, State
+from .minimize import (
+    EdgeLength,
+    Minimizer,
+    MinimizeResult,
+    State,
+    in_two_stages,
+    two_stage_minimize,
+)
 from .presets import FLOPPY_ENERGY_TOL
 from .tissue import Tissue
 
@@ -273,6 +280,14 @@ class T1Run:
         self.energies[i] = r.energy
         self.how[i] = (self.how[i][0], False)
 
+    def free_minimize(self, state: State, **kwargs: Any) -> MinimizeResult:
+        """A free relaxation (the release into C, the saddle test's) by the path's minimiser:
+        in two stages in a large tissue (L-BFGS, then the preconditioned L-BFGS;
+        :func:`~intercalate.minimize.in_two_stages`)."""
+        if in_two_stages(self.mini, len(state.cells)):
+            return two_stage_minimize(self.mini, state, **kwargs)
+        return self.mini.minimize(state, **kwargs)
+
     # ----------------------------------------------------------------- the steps
     def relax_start(self) -> None:
         """A, then the shrink of the edge to the four-fold state (or A is that state)."""
@@ -359,7 +374,7 @@ class T1Run:
             self.polish(len(self.states) - 1)
             state = self.states[-1]
         self.cstate = cstate = state.copy()
-        res_c = self.mini.minimize(
+        res_c = self.free_minimize(
             cstate,
             allowed_pairs=self.release_allowed,
             reference_pairs=self.ref_after,
@@ -399,7 +414,7 @@ class T1Run:
         never taken for another minimum only because both are loosely converged.
         """
         allow, refp = self.release_allowed, self.ref_after
-        r = self.mini.minimize(trial, allowed_pairs=allow, reference_pairs=refp)
+        r = self.free_minimize(trial, allowed_pairs=allow, reference_pairs=refp)
         self.count(r)
         if not r.converged:
             return False
