@@ -93,7 +93,10 @@ ax.plot(GRID, est.fraction, "C0o-", ms=3, label="fraction rigid (G > 1e-8)")
 ax.axvspan(*est.p0_half_ci, color="C0", alpha=0.2)
 ax.axvline(est.p0_half, color="C0", lw=1, label=f"p0* (half rigid) = {est.p0_half:.3f}")
 ax.axvline(3.81, color="k", ls="--", lw=1, label="3.81 (Bi et al. 2015)")
-ax.axvline(3.864, color="C3", ls=":", lw=1, label="3.864 (barrier route, rigidity.md)")
+# the barrier route's p0* at N = 64, from the rigidity study's committed numbers (rigidity.md)
+study = Path(sys.argv[0]).resolve().parent.parent / "docs" / "guide" / "rigidity_sizes.json"
+du_fit = json.loads(study.read_text())["p0_star"]["64"]["du_fit"]["value"]
+ax.axvline(du_fit, color="C3", ls=":", lw=1, label=f"{du_fit:.3f} (barrier route, rigidity.md)")
 ax.set_xlabel("p0")
 ax.set_ylabel("fraction of rigid tissues")
 ax.set_title("(b) fraction rigid")
