@@ -449,16 +449,21 @@ def test_store_survives_a_kill_and_resumes(tmp_path, kill_task_dir, monkeypatch)
     assert comparable(got) == comparable(ref.rows())  # both ordered by key
 
 
-def test_sigterm_cancels_cleanly(tmp_path, kill_task_dir):
-    store, log = tmp_path / "survey.sqlite", tmp_path / "calls.log"
-    proc = subprocess.Popen(
+def _start_slow_survey(store, log, task_dir):
+    """The kill task's survey in its own session (process group), 0.05 s an item."""
+    return subprocess.Popen(
         _cli(store),
-        env=_env(kill_task_dir, log, 0.05),
+        env=_env(task_dir, log, 0.05),
         start_new_session=True,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
     )
+
+
+def test_sigterm_cancels_cleanly(tmp_path, kill_task_dir):
+    store, log = tmp_path / "survey.sqlite", tmp_path / "calls.log"
+    proc = _start_slow_survey(store, log, kill_task_dir)
     try:
         _wait_for_rows(store, 4, proc)
         t0 = time.monotonic()
@@ -487,14 +492,7 @@ def test_sigterm_to_the_process_group_stores_no_failed_row(tmp_path, kill_task_d
     """``timeout``, batch schedulers and ``kill -- -PGID`` signal every process: the workers
     die first, and none of their items may be stored as failed (a crashed worker)."""
     store, log = tmp_path / "survey.sqlite", tmp_path / "calls.log"
-    proc = subprocess.Popen(
-        _cli(store),
-        env=_env(kill_task_dir, log, 0.05),
-        start_new_session=True,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
+    proc = _start_slow_survey(store, log, kill_task_dir)
     try:
         _wait_for_rows(store, 4, proc)
         os.killpg(proc.pid, signal.SIGTERM)
