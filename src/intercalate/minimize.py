@@ -53,7 +53,7 @@ escapes, the energy evaluation). The working state, its coordinates, merges and 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -631,7 +631,7 @@ def in_two_stages(mini: Minimizer, n_cells: int) -> bool:
 
 
 def two_stage_minimize(
-    mini: Minimizer, state: State, *, certify: bool | str = False, **kwargs
+    mini: Minimizer, state: State, *, certify: bool | str = False, **kwargs: Any
 ) -> MinimizeResult:
     """L-BFGS down to :data:`~intercalate.presets.TWO_STAGE_FORCE`, then the preconditioned
     L-BFGS to ``mini.ftol``: :meth:`Minimizer.minimize` in two stages.
