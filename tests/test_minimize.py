@@ -169,3 +169,27 @@ def test_non_convergence_is_reported_not_hidden():
     assert "iterations" in res.reason
     with pytest.raises(RuntimeError):
         res.raise_if_failed()
+
+
+def test_two_stage_minimize_ends_at_the_tolerance_and_counts_both_stages():
+    from intercalate.minimize import two_stage_minimize
+    from intercalate.presets import TWO_STAGE_FORCE
+
+    model = VertexModel(p0=3.7)
+    start = voronoi_tissue(64, seed=4)
+    st = State.from_tissue(start)
+    ref = topo.adjacency_pairs(st.cells)
+    mini = Minimizer(model, ftol=1e-10)
+    res = two_stage_minimize(mini, st, reference_pairs=ref, certify=True)
+    assert res.converged and res.certified and res.max_force < 1e-10
+    # an independent evaluation of the final positions
+    assert np.abs(mini.evaluate(st.x, st)[1]).max() < 1e-9
+    first = Minimizer(model, ftol=TWO_STAGE_FORCE).minimize(
+        State.from_tissue(start), reference_pairs=ref
+    )
+    assert res.iterations > first.iterations and res.evaluations > first.evaluations
+    assert mini.method == "lbfgs" and mini.ftol == 1e-10  # the minimiser is not changed
+    # a first stage that does not converge is the result, unconverged
+    tiny = Minimizer(model, ftol=1e-10, maxiter=3)
+    bad = two_stage_minimize(tiny, State.from_tissue(start), reference_pairs=ref)
+    assert not bad.converged and "no convergence" in bad.reason
