@@ -267,8 +267,14 @@ class Minimizer:
         }
 
     # ----------------------------------------------------------------- public API
-    def relax(self, tissue: Tissue, constraint: EdgeLength | None = None) -> MinimizeResult:
+    def relax(
+        self, tissue: Tissue, constraint: EdgeLength | None = None, *, two_stage: bool = False
+    ) -> MinimizeResult:
         """Relax a tissue; the input is not modified.
+
+        With ``two_stage``, a tissue for which :func:`in_two_stages` holds is relaxed by
+        :func:`two_stage_minimize` (both stages counting passive T1s against the start's
+        adjacency); otherwise, and by default, by this minimiser alone.
 
         Returns
         -------
@@ -278,6 +284,11 @@ class Minimizer:
         self.model.check_cells(tissue.n_cells)
         state = State.from_tissue(tissue)
         allowed = topo.adjacency_pairs(state.cells) if self.topology == "fixed" else None
+        if two_stage and constraint is None and in_two_stages(self, tissue.n_cells):
+            ref = topo.adjacency_pairs(state.cells)
+            return two_stage_minimize(
+                self, state, allowed_pairs=allowed, reference_pairs=ref, certify=self.certify
+            )
         return self.minimize(
             state, constraint=constraint, allowed_pairs=allowed, certify=self.certify
         )

@@ -273,8 +273,8 @@ def strict_triangle(m: sp.spmatrix, lower: bool) -> tuple[np.ndarray, ...]:
 
     Entries keep their order within each column (SuperLU's, not sorted): a column-oriented
     triangular solve updates distinct rows from one column, so the order does not change a
-    single bit of it, and no sort is paid for (it was 65% of a factorisation's cost at
-    N = 4096, ``benchmarks/bench_core.py``).
+    single bit of it, and no sort is paid for (the sorted construction took 0.37 s against
+    0.57 s for the factorisation itself at N = 4096, one relaxed tissue).
 
     Parameters
     ----------

@@ -39,10 +39,9 @@ from typing import Any
 
 import numpy as np
 
-from . import topology as topo
 from .energy import AreaElasticity, LineTension, PerimeterElasticity, VertexModel
 from .keys import canonical_json, check_keys, plain, stable_key
-from .minimize import State, in_two_stages, two_stage_minimize
+from .minimize import in_two_stages
 from .presets import (
     DEFAULT_PRESET,
     FALLBACK_METHODS,
@@ -509,25 +508,10 @@ def _relax(spec: TissueSpec, method: str, tolerance: float) -> RelaxedTissue:
     acc = replace(PRESETS[DEFAULT_PRESET], method=method, tolerance=tolerance)
     start = initial_tissue(spec)
     mini = acc.minimizer(model_for(spec), topology=spec.relax)
-    if in_two_stages(mini, start.n_cells):
-        # L-BFGS, then the preconditioned L-BFGS (presets.TWO_STAGE_CELLS)
-        state = State.from_tissue(start)
-        ref = topo.adjacency_pairs(state.cells)
-        allowed = ref if mini.topology == "fixed" else None
-        res = two_stage_minimize(
-            mini, state, allowed_pairs=allowed, reference_pairs=ref, certify=mini.certify
-        )
-        if res.converged:
-            return RelaxedTissue(
-                res.tissue,
-                float(res.energy),
-                int(res.passive_t1),
-                int(res.iterations),
-                True,
-                "lbfgs+plbfgs",
-            )
-    else:
-        res = mini.relax(start)
+    # L-BFGS, then the preconditioned L-BFGS, above presets.TWO_STAGE_CELLS
+    res = mini.relax(start, two_stage=True)
+    if res.converged and in_two_stages(mini, start.n_cells):
+        method = "lbfgs+plbfgs"
     for fallback in FALLBACK_METHODS:
         # flat landscapes near the rigidity transition, where L-BFGS crawls: the same
         # relaxation from the same start by the second-order minimisers, in turn
