@@ -449,10 +449,10 @@ def test_store_survives_a_kill_and_resumes(tmp_path, kill_task_dir, monkeypatch)
     assert comparable(got) == comparable(ref.rows())  # both ordered by key
 
 
-def _start_slow_survey(store, log, task_dir):
+def _start_slow_survey(store, log, task_dir, *extra):
     """The kill task's survey in its own session (process group), 0.05 s an item."""
     return subprocess.Popen(
-        _cli(store),
+        _cli(store, *extra),
         env=_env(task_dir, log, 0.05),
         start_new_session=True,
         stdout=subprocess.PIPE,
@@ -488,13 +488,15 @@ def test_sigterm_cancels_cleanly(tmp_path, kill_task_dir):
         assert 4 <= st.count() < 72
 
 
-def test_sigterm_to_the_process_group_stores_no_failed_row(tmp_path, kill_task_dir):
+@pytest.mark.parametrize("executor", ["processes", "dask"])
+def test_sigterm_to_the_process_group_stores_no_failed_row(tmp_path, kill_task_dir, executor):
     """``timeout``, batch schedulers and ``kill -- -PGID`` signal every process: the workers
-    die first, and none of their items may be stored as failed (a crashed worker)."""
+    die first, and none of their items may be stored as failed (a crashed worker), with local
+    processes or a local Dask cluster (whose nanny restarts the killed workers)."""
     store, log = tmp_path / "survey.sqlite", tmp_path / "calls.log"
-    proc = _start_slow_survey(store, log, kill_task_dir)
+    proc = _start_slow_survey(store, log, kill_task_dir, "--executor", executor)
     try:
-        _wait_for_rows(store, 4, proc)
+        _wait_for_rows(store, 4, proc, timeout=120)
         os.killpg(proc.pid, signal.SIGTERM)
         _, err = proc.communicate(timeout=20)
         assert proc.returncode == 130, err
