@@ -40,3 +40,27 @@ def test_rigidity_sizes_figure_counts_what_is_left_out(tmp_path):
     assert "N = 64: 12 barriers, 3 failed paths" in c_labels
     save_figure(fig, tmp_path / "r.png")
     assert imread(tmp_path / "r.png").std() > 0.01
+
+
+def test_the_collapse_panel_shows_the_first_collapse_that_locates_p0_star():
+    from intercalate.render.figures.rigidity import figure_rigidity_sizes
+
+    rows = [
+        {"p0": p, "frac_rigid": f, "n_G": 4, "mean_G": 1e-3, "se_G": 1e-4}
+        for p, f in [(3.80, 1.0), (3.85, 0.5), (3.90, 0.0)]
+    ]
+    common = {"observable": "rigid", "p0_star_ci": [3.84, 3.86], "exponent": 0.3}
+    every = {**common, "sizes": [64, 256, 1024], "p0_star": 3.90, "at_bound": True}
+    two = {**common, "sizes": [256, 1024], "p0_star": 3.85, "at_bound": False}
+    report = {
+        "points": {"64": rows, "256": rows, "1024": rows},
+        "p0_star": {},
+        "collapses": [every, two],
+    }
+    ax = figure_rigidity_sizes(report).axes[3]
+    assert "collapse of N = 256, 1024" in ax.get_title() and "3.850" in ax.get_title()
+    assert sorted(t.get_text() for t in ax.get_legend().get_texts()) == ["N = 1024", "N = 256"]
+    # none located: the panel says so
+    report["collapses"] = [every]
+    ax = figure_rigidity_sizes(report).axes[3]
+    assert "not located" in ax.get_title()

@@ -157,3 +157,20 @@ def test_series_from_a_sweep_match_its_summaries(tmp_path):
             assert du.mean()[j] == pytest.approx(p.mean_du, rel=1e-12)
     with pytest.raises(ValueError, match="unknown observable"):
         size_series(res, "q")
+
+
+def test_the_two_largest_sizes_collapse_where_a_small_size_off_scaling_spoils_all_three():
+    from intercalate.analysis.rigidity_sizes import collapse_groups
+
+    assert collapse_groups([1024, 64, 256]) == [[64, 256, 1024], [256, 1024]]
+    assert collapse_groups([256, 64]) == [[64, 256]] and collapse_groups([64]) == []
+    fine = np.round(np.arange(3.70, 3.9001, 0.002), 4)
+    # the smallest size's step sits 0.03 higher (a correction to scaling); the two largest
+    # follow the master curve
+    off = SizeSeries(64, fine, [master(fine - 0.03, 64)], None, "exact")
+    big = [SizeSeries(n, fine, [master(fine, n)], None, "exact") for n in (256, 1024)]
+    every = collapse([off, *big], steps=(71, 41), n_boot=0)
+    two = collapse(big, steps=(71, 41), n_boot=0)
+    assert two.p0_star == pytest.approx(P_STAR, abs=two.details["p0_step"])
+    assert two.quality < 1e-3 < every.quality
+    assert abs(every.p0_star - P_STAR) > two.details["p0_step"]

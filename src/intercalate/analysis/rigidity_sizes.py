@@ -16,11 +16,13 @@ percentile bootstrap over tissues, each size resampled on its own.
   ``xi ~ |p0 - p0*|**-nu`` in two dimensions, ``L = sqrt(N)``). The quality is the mean
   squared difference between each point and the other sizes' curves interpolated to it, in
   units of their combined standard error (about 1 for a perfect collapse within noise).
+  The report tries every size and, with three or more, the two largest
+  (:func:`collapse_groups`).
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
@@ -39,6 +41,7 @@ __all__ = [
     "SizeEstimate",
     "SizeSeries",
     "collapse",
+    "collapse_groups",
     "collapse_quality",
     "crossing",
     "level_point",
@@ -556,7 +559,8 @@ def sizes_report(
         ``n_not_computed`` (no row yet); with barriers ``mean_du``, ``se_du``, ``frac_zero``,
         ``failed``, ``refused``, ``missing``); ``p0_star``: per size the estimates (fraction
         rigid = 1/2, median of the tissues' ``G -> 0``, fit of ``<du>``, fraction of
-        vanishing barriers = 1/2); ``crossings`` of consecutive sizes; ``collapses``;
+        vanishing barriers = 1/2); ``crossings`` of consecutive sizes; ``collapses`` of
+        every size and, with three or more, of the two largest;
         ``published``; ``rigid_G_tol``; ``G_gap``: per size, among the certified ``G`` of
         non-floppy tissues, how many are at or below the threshold (``n_below``), the largest
         of them and the smallest above (``max_below``, ``min_above``) and how many lie within
@@ -633,11 +637,9 @@ def sizes_report(
                     "fraction": c.fraction,
                 }
             )
-    for name in ("rigid", "frac_zero"):
-        have = sorted(series[name])
-        if len(have) < 2:
-            continue
-        c = collapse([series[name][n] for n in have], n_boot=max(n_boot // 5, 0), seed=seed)
+    groups = [(name, g) for name in ("rigid", "frac_zero") for g in collapse_groups(series[name])]
+    for name, group in groups:
+        c = collapse([series[name][n] for n in group], n_boot=max(n_boot // 5, 0), seed=seed)
         out["collapses"].append(
             {
                 "observable": name,
@@ -653,6 +655,33 @@ def sizes_report(
             }
         )
     return _plain(out)
+
+
+def collapse_groups(sizes: Iterable[int]) -> list[list[int]]:
+    """The groups of sizes a collapse is tried on: all of them and, with three or more, the
+    two largest (the smallest size carries the largest corrections to scaling).
+
+    Parameters
+    ----------
+    sizes : iterable of int
+        Cells per tissue of the measured sizes.
+
+    Returns
+    -------
+    list of list of int
+        Each group sorted; none with fewer than two sizes.
+
+    Examples
+    --------
+    >>> collapse_groups([1024, 64, 256])
+    [[64, 256, 1024], [256, 1024]]
+    >>> collapse_groups([64])
+    []
+    """
+    have = sorted(sizes)
+    if len(have) < 2:
+        return []
+    return [have] + ([have[-2:]] if len(have) > 2 else [])
 
 
 def vanishing_fit(

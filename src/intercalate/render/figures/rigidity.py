@@ -97,10 +97,12 @@ def figure_rigidity_sizes(report: Mapping) -> Figure:
     ax.legend(fontsize=7, frameon=False, loc="lower left")
 
     ax = axes[1, 1]
-    col = next((c for c in report.get("collapses", []) if c["observable"] == "rigid"), None)
+    col = _shown_collapse(report.get("collapses", []))
     if col is not None and col.get("p0_star") is not None:
         ps, a = col["p0_star"], col["exponent"]
         for n, rows in pts.items():
+            if "sizes" in col and int(n) not in col["sizes"]:
+                continue
             x, f = _col(rows, "p0"), _col(rows, "frac_rigid")
             ok = np.isfinite(f)
             ax.plot(
@@ -111,7 +113,11 @@ def figure_rigidity_sizes(report: Mapping) -> Figure:
         if col.get("at_bound") or col.get("flat"):
             title = rf"(d) best collapse at the search bound: $p_0^*$ not located ($a$ = {a:.2f})"
         else:
-            title = rf"(d) collapse: $p_0^*$ = {ps:.3f} [{lo:.3f}, {hi:.3f}], $a$ = {a:.2f}"
+            sizes = ", ".join(map(str, col.get("sizes", pts)))
+            title = (
+                rf"(d) collapse of N = {sizes}: $p_0^*$ = {ps:.3f} [{lo:.3f}, {hi:.3f}], "
+                rf"$a$ = {a:.2f}"
+            )
         ax.set_title(title, fontsize=9)
         ax.axvline(0.0, color="0.7", lw=0.8)
         ax.legend(fontsize=7, frameon=False, loc="lower left")
@@ -121,3 +127,11 @@ def figure_rigidity_sizes(report: Mapping) -> Figure:
     ax.set_xlabel(r"$(p_0 - p_0^*)\, N^{a}$")
     ax.set_ylabel("fraction rigid")
     return fig
+
+
+def _shown_collapse(collapses: list) -> dict | None:
+    """The collapse of the fraction rigid that panel (d) shows: the first one that locates
+    ``p0*`` (every size before the two largest), else the first one."""
+    rigid = [c for c in collapses if c["observable"] == "rigid"]
+    located = [c for c in rigid if not (c.get("at_bound") or c.get("flat"))]
+    return (located or rigid or [None])[0]
