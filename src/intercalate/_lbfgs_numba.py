@@ -14,12 +14,13 @@ Agreement with the Python loop
 The iterates are meant to be the same to rounding error, and on this machine they are
 bitwise identical: every operation is done in the same order as in the Python loop, the
 energy is the same compiled kernel (``intercalate._kernels.kernel``), and every vector
-dot product goes through BLAS ``ddot`` as ``np.dot`` does (numba's ``np.dot`` calls scipy's
-BLAS, numpy's its own OpenBLAS build, and the two use the same kernels). A plain
+dot product of whole vectors is :func:`intercalate.reduction.fixed_dot`, compiled here
+(BLAS ``ddot`` as ``np.dot`` does, in blocks short enough for one thread: numba's ``np.dot``
+calls scipy's BLAS, numpy's its own OpenBLAS build, and the two use the same kernels). A plain
 ``a[0]*b[0] + a[1]*b[1]`` would not be bitwise the same: OpenBLAS's ``ddot`` rounds
 differently (fused multiply-adds). Bitwise identity (not agreement to rounding error) can
-be lost with a numpy and a scipy that link different BLAS kernels, or with vectors long
-enough for OpenBLAS to split ``ddot`` over threads (thousands of free vertices).
+be lost with a numpy and a scipy that link different BLAS kernels. The blocks make the
+iterates of a large tissue the same under any number of BLAS threads.
 
 The energy is always the compiled kernel, whatever ``minimizer.kernel_name`` says (it agrees
 with the numpy kernel to about 1e-12, see ``_kernels.py``).
@@ -40,7 +41,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from . import _kernels
+from . import _kernels, reduction
 from ._kernels import kernel
 
 __all__ = ["numba_lbfgs", "numba_plbfgs_segment", "STATUS"]
@@ -52,14 +53,19 @@ __all__ = ["numba_lbfgs", "numba_plbfgs_segment", "STATUS"]
 STATUS = ("converged", "maxiter", "stalled", "event", "stalled", "refresh")
 
 
-#: Stamp of ``_kernels.py`` (:data:`intercalate._kernels.KERNEL_STAMP`), compiled into
-#: :func:`_lbfgs_loop` as a constant. numba's cache only notices edits to the file of the
-#: cached function itself, not to ``_kernels.py`` whose ``kernel`` it inlines; the loop
-#: returns the stamp it was built with and the wrapper recompiles when it is stale.
-_KERNEL_STAMP = _kernels.KERNEL_STAMP
+#: Stamp of ``_kernels.py`` (:data:`intercalate._kernels.KERNEL_STAMP`) and of
+#: ``reduction.py``, compiled into :func:`_lbfgs_loop` as a constant. numba's cache only
+#: notices edits to the file of the cached function itself, not to ``_kernels.py`` whose
+#: ``kernel`` it inlines or to ``reduction.py``; the loop returns the stamp it was built with
+#: and the wrapper recompiles when it is stale.
+_KERNEL_STAMP = _kernels.KERNEL_STAMP ^ _kernels.source_stamp(reduction.__file__)
 
 
 # --------------------------------------------------------------------------- helpers
+#: :func:`intercalate.reduction.fixed_dot`, compiled (the same blocks, the same rounding).
+fixed_dot = njit(cache=True)(reduction.fixed_dot)
+
+
 @njit(cache=True)
 def _py_min(a, b):
     """``min(a, b)`` with Python's semantics (``a`` unless ``b < a``)."""
@@ -214,7 +220,7 @@ def _two_loop_newest(q, alphas, s_hist, y_hist, rho, head, count, mem):
     n = q.shape[0]
     for j in range(count):
         idx = (head + count - 1 - j) % mem
-        a_ = rho[idx] * np.dot(s_hist[idx], q)
+        a_ = rho[idx] * fixed_dot(s_hist[idx], q)
         alphas[j] = a_
         for i in range(n):
             q[i] -= a_ * y_hist[idx, i]
@@ -227,7 +233,7 @@ def _two_loop_oldest(q, alphas, s_hist, y_hist, rho, head, count, mem):
     for j in range(count):
         idx = (head + j) % mem
         a_ = alphas[count - 1 - j]
-        b_ = rho[idx] * np.dot(y_hist[idx], q)
+        b_ = rho[idx] * fixed_dot(y_hist[idx], q)
         c_ = a_ - b_
         for i in range(n):
             q[i] += c_ * s_hist[idx, i]
@@ -264,7 +270,7 @@ def _line_search(
                 break
             if fn <= f + 1e-13 * (abs(f) + 1.0):
                 _pull(gn, zn, gzn, free, has_con, ca, cb, clen, h, w1, w2)
-                dphi = np.dot(gzn, p)
+                dphi = fixed_dot(gzn, p)
                 if 0.9 * slope <= dphi and dphi <= -0.8 * slope:
                     accepted = True
                     break
@@ -280,8 +286,8 @@ def _push_pair(z, zn, gz, gzn, sk, yk, s_hist, y_hist, rho, head, count, mem):
     for i in range(n):
         sk[i] = zn[i] - z[i]
         yk[i] = gzn[i] - gz[i]
-    sy = np.dot(sk, yk)
-    if sy > 1e-16 * np.dot(sk, sk) ** 0.5 * np.dot(yk, yk) ** 0.5 and sy > 0:
+    sy = fixed_dot(sk, yk)
+    if sy > 1e-16 * fixed_dot(sk, sk) ** 0.5 * fixed_dot(yk, yk) ** 0.5 and sy > 0:
         if mem > 0:
             if count < mem:
                 idx = (head + count) % mem
@@ -411,19 +417,19 @@ def _lbfgs_loop(
         _two_loop_newest(q, alphas, s_hist, y_hist, rho, head, count, mem)
         if count > 0:
             idx = (head + count - 1) % mem
-            gamma = np.dot(s_hist[idx], y_hist[idx]) / np.dot(y_hist[idx], y_hist[idx])
+            gamma = fixed_dot(s_hist[idx], y_hist[idx]) / fixed_dot(y_hist[idx], y_hist[idx])
             for i in range(n):
                 q[i] *= gamma
         _two_loop_oldest(q, alphas, s_hist, y_hist, rho, head, count, mem)
         for i in range(n):
             p[i] = -q[i]
-        slope = np.dot(p, gz)
+        slope = fixed_dot(p, gz)
         if not slope < 0:
             head = 0
             count = 0
             for i in range(n):
                 p[i] = -gz[i]
-            slope = -np.dot(gz, gz)
+            slope = -fixed_dot(gz, gz)
         pmax = _absmax(p)
         step = _py_min(1.0, max_step / pmax) if pmax > 0 else 1.0
         if count == 0:
@@ -756,7 +762,7 @@ def _plbfgs_loop(
         _two_loop_oldest(q, alphas, s_hist, y_hist, rho, head, count, mem)
         for i in range(n):
             p[i] = -q[i]
-        slope = np.dot(p, gz)
+        slope = fixed_dot(p, gz)
         if not slope < 0:
             head = 0
             count = 0
@@ -765,11 +771,11 @@ def _plbfgs_loop(
             )
             for i in range(n):
                 p[i] = -q[i]
-            slope = np.dot(p, gz)
+            slope = fixed_dot(p, gz)
             if not slope < 0:
                 for i in range(n):
                     p[i] = -gz[i]
-                slope = -np.dot(gz, gz)
+                slope = -fixed_dot(gz, gz)
         pmax = _absmax(p)
         step = _py_min(1.0, max_step / pmax) if pmax > 0 else 1.0
         accepted, fn, gn, dn, ln, used = _line_search(

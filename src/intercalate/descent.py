@@ -23,6 +23,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .reduction import fixed_dot
+
 if TYPE_CHECKING:  # pragma: no cover
     from collections.abc import Callable, Collection
 
@@ -170,7 +172,7 @@ def backtrack(
             # Near the minimum the energy change drops below rounding error:
             # accept on the approximate Wolfe conditions (Hager & Zhang 2005).
             if fn <= f + 1e-13 * (abs(f) + 1.0):
-                dphi = np.dot(coords.pull(gn, zn), p)
+                dphi = fixed_dot(coords.pull(gn, zn), p)
                 if 0.9 * slope <= dphi <= -0.8 * slope:
                     return True, zn, fn, gn, xn, dn, ln
         step *= 0.5
@@ -236,22 +238,22 @@ def lbfgs_stretch(
         q = gz.copy()
         alphas = []
         for s_, y_, r_ in zip(reversed(s_hist), reversed(y_hist), reversed(rho), strict=True):
-            a_ = r_ * np.dot(s_, q)
+            a_ = r_ * fixed_dot(s_, q)
             alphas.append(a_)
             q -= a_ * y_
         if s_hist:
-            q *= np.dot(s_hist[-1], y_hist[-1]) / np.dot(y_hist[-1], y_hist[-1])
+            q *= fixed_dot(s_hist[-1], y_hist[-1]) / fixed_dot(y_hist[-1], y_hist[-1])
         for (s_, y_, r_), a_ in zip(
             zip(s_hist, y_hist, rho, strict=True), reversed(alphas), strict=True
         ):
-            b_ = r_ * np.dot(y_, q)
+            b_ = r_ * fixed_dot(y_, q)
             q += (a_ - b_) * s_
         p = -q
-        slope = np.dot(p, gz)
+        slope = fixed_dot(p, gz)
         if not slope < 0:
             s_hist, y_hist, rho = [], [], []
             p = -gz
-            slope = -np.dot(gz, gz)
+            slope = -fixed_dot(gz, gz)
         pmax = np.max(np.abs(p))
         step = min(1.0, mini.max_step / pmax) if pmax > 0 else 1.0
         if not s_hist:
@@ -267,8 +269,8 @@ def lbfgs_stretch(
         gzn = coords.pull(gn, zn)
         sk = zn - z
         yk = gzn - gz
-        sy = np.dot(sk, yk)
-        if sy > 1e-16 * np.dot(sk, sk) ** 0.5 * np.dot(yk, yk) ** 0.5 and sy > 0:
+        sy = fixed_dot(sk, yk)
+        if sy > 1e-16 * fixed_dot(sk, sk) ** 0.5 * fixed_dot(yk, yk) ** 0.5 and sy > 0:
             s_hist.append(sk)
             y_hist.append(yk)
             rho.append(1.0 / sy)
@@ -305,10 +307,10 @@ def fire_stretch(
             state.x = xx
             return "converged", f, fmax, it, nev, []
         force = -gz
-        power = np.dot(force, v)
+        power = fixed_dot(force, v)
         if power > 0:
-            fn = np.linalg.norm(force)
-            vn = np.linalg.norm(v)
+            fn = float(np.sqrt(fixed_dot(force, force)))
+            vn = float(np.sqrt(fixed_dot(v, v)))
             v = (1 - alpha) * v + alpha * vn * force / max(fn, 1e-300)
             n_pos += 1
             if n_pos > 5:

@@ -53,6 +53,7 @@ from scipy.sparse.linalg import LinearOperator, eigsh, splu
 
 from .descent import CountedTrial
 from .hessian import assembler_for, reduced_hessian
+from .reduction import fixed_dot
 
 if TYPE_CHECKING:  # pragma: no cover
     from collections.abc import Collection, Sequence
@@ -226,7 +227,7 @@ def newton_stretch(
             p = -lu.solve(gz)
             if indefinite:
                 if neg is not None and neg[0] < 0:
-                    v = neg[1] if np.dot(neg[1], gz) <= 0 else -neg[1]
+                    v = neg[1] if fixed_dot(neg[1], gz) <= 0 else -neg[1]
                     # a move down the negative direction, as long as the Newton step (at
                     # least 1e-3 max_step): a saddle is left even where the force vanishes
                     size = max(float(np.max(np.abs(p))), 1e-3 * mini.max_step)
@@ -234,7 +235,7 @@ def newton_stretch(
             pmax = float(np.max(np.abs(p)))
             if pmax > mini.max_step:
                 p = p * (mini.max_step / pmax)
-            pred = float(np.dot(gz, p) + 0.5 * np.dot(p, hz @ p))
+            pred = float(fixed_dot(gz, p) + 0.5 * fixed_dot(p, hz @ p))
             zn = z + p
             fn, gn, xn, dn, ln = fg(zn)
             if gn is not None and not mini.reverses(d, dn, mask):
@@ -251,7 +252,7 @@ def newton_stretch(
             lam = max(4.0 * lam_pd, 1e-12 * scale)
         if not accepted:
             # steepest descent, backtracking, as the other methods' first step
-            slope = -float(np.dot(gz, gz))
+            slope = -float(fixed_dot(gz, gz))
             gmax = float(np.max(np.abs(gz)))
             step = mini.max_step / gmax if gmax > 0 else 0.0
             for _ in range(opts["backtracks"]):

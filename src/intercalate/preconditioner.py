@@ -62,6 +62,7 @@ import scipy.sparse as sp
 from .descent import CountedTrial, backtrack
 from .hessian import assembler_for
 from .newton import factor_with_inertia
+from .reduction import fixed_dot
 
 if TYPE_CHECKING:  # pragma: no cover
     from collections.abc import Collection
@@ -514,24 +515,24 @@ def plbfgs_stretch_python(
         q = gz.copy()
         alphas = []
         for s_, y_, r_ in zip(reversed(s_hist), reversed(y_hist), reversed(rho), strict=True):
-            a_ = r_ * np.dot(s_, q)
+            a_ = r_ * fixed_dot(s_, q)
             alphas.append(a_)
             q -= a_ * y_
         q = pre.solve(q, coords, z, where)
         for (s_, y_, r_), a_ in zip(
             zip(s_hist, y_hist, rho, strict=True), reversed(alphas), strict=True
         ):
-            b_ = r_ * np.dot(y_, q)
+            b_ = r_ * fixed_dot(y_, q)
             q += (a_ - b_) * s_
         p = -q
-        slope = float(np.dot(p, gz))
+        slope = float(fixed_dot(p, gz))
         if not slope < 0:
             s_hist, y_hist, rho = [], [], []
             p = -pre.solve(gz, coords, z, where)
-            slope = float(np.dot(p, gz))
+            slope = float(fixed_dot(p, gz))
             if not slope < 0:
                 p = -gz
-                slope = -float(np.dot(gz, gz))
+                slope = -float(fixed_dot(gz, gz))
         pmax = float(np.max(np.abs(p)))
         step = min(1.0, mini.max_step / pmax) if pmax > 0 else 1.0
         accepted, zn, fn, gn, xn, dn, ln = backtrack(fg, coords, z, p, f, slope, step, d, mask)
@@ -544,8 +545,8 @@ def plbfgs_stretch_python(
         gzn = coords.pull(gn, zn)
         sk = zn - z
         yk = gzn - gz
-        sy = float(np.dot(sk, yk))
-        if sy > 1e-16 * np.dot(sk, sk) ** 0.5 * np.dot(yk, yk) ** 0.5 and sy > 0:
+        sy = float(fixed_dot(sk, yk))
+        if sy > 1e-16 * fixed_dot(sk, sk) ** 0.5 * fixed_dot(yk, yk) ** 0.5 and sy > 0:
             s_hist.append(sk)
             y_hist.append(yk)
             rho.append(1.0 / sy)
