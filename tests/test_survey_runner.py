@@ -510,6 +510,67 @@ def test_sigterm_to_the_process_group_stores_no_failed_row(tmp_path, kill_task_d
     assert [r for r in rows if r["status"] != "ok"] == []
 
 
+BUSY_TASK = textwrap.dedent(
+    '''
+    """Stand-in task whose time is spent in compiled code, where a signal surfaces as a
+    SystemError ("returned a result with an exception set") instead of KeyboardInterrupt."""
+    import numpy as np
+    from numba import njit
+
+    @njit(cache=True)
+    def _spin(n):
+        s = 0.0
+        for i in range(n):
+            s += np.sqrt(i + 1.0)
+        out = np.zeros(2)
+        out[0] = s
+        return s, out
+
+    def task(spec, edge_ids, settings):
+        for e in edge_ids:
+            for _ in range(20):
+                _spin(3_000_000)
+            rng = np.random.default_rng([spec.seed, e])
+            yield {"edge_id": e, "barrier": rng.random(), "L": rng.random(), "converged": True}
+
+    def edges(spec, settings):
+        return range(3 * spec.n_cells)
+
+    task.enumerate_edges = edges
+    '''
+)
+
+
+def test_sigterm_inside_compiled_code_of_a_serial_survey_interrupts_it(tmp_path):
+    """In a serial survey the task runs in the process that gets the signal: inside numba it
+    arrives as a SystemError, which once became a failed row, and the run went on to exit 0."""
+    (tmp_path / "survey_busytask.py").write_text(BUSY_TASK)
+    store = tmp_path / "survey.sqlite"
+    cmd = _cli(store, "--jobs", "1")
+    cmd[cmd.index("survey_killtask:task")] = "survey_busytask:task"
+    env = {
+        **os.environ,
+        "PYTHONPATH": os.pathsep.join([str(tmp_path), os.environ.get("PYTHONPATH", "")]),
+    }
+    proc = subprocess.Popen(
+        cmd, env=env, start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+        text=True,
+    )  # fmt: skip
+    try:
+        _wait_for_rows(store, 2, proc, timeout=120)
+        time.sleep(0.2)  # inside the next edge's compiled loop
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=60)
+        assert proc.returncode == 130, err
+        assert "interrupted" in err and "Traceback" not in err
+    finally:
+        _reap(proc)
+    with SurveyStore(store) as st:
+        rows = st.rows()
+    assert 2 <= len(rows) < 72
+    assert [r["reason"] for r in rows if r["status"] != "ok"] == []
+
+
 # -- command line ------------------------------------------------------------------------------
 
 

@@ -61,7 +61,7 @@ from dataclasses import dataclass
 
 from ..recipe import TissueSpec
 from ..task import SurveySettings, failed_row
-from .executors import Executor, WorkerCrashed, make_executor
+from .executors import Executor, WorkerCrashed, make_executor, raise_if_interrupted
 from .progress import Progress, format_duration
 from .store import STATUSES, StoreError, SurveyStore, Table
 
@@ -196,6 +196,9 @@ def _call(task_fn, spec, edge_ids, settings) -> tuple[dict[int, dict], BaseExcep
             for row in rows.values():
                 row.setdefault("seconds", share)
     except Exception as exc:
+        # a SIGTERM or Ctrl-C inside compiled code arrives as a SystemError: an interruption,
+        # not a failure of this edge (in a serial survey nothing else would stop the run)
+        raise_if_interrupted(exc)
         return rows, exc
     return rows, None
 
@@ -237,6 +240,7 @@ def execute(item: WorkItem) -> dict:
             ids = item.task_fn.enumerate_edges(item.spec, item.settings)
             return {"edges": sorted({int(e) for e in ids})}
         except Exception as exc:
+            raise_if_interrupted(exc)
             return {"error": f"tissue failed: {_reason(exc)}"}
     return {"rows": run_chunk(item.task_fn, item.spec, item.edge_ids, item.settings)}
 
