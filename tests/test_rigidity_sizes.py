@@ -174,3 +174,30 @@ def test_the_two_largest_sizes_collapse_where_a_small_size_off_scaling_spoils_al
     assert two.p0_star == pytest.approx(P_STAR, abs=two.details["p0_step"])
     assert two.quality < 1e-3 < every.quality
     assert abs(every.p0_star - P_STAR) > two.details["p0_step"]
+
+
+def test_the_grid_collapse_quality_equals_the_pointwise_one():
+    from intercalate.analysis.rigidity_sizes import collapse_quality_grid
+
+    series = [bernoulli_series(n, t, s) for n, t, s in ((64, 30, 1), (256, 20, 2), (1024, 8, 3))]
+    curves = [(s.n_cells, s.p0, s.mean(), s.se()) for s in series]
+    y = curves[1][2].copy()
+    y[[0, 7]] = np.nan  # a point not measured
+    curves[1] = (256, curves[1][1], y, curves[1][3])
+    grid = np.linspace(3.70, 3.95, 26)
+    # (with floor 0 a point where both standard errors vanish divides by ~0: ill-conditioned,
+    # so the exact comparison is done with the report's floor and with smooth curves)
+    smooth = [(n, P0, master(P0, n), 0.01 + 0.0 * P0) for n in (64, 256, 1024)]
+    for cs, floor in ((curves, 0.02), (curves, 0.1), (smooth, 0.0)):
+        for a in (0.0, 0.3, 1.0):
+            q, n = collapse_quality_grid(cs, grid, a, floor)
+            for k, p in enumerate(grid):
+                q1, n1 = collapse_quality(cs, p, a, floor)
+                assert n[k] == n1
+                if n1:
+                    assert q[k] == pytest.approx(q1, rel=1e-10)
+                else:
+                    assert np.isnan(q[k]) and np.isnan(q1)
+    # a grid beyond every curve: no pair, NaN
+    q, n = collapse_quality_grid(curves[:2], np.array([10.0]), 1.0)
+    assert n[0] == 0 and np.isnan(q[0]) and np.isnan(collapse_quality(curves[:2], 10.0, 1.0)[0])

@@ -43,6 +43,7 @@ __all__ = [
     "collapse",
     "collapse_groups",
     "collapse_quality",
+    "collapse_quality_grid",
     "crossing",
     "level_point",
     "protocol_report",
@@ -346,13 +347,77 @@ class CollapseEstimate:
         )
 
 
+def collapse_quality_grid(
+    curves: Sequence[tuple[int, np.ndarray, np.ndarray, np.ndarray]],
+    p0_grid: np.ndarray,
+    exponent: float,
+    floor: float = 0.0,
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`collapse_quality` at every ``p0*`` of a grid at once (one exponent).
+
+    A point ``j`` of one curve at scaled position ``x_j = (p0_j - p0*) N_j**a`` lies, on the
+    ``p0`` axis of another curve ``i``, at ``p0* + x_j / N_i**a``: the interpolation is done
+    there, for the whole grid in one call.
+
+    Parameters
+    ----------
+    curves : sequence of (N, p0, y, se)
+    p0_grid : ndarray, shape (m,)
+    exponent, floor : float
+        As in :func:`collapse_quality`.
+
+    Returns
+    -------
+    (ndarray, ndarray), shapes (m,) and (m,)
+        The quality (NaN where no pair) and the number of pairs at each grid point; equal
+        to :func:`collapse_quality` to rounding.
+
+    Examples
+    --------
+    >>> p0 = np.linspace(3.7, 3.9, 11)
+    >>> curves = [(n, p0, 1 / (1 + np.exp((p0 - 3.8) * n**0.5)), 0.01 + 0 * p0) for n in (64, 256)]
+    >>> q, n = collapse_quality_grid(curves, np.array([3.78, 3.80, 3.82]), 0.5)
+    >>> int(np.argmin(q)), bool(np.isclose(q[1], collapse_quality(curves, 3.80, 0.5)[0]))
+    (1, True)
+    """
+    grid = np.asarray(p0_grid, dtype=float)
+    clean = []
+    for n, p0, y, se in curves:
+        ok = np.isfinite(y)
+        e = np.nan_to_num(np.asarray(se, float)[ok], nan=0.0)
+        clean.append((float(n), np.asarray(p0, float)[ok], np.asarray(y, float)[ok], e))
+    total = np.zeros(grid.size)
+    pairs = np.zeros(grid.size, dtype=int)
+    for j, (nj, pj, yj, ej) in enumerate(clean):
+        for i, (ni, pi, yi, ei) in enumerate(clean):
+            if i == j or pi.size < 2 or pj.size == 0:
+                continue
+            # inside i's range: compared in the scaled variable, as collapse_quality does
+            xj = (pj[None, :] - grid[:, None]) * nj**exponent
+            lo, hi = ((pi[k] - grid) * ni**exponent for k in (0, -1))
+            inside = (xj >= lo[:, None]) & (xj <= hi[:, None])
+            at = grid[:, None] + xj / ni**exponent  # j's points on i's p0 axis
+            yi_j = np.interp(at, pi, yi)
+            ei_j = np.interp(at, pi, ei)
+            var = ej[None, :] ** 2 + ei_j**2 + 2 * floor**2
+            term = (yj[None, :] - yi_j) ** 2 / np.maximum(var, 1e-300)
+            total += np.where(inside, term, 0.0).sum(axis=1)
+            pairs += inside.sum(axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        q = np.where(pairs > 0, total / np.maximum(pairs, 1), np.nan)
+    return q, pairs
+
+
 def _best_collapse(curves, p0_grid, a_grid, floor):
     best = (np.inf, np.nan, np.nan, 0)
     for a in a_grid:
-        for p in p0_grid:
-            q, n = collapse_quality(curves, p, a, floor)
-            if np.isfinite(q) and q < best[0]:
-                best = (q, p, a, n)
+        q, n = collapse_quality_grid(curves, p0_grid, a, floor)
+        finite = np.isfinite(q)
+        if not np.any(finite):
+            continue
+        k = int(np.argmin(np.where(finite, q, np.inf)))  # the first of equal minima
+        if q[k] < best[0]:
+            best = (float(q[k]), float(p0_grid[k]), float(a), int(n[k]))
     return best
 
 
