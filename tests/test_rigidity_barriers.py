@@ -65,6 +65,20 @@ def test_fit_recovers_a_known_transition():
     assert fixed["beta"] == 1.3 and fixed["A"] == pytest.approx(0.8, rel=1e-3)
 
 
+def test_fit_converges_to_the_exact_parameters_of_noise_free_weighted_data():
+    # the study's case: a window below p0* (no point beyond it), weights 1/sigma, and an
+    # exponent below 1 (infinite slope at p0*): the exact Jacobian takes every fit to the
+    # least-squares minimum, here the data's own parameters
+    x = np.linspace(3.70, 3.84, 8)
+    for a, p_star, beta in ((0.5, 3.863, 1.7), (2.0, 3.90, 0.6), (0.1, 3.845, 3.0)):
+        y = a * (p_star - x) ** beta
+        f = fit_vanishing_power(x, y, 0.01 * y + 1e-4)
+        assert f["p_star"] == pytest.approx(p_star, abs=1e-7)
+        assert f["beta"] == pytest.approx(beta, rel=1e-6)
+        assert f["A"] == pytest.approx(a, rel=1e-5)
+        assert f["cost"] < 1e-16
+
+
 def test_p0_star_estimate_brackets_the_truth_and_sizes_cross():
     def small(p0, n):  # finite-size roundings of one transition at 3.81: the curves cross
         w, a = (0.02, 0.45) if n == 64 else (0.01, 0.5)

@@ -211,6 +211,18 @@ def fit_vanishing_power(
                 b = beta if beta is not None else math.exp(theta[2])
                 return w * (_vanishing(x, a, theta[1], b) - y)
 
+            def jac(theta):
+                # d/d(log A), d/dp*, d/d(log beta) of w A u**beta, u = max(p* - x, 0)
+                a = math.exp(theta[0])
+                b = beta if beta is not None else math.exp(theta[2])
+                u = np.clip(theta[1] - x, 0.0, None)
+                pos = u > 0
+                ub = np.where(pos, u, 1.0) ** b * pos
+                cols = [w * a * ub, w * a * b * np.where(pos, ub / np.where(pos, u, 1.0), 0.0)]
+                if beta is None:
+                    cols.append(w * a * b * ub * np.log(np.where(pos, u, 1.0)))
+                return np.stack(cols, axis=1)
+
             theta0 = [math.log(a_start), min(max(p_start, lo + 1e-6), hi - 1e-6)]
             lb, ub = [-50.0, lo], [50.0, hi]
             if beta is None:
@@ -218,7 +230,7 @@ def fit_vanishing_power(
                 lb.append(math.log(0.05))
                 ub.append(math.log(10.0))
             try:
-                r = least_squares(resid, theta0, bounds=(lb, ub), x_scale="jac")
+                r = least_squares(resid, theta0, jac=jac, bounds=(lb, ub), x_scale="jac")
             except ValueError:
                 continue
             if best is None or r.cost < best.cost:
