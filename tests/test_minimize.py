@@ -193,3 +193,21 @@ def test_two_stage_minimize_ends_at_the_tolerance_and_counts_both_stages():
     tiny = Minimizer(model, ftol=1e-10, maxiter=3)
     bad = two_stage_minimize(tiny, State.from_tissue(start), reference_pairs=ref)
     assert not bad.converged and "no convergence" in bad.reason
+
+
+def test_a_stretch_out_of_iterations_escalates_to_the_next_method_from_where_it_stopped():
+    model = VertexModel(p0=3.86)  # a flat landscape near the rigidity transition
+    start = voronoi_tissue(64, seed=3)
+    plain = Minimizer(model, maxiter=60).relax(start)
+    assert not plain.converged and "no convergence in 60 iterations" in plain.reason
+    assert plain.escalated == []
+    esc = Minimizer(model, maxiter=60, escalate=("plbfgs", "newton")).relax(start)
+    assert esc.converged and esc.escalated[0] == "plbfgs", esc.reason
+    assert max_component(model, esc.tissue) < 1e-9
+    # it went on from L-BFGS's 60 iterations: more iterations in all than that stretch
+    assert esc.iterations > 60
+    # unset, the settings (cache keys) are those of before; set, they say so
+    assert "escalate" not in Minimizer(model).settings()
+    assert Minimizer(model, escalate="plbfgs").settings()["escalate"] == ["plbfgs"]
+    with pytest.raises(ValueError, match="escalate must name methods"):
+        Minimizer(model, escalate=("bfgs",))

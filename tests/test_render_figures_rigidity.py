@@ -64,3 +64,19 @@ def test_the_collapse_panel_shows_the_first_collapse_that_locates_p0_star():
     report["collapses"] = [every]
     ax = figure_rigidity_sizes(report).axes[3]
     assert "not located" in ax.get_title()
+
+
+def test_barrier_means_over_part_of_the_sample_are_drawn_hollow_and_counted():
+    from intercalate.render.figures.rigidity import figure_rigidity_sizes
+
+    rows = [
+        {"p0": p, "frac_rigid": 1.0, "n_G": 4, "mean_G": 1e-3, "se_G": 1e-4, "n_barriers": nb,
+         "mean_du": d, "se_du": d and 0.1 * d, "failed": 0, "missing": m}
+        for p, nb, d, m in [(3.80, 8, 2e-2, 0), (3.84, 5, 5e-3, 3), (3.86, 1, 1e-8, 7),
+                            (3.88, 0, None, 8)]
+    ]  # fmt: skip
+    ax = figure_rigidity_sizes({"points": {"1024": rows}, "p0_star": {}}).axes[2]
+    (label,) = [t.get_text() for t in ax.get_legend().get_texts() if "N = " in t.get_text()]
+    assert label == "N = 1024: 14 barriers, 0 failed paths; open: 2 points with rows missing"
+    hollow = [ln for ln in ax.get_lines() if ln.get_markerfacecolor() == "white"]
+    assert len(hollow) == 1 and list(hollow[0].get_xdata()) == [3.84, 3.86]

@@ -52,6 +52,7 @@ escapes, the energy evaluation). The working state, its coordinates, merges and 
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -112,6 +113,9 @@ class MinimizeResult:
         means a certified minimum: saddles are left down their negative direction.
     escapes : int
         Saddles left that way.
+    escalated : list of str
+        The methods this minimisation handed over to when a stretch ran out of iterations
+        (``Minimizer(escalate=...)``), in order; empty if none.
     """
 
     state: State
@@ -124,6 +128,7 @@ class MinimizeResult:
     events: list = field(default_factory=list)
     certificate: object = None
     escapes: int = 0
+    escalated: list = field(default_factory=list)
 
     @property
     def certified(self) -> bool | None:
@@ -201,6 +206,12 @@ class Minimizer:
         and steps down from saddles; :meth:`minimize` does when asked.
     max_escapes : int, default 20
         Saddles a minimisation may leave before it gives up (not converged).
+    escalate : sequence of str, default ()
+        Methods a minimisation hands over to, in turn, when a stretch runs out of
+        ``maxiter`` iterations: the next one continues from where the last stopped (on the
+        flat landscapes near the rigidity transition, the preconditioned L-BFGS finishes in
+        a few hundred iterations what L-BFGS crawls through). Empty: such a stretch ends the
+        minimisation, not converged (the default, and every preset's).
 
     Examples
     --------
@@ -227,11 +238,16 @@ class Minimizer:
         kernel: str = "auto",
         certify: bool = True,
         max_escapes: int = 20,
+        escalate: Sequence[str] = (),
     ):
         if not isinstance(model, VertexModel):
             raise ValueError(f"model must be a VertexModel, got {type(model).__name__}")
         if method not in METHODS:
             raise ValueError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
+        escalate = (escalate,) if isinstance(escalate, str) else tuple(escalate)
+        for m in escalate:
+            if m not in METHODS:
+                raise ValueError(f"escalate must name methods ({', '.join(METHODS)}), got {m!r}")
         if topology not in ("passive", "fixed"):
             raise ValueError(f"topology must be 'passive' or 'fixed', got {topology!r}")
         for name, v in (("ftol", ftol), ("merge_length", merge_length), ("max_step", max_step)):
@@ -251,6 +267,7 @@ class Minimizer:
         self._coeffs = None
         self.certify = bool(certify)
         self.max_escapes = int(max_escapes)
+        self.escalate = escalate
 
     def settings(self) -> dict:
         """The settings that change results (for cache keys and reports)."""
@@ -264,6 +281,8 @@ class Minimizer:
             "max_step": self.max_step,
             "max_events": self.max_events,
             "memory": self.memory,
+            # only when set: the keys of every existing setting stay as they were
+            **({"escalate": list(self.escalate)} if self.escalate else {}),
         }
 
     # ----------------------------------------------------------------- public API
@@ -344,6 +363,7 @@ class Minimizer:
         energy = np.nan
         fmax = np.inf
         cert, escapes = None, 0
+        method, escalated = self.method, []
         while True:
             coords = _Coords(state, constraint)
             run = {
@@ -351,7 +371,7 @@ class Minimizer:
                 "fire": self._fire,
                 "newton": self._newton,
                 "plbfgs": self._plbfgs,
-            }[self.method]
+            }[method]
             status, energy, fmax, it, nev, closing = run(state, coords, protect)
             total_it += it
             total_ev += nev
@@ -411,6 +431,13 @@ class Minimizer:
                     break
                 events.append(ev)
             else:
+                nxt = [m for m in self.escalate if m != method and m not in escalated]
+                if nxt:
+                    # the next method goes on from this state (iterations and evaluations
+                    # of both count)
+                    method = nxt[0]
+                    escalated.append(method)
+                    continue
                 reason = f"no convergence in {self.maxiter} iterations (max force {fmax:.3g})"
                 break
             if len(events) > self.max_events:
@@ -434,6 +461,7 @@ class Minimizer:
             events,
             cert,
             escapes,
+            escalated,
         )
 
     # ----------------------------------------------------------------- energy

@@ -86,8 +86,13 @@ def figure_rigidity_sizes(report: Mapping) -> Figure:
         x, d, e = _col(rows, "p0"), _col(rows, "mean_du"), _col(rows, "se_du")
         failed = int(np.nansum(_col(rows, "failed")))
         nb = int(np.nansum(_col(rows, "n_barriers")))
+        partial = (np.nan_to_num(_col(rows, "missing")) > 0) & np.isfinite(d) & (d > 0)
         label = f"N = {n}: {nb} barriers, {failed} failed paths"
+        if partial.any():
+            label += f"; open: {int(partial.sum())} points with rows missing"
         any_du |= _positive_errorbar(ax, x, d, e, COLORS.get(n), label)
+        # a mean over part of the sample is drawn hollow: it is not yet the point's value
+        ax.plot(x[partial], d[partial], "o", ms=5, mfc="white", color=COLORS.get(n), zorder=3)
     if any_du:
         ax.set_yscale("log")
     ax.set_xlim(axes[0, 0].get_xlim())
