@@ -211,7 +211,10 @@ class Minimizer:
         ``maxiter`` iterations: the next one continues from where the last stopped (on the
         flat landscapes near the rigidity transition, the preconditioned L-BFGS finishes in
         a few hundred iterations what L-BFGS crawls through). Empty: such a stretch ends the
-        minimisation, not converged (the default, and every preset's).
+        minimisation, not converged (the default, and every preset's). The trajectory is
+        then another one, and on a flat landscape so may be the minimum it ends in: near
+        the rigidity transition a T1 path escalated this way can follow another branch, with
+        another barrier, than the same path run by the preconditioned L-BFGS from the start.
 
     Examples
     --------

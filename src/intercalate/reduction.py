@@ -5,9 +5,9 @@ OpenBLAS build with the same kernels) runs on one thread up to 10,000 elements a
 splits the sum over the threads it may use. Each thread count rounds the sum differently, so a
 minimisation of a tissue of more than about 2,500 cells (four coordinates a cell) took other
 iterates under other thread counts: the same 4,096-cell spec relaxed to different minima
-(energy 31.067 with 23 passive T1s on one BLAS thread, 31.179 with 21 on two), that is, the
-survey's workers (one thread each) and a scene's own process (every thread) built different
-tissues under the same key.
+(other energies, other passive T1s) on one BLAS thread and on two, that is, the survey's
+workers (one thread each) and a scene's own process (every thread) built different tissues
+under the same key.
 
 :func:`fixed_dot` is ``np.dot`` up to :data:`BLAS_ONE_THREAD` elements, bitwise (every
 tissue of up to 2,500 cells is computed exactly as before), and above that the sum, in order,
