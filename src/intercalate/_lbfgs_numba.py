@@ -62,8 +62,9 @@ _KERNEL_STAMP = _kernels.KERNEL_STAMP ^ _kernels.source_stamp(reduction.__file__
 
 
 # --------------------------------------------------------------------------- helpers
-#: :func:`intercalate.reduction.fixed_dot`, compiled (the same blocks, the same rounding).
-fixed_dot = njit(cache=True)(reduction.fixed_dot)
+#: :func:`intercalate.reduction.fixed_dot`, compiled and inlined into the loops (the same
+#: blocks, the same rounding, no call in the minimiser's hot loop).
+fixed_dot = njit(cache=True, inline="always")(reduction.fixed_dot)
 
 
 @njit(cache=True)
