@@ -202,3 +202,83 @@ def test_an_interrupted_item_is_not_reported_as_failed():
     except SystemError as exc:
         with pytest.raises(KeyboardInterrupt):
             raise_if_interrupted(exc)
+
+
+def _log_of_an_interrupted_sync(filtered: bool) -> list[str]:
+    """Ctrl-C in ``distributed.utils.sync`` before its future exists, as a SIGTERM to a survey
+    can land; returns what ``tornado.application`` let through to a handler."""
+    import logging
+    import signal
+    import threading
+
+    from distributed.utils import LoopRunner, sync
+
+    from intercalate.survey.executors import DaskCancelNoise
+
+    seen: list[str] = []
+
+    class Keep(logging.Handler):
+        def emit(self, record):
+            seen.append(self.format(record))
+
+    logger = logging.getLogger("tornado.application")
+    handler, noise = Keep(), DaskCancelNoise()
+    logger.addHandler(handler)
+    if filtered:
+        logger.addFilter(noise)
+    old = signal.signal(signal.SIGINT, signal.default_int_handler)
+    runner = LoopRunner(asynchronous=False)
+    runner.start()
+    try:
+        loop = runner.loop
+        loop.add_callback(time.sleep, 1.0)  # keep the loop busy: sync's coroutine waits
+        main = threading.main_thread().ident
+        threading.Timer(0.2, signal.pthread_kill, (main, signal.SIGINT)).start()
+
+        async def nothing():
+            return None
+
+        with pytest.raises(KeyboardInterrupt):
+            sync(loop, nothing)
+        time.sleep(1.5)  # the loop wakes, runs the cancel callback, logs (or not)
+    finally:
+        runner.stop()
+        signal.signal(signal.SIGINT, old)
+        logger.removeHandler(handler)
+        logger.removeFilter(noise)
+    return seen
+
+
+def test_dask_cancel_noise_is_dropped_and_nothing_else():
+    """The traceback ``distributed`` logs when an interrupt lands in one of its waits is
+    dropped by the executor's filter; other records on that logger pass."""
+    import logging
+    import sys
+
+    pytest.importorskip("distributed")
+    from intercalate.survey.executors import DaskCancelNoise
+
+    raw = _log_of_an_interrupted_sync(filtered=False)
+    if any("NameError" in line for line in raw):  # this version of distributed has the bug
+        assert not any("NameError" in line for line in _log_of_an_interrupted_sync(True))
+
+    # The filter's rule, on records made here: a NameError raised in ``cancel`` of a file
+    # named distributed/utils.py is dropped; the same error elsewhere, or another error in
+    # that function, passes.
+    def record_of(source: str, filename: str) -> logging.LogRecord:
+        scope: dict = {}
+        exec(compile(source, filename, "exec"), scope)
+        try:
+            scope["cancel"]()
+        except Exception:
+            info = sys.exc_info()
+        return logging.LogRecord("tornado.application", logging.ERROR, "", 0, "x", (), info)
+
+    unbound = "def cancel():\n    return undefined_name\n"
+    other = "def cancel():\n    raise ValueError('x')\n"
+    noise = DaskCancelNoise()
+    assert not noise.filter(record_of(unbound, "/x/site-packages/distributed/utils.py"))
+    assert noise.filter(record_of(unbound, "/x/site-packages/mypkg/utils.py"))
+    assert noise.filter(record_of(other, "/x/site-packages/distributed/utils.py"))
+    plain = logging.LogRecord("tornado.application", logging.ERROR, "", 0, "x", (), None)
+    assert noise.filter(plain)

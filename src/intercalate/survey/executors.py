@@ -19,6 +19,7 @@ the caller's to keep.
 
 from __future__ import annotations
 
+import logging
 import multiprocessing
 import os
 import signal
@@ -32,6 +33,7 @@ from dataclasses import dataclass
 from typing import Any
 
 __all__ = [
+    "DaskCancelNoise",
     "DaskExecutor",
     "Executor",
     "Outcome",
@@ -397,6 +399,33 @@ class ProcessExecutor(Executor):
 # --------------------------------------------------------------------------------------------
 
 
+class DaskCancelNoise(logging.Filter):
+    """Drops the traceback ``distributed`` logs when Ctrl-C lands in one of its waits.
+
+    ``distributed.utils.sync`` answers a ``KeyboardInterrupt`` by scheduling a ``cancel``
+    callback on the event loop. If the interrupt arrived before the awaited future existed,
+    that callback raises ``NameError`` (a bug of ``distributed`` 2026.11), and tornado logs it
+    with a full traceback on ``tornado.application``. The survey then ends correctly (exit
+    130, finished rows kept), but the user sees a traceback. This filter drops exactly that
+    record: a ``NameError`` raised in a function named ``cancel`` of ``distributed/utils.py``.
+    Every other record passes.
+    """
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        """``False`` for the ``cancel`` callback's ``NameError``, ``True`` otherwise."""
+        exc_info = record.exc_info
+        if not exc_info or not isinstance(exc_info[1], NameError):
+            return True
+        tb = exc_info[2]
+        while tb is not None and tb.tb_next is not None:
+            tb = tb.tb_next
+        if tb is None:
+            return True
+        code = tb.tb_frame.f_code
+        where = code.co_filename.replace(os.sep, "/")
+        return not (code.co_name == "cancel" and where.endswith("distributed/utils.py"))
+
+
 class DaskExecutor(Executor):
     """Runs items on a Dask cluster through ``dask.distributed``.
 
@@ -455,6 +484,8 @@ class DaskExecutor(Executor):
         else:
             raise TypeError(f"address must be None, a string, a Client or a cluster: {address!r}")
         self._max_in_flight = max_in_flight
+        self._noise = DaskCancelNoise()
+        logging.getLogger("tornado.application").addFilter(self._noise)
 
     @property
     def n_workers(self) -> int:
@@ -529,6 +560,7 @@ class DaskExecutor(Executor):
                 obj.close()
             except Exception:
                 pass
+        logging.getLogger("tornado.application").removeFilter(self._noise)
 
 
 # --------------------------------------------------------------------------------------------
