@@ -94,3 +94,28 @@ def test_p0_star_estimate_brackets_the_truth_and_sizes_cross():
     cross = est["crossing_mean_du"]
     assert cross is not None and 3.7 < cross.value < 3.9
     assert cross.details["fraction"] > 0.5
+
+
+def test_without_bootstrap_every_estimate_is_a_number_and_says_so():
+    """``n_boot=0`` (the README check recomputes the points that way): the estimates exist,
+    their intervals are undefined, and the share of replicates that locate them is 1 (the
+    point estimate itself), not a NaN from an empty mean."""
+    import warnings
+
+    def small(p0, n):  # as above, with barriers below 1e-4 vanishing
+        w, a = (0.02, 0.45) if n == 64 else (0.01, 0.5)
+        return np.maximum(a * (w * np.log1p(np.exp((3.81 - p0) / w))) ** 1.2 - 1e-4, 0.0)
+
+    p0s = np.round(np.arange(3.60, 3.901, 0.02), 3)
+    r64 = _synthetic(p0s, 64, 12, small, noise=0.05)
+    r256 = _synthetic(p0s, 256, 6, small, noise=0.05)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        est = estimate_p0_star(
+            r64, r256, n_boot=0, crossing_observables=("mean_du",), zero_level=0.5
+        )
+    for key in ("crossing_mean_du", "zero_level"):
+        assert est[key] is not None, key
+        assert np.isfinite(est[key].value)
+        assert est[key].details["fraction"] == 1.0
+        assert est[key].n_boot == 0

@@ -448,7 +448,7 @@ def estimate_p0_star(
                 ci=hci,
                 se=hse,
                 n_boot=int(np.isfinite(hs).sum()),
-                details={"fraction": float(np.mean(np.isfinite(hs)))},
+                details={"fraction": float(np.mean(np.isfinite(hs))) if hs.size else 1.0},
             )
         else:
             out["zero_level"] = None
@@ -470,7 +470,7 @@ def estimate_p0_star(
                     )
                 )
             cs = np.array(cs)
-            frac = float(np.mean(np.isfinite(cs))) if cs.size else 0.0
+            frac = float(np.mean(np.isfinite(cs))) if cs.size else float(np.isfinite(c0))
             if not np.isfinite(c0):
                 out[f"crossing_{name}"] = None
                 continue
