@@ -10,6 +10,7 @@ from intercalate.stability import (
     escape_saddle,
     hessian_index,
     hessian_scale,
+    lowest_eigenpair,
     reduced_hessian_of,
     zero_eigenvalue_tol,
 )
@@ -138,7 +139,7 @@ def stall_sparse_eigensolver(monkeypatch) -> list:
     real = stab.lowest_eigenvalues
     calls = []
 
-    def stalled(hz, modes=None, k=1, dense_below=64, sigma=None, tol=1e-8):
+    def stalled(hz, modes=None, k=1, dense_below=64, sigma=None, tol=1e-8, maxiter=None):
         calls.append(dense_below)
         if dense_below < hz.shape[0]:
             raise ArpackNoConvergence("no convergence", np.zeros(0), np.zeros((0, 0)))
@@ -263,3 +264,80 @@ def test_shifted_is_the_sparse_sum_bitwise():
             assert np.array_equal(got.indptr, want.indptr)
             assert np.array_equal(got.indices, want.indices)
             assert np.array_equal(got.data, want.data)
+
+
+def _crowded_saddle_hessian(n=600, seed=0):
+    """A sparse symmetric matrix with the spectrum of the flat landscape near ``p0*`` (a
+    1024-cell T1 path at ``p0 = 3.86``): three eigenvalues just below ``-tol``, hundreds
+    within ``1e-8`` of zero, the rest spread from zero to 10; eigenvectors mixed by sparse
+    rotations."""
+    import scipy.sparse as sp
+
+    rng = np.random.default_rng(seed)
+    d = np.r_[
+        [-2.3e-7, -1.5e-7, -1.2e-7],
+        rng.uniform(-1e-8, 1e-8, 230),
+        10.0 * rng.uniform(0.0, 1.0, n - 233) ** 4,  # a continuum down to zero
+    ]
+    h = sp.diags(d).tocsr()
+    for _ in range(3):  # random Givens rotations on disjoint pairs: sparse and orthogonal
+        perm = rng.permutation(n)
+        i, j = perm[: n // 2], perm[n // 2 :]
+        c = np.cos(rng.uniform(0, np.pi, n // 2))
+        sn = np.sqrt(1 - c**2)
+        g = sp.coo_matrix(
+            (np.r_[c, c, sn, -sn], (np.r_[i, j, i, j], np.r_[i, j, j, i])), shape=(n, n)
+        ).tocsr()
+        h = (g @ h @ g.T).tocsr()
+    return h, d.min()
+
+
+def test_lowest_eigenpair_of_a_crowded_saddle_by_spectrum_slicing(monkeypatch):
+    """Hundreds of eigenvalues near zero (where Lanczos for the smallest took minutes a call):
+    the lowest eigenpair equals dense ``eigh``'s, with a handful of factorisations."""
+    import intercalate.stability as stab
+    from intercalate.hessian import lowest_eigenvalues
+
+    h, lowest = _crowded_saddle_hessian()
+    n = h.shape[0]
+    modes = np.zeros((n, 2))
+    modes[:, 0] = 1.0
+    modes[::2, 1], modes[1::2, 1] = 1.0, -1.0
+    modes /= np.linalg.norm(modes, axis=0)
+    tol = 1e-7
+    factorisations = []
+    real = stab.factor_with_inertia
+    monkeypatch.setattr(stab, "factor_with_inertia", lambda a: factorisations.append(1) or real(a))
+    for m in (np.zeros((n, 0)), modes):
+        factorisations.clear()
+        value, vector = lowest_eigenpair(h, m, tol, hessian_scale(h))
+        w, v = lowest_eigenvalues(h, m, k=1, dense_below=n)
+        assert value == pytest.approx(w[0], rel=1e-6)
+        assert abs(vector @ v[:, 0]) == pytest.approx(1.0, abs=1e-8)
+        # the inertia at -tol, then -2 tol and -4 tol (the lowest is -2.3 tol)
+        assert len(factorisations) <= 3
+    assert lowest_eigenpair(h, np.zeros((n, 0)), tol, hessian_scale(h))[0] == pytest.approx(
+        lowest, rel=1e-6
+    )
+
+
+def test_lowest_eigenpair_without_a_negative_and_with_unknown_inertia(monkeypatch):
+    """No eigenvalue below ``-tol``: the shift below the spectrum, as the certificate's;
+    a factorisation that cannot count: a short Lanczos run, then dense ``eigh``."""
+    import intercalate.stability as stab
+    from intercalate.hessian import lowest_eigenvalues
+
+    h, _ = _crowded_saddle_hessian(seed=1)
+    n = h.shape[0]
+    shifted_up = (h + 3e-7 * stab.sp.identity(n)).tocsr()  # every eigenvalue above -tol
+    value, vector = lowest_eigenpair(shifted_up, np.zeros((n, 0)), 1e-7, hessian_scale(h))
+    w, v = lowest_eigenvalues(shifted_up, np.zeros((n, 0)), k=1, dense_below=n)
+    # (a shift far below a crowded bottom resolves the value to well within the rule's tol,
+    # which is all a minimum's certificate reads)
+    assert value == pytest.approx(w[0], abs=1e-3 * 1e-7)
+    monkeypatch.setattr(stab, "factor_with_inertia", lambda a: (None, -1))
+    calls = stall_sparse_eigensolver(monkeypatch)
+    value, vector = lowest_eigenpair(h, np.zeros((n, 0)), 1e-7, hessian_scale(h))
+    assert calls == [64, n]  # the short sparse try, then the dense one
+    w, v = lowest_eigenvalues(h, np.zeros((n, 0)), k=1, dense_below=n)
+    assert value == pytest.approx(w[0], rel=1e-9)

@@ -348,6 +348,7 @@ def lowest_eigenvalues(
     dense_below: int = 64,
     sigma: float | None = None,
     tol: float = 1e-8,
+    maxiter: int | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """The ``k`` lowest eigenvalues (and vectors) of ``hz`` with ``modes`` projected out.
 
@@ -357,7 +358,9 @@ def lowest_eigenvalues(
     Above, with ``sigma`` (a number below the lowest eigenvalue, e.g. ``-tol`` when the
     inertia says no eigenvalue is below it): shift-invert ``eigsh`` around ``sigma``, with
     ``hz - sigma I`` factorised once and the projection applied by a Woodbury correction;
-    without ``sigma``: Lanczos (``eigsh``, smallest algebraic) on the projected operator.
+    without ``sigma``: Lanczos (``eigsh``, smallest algebraic) on the projected operator,
+    at most ``maxiter`` restarts (default ``20 n``; slow where many eigenvalues crowd near
+    the lowest: :func:`intercalate.stability.lowest_eigenpair` slices the spectrum instead).
 
     Returns
     -------
@@ -391,7 +394,7 @@ def lowest_eigenvalues(
 
     op = LinearOperator((n, n), matvec=mv, dtype=float)
     if sigma is None:
-        w, v = eigsh(op, k=k, which="SA", tol=tol, maxiter=20 * n)
+        w, v = eigsh(op, k=k, which="SA", tol=tol, maxiter=maxiter or 20 * n)
         order = np.argsort(w)
         return w[order], v[:, order]
     lu = splu(

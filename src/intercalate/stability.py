@@ -10,7 +10,12 @@ splitting), :func:`certify` looks at the second derivative in the minimiser's co
 ``min_eigenvalue``
     the lowest eigenvalue with the two rigid translations projected out (exact zero modes of
     the periodic energy), by dense ``eigh`` for small systems and shift-invert ``eigsh``
-    below the spectrum for large ones.
+    below the spectrum for large ones. At a saddle the shift comes from spectrum slicing
+    (:func:`lowest_eigenpair`): the inertia of ``H - s I`` for ``s = -2 tol, -4 tol, ...``
+    finds a shift within a factor 2 of the lowest eigenvalue, which shift-invert then
+    resolves in a few iterations. (Lanczos for the smallest eigenvalue, which this replaces,
+    took minutes a call on the flat landscapes near ``p0*``: a 1024-cell T1 path at
+    ``p0 = 3.86`` with hundreds of eigenvalues within ``1e-8`` of zero.)
 
 What is certified (``kind``):
 
@@ -70,16 +75,22 @@ if TYPE_CHECKING:  # pragma: no cover
     from .workstate import Coordinates, EdgeLength, State
 
 __all__ = [
+    "LANCZOS_MAXITER",
     "ZERO_EIGENVALUE_RTOL",
     "Certificate",
     "certify",
     "escape_saddle",
     "hessian_index",
     "hessian_scale",
+    "lowest_eigenpair",
     "reduced_hessian_of",
     "shifted",
     "zero_eigenvalue_tol",
 ]
+
+#: Restarts of the Lanczos run of :func:`lowest_eigenpair` where the inertia is unknown
+#: (dense ``eigh`` after them).
+LANCZOS_MAXITER = 300
 
 #: Relative part of the zero-eigenvalue rule (times :func:`hessian_scale`).
 ZERO_EIGENVALUE_RTOL = 1e-8
@@ -282,20 +293,92 @@ def _certify(mini, state, coords, energy, pinned, eigenvalue) -> Certificate:
             return Certificate("saddle", neg, float("nan"), tol, note)
         if low >= 0:
             return Certificate("degenerate minimum", 0, float("nan"), tol, note)
-    # no eigenvalue below -tol: shift-invert just below; else Lanczos for the lowest
-    sigma = -(tol + 1e-3 * scale) if neg == 0 else None
-    try:
-        w, v = lowest_eigenvalues(hz, modes, k=1, sigma=sigma, tol=1e-6)
-    except ArpackNoConvergence:
-        # a cluster of eigenvalues near zero (floppy modes) can stall ARPACK: dense eigh
-        w, v = lowest_eigenvalues(hz, modes, k=1, dense_below=n)
-    mu = float(w[0])
+    mu, vec = lowest_eigenpair(hz, modes, tol, scale, negatives=neg)
     if neg < 0:  # pivoting was not symmetric: fall back on the eigenvalue alone
         neg = int(mu < -tol)
     if neg > 0 or mu < -tol:
-        return Certificate("saddle", max(neg, 1), mu, tol, note, v[:, 0])
+        return Certificate("saddle", max(neg, 1), mu, tol, note, vec)
     kind = "minimum" if mu > tol else "degenerate minimum"
     return Certificate(kind, 0, mu, tol, note)
+
+
+def lowest_eigenpair(
+    hz: sp.spmatrix,
+    modes: np.ndarray,
+    tol: float,
+    scale: float,
+    negatives: int | None = None,
+) -> tuple[float, np.ndarray | None]:
+    """The lowest eigenvalue of ``hz`` (``modes`` projected out) and its eigenvector.
+
+    Below ``64`` unknowns by dense ``eigh``. Above, by shift-invert ``eigsh`` around a shift
+    ``s`` below the whole spectrum, found by the inertia of factorisations of ``hz - s I``
+    (Sylvester's law: the number of negative pivots is the number of eigenvalues below
+    ``s``): ``s = -(tol + 1e-3 scale)`` when no eigenvalue is below ``-tol``; otherwise
+    ``s = -2 tol, -4 tol, ...`` until none is below ``s``, so the lowest eigenvalue lies in
+    ``[s, s/2)`` and shift-invert separates it from the rest in a few iterations however
+    many eigenvalues crowd near zero. Where a factorisation cannot count (non-symmetric
+    pivoting, a zero pivot): Lanczos of at most :data:`LANCZOS_MAXITER` restarts. Where
+    ARPACK does not converge: dense ``eigh``.
+
+    Parameters
+    ----------
+    hz : sparse matrix, shape (n, n)
+        A reduced Hessian (symmetric), energy per length squared.
+    modes : ndarray, shape (n, m)
+        Orthonormal columns projected out (the translations; ``m`` may be 0).
+    tol : float
+        The zero-eigenvalue rule's tolerance (:func:`zero_eigenvalue_tol`).
+    scale : float
+        :func:`hessian_scale` of ``hz``.
+    negatives : int, optional
+        The number of eigenvalues below ``-tol`` if already known (a certificate's inertia;
+        negative if unknown).
+
+    Returns
+    -------
+    value : float
+        ``nan`` for an empty matrix.
+    vector : ndarray, shape (n,), or None
+        Unit eigenvector (``None`` for an empty matrix).
+
+    Examples
+    --------
+    >>> import numpy as np, scipy.sparse as sp
+    >>> h = sp.diags(np.r_[-2e-7, np.full(99, 1e-9), np.linspace(1.0, 2.0, 100)]).tocsr()
+    >>> value, vector = lowest_eigenpair(h, np.zeros((200, 0)), tol=1e-8, scale=2.0)
+    >>> round(value / -2e-7, 6), int(np.argmax(abs(vector)))
+    (1.0, 0)
+    """
+    n = hz.shape[0]
+    if n == 0:
+        return float("nan"), None
+    if n > 64:
+        if negatives is None:
+            _, negatives = factor_with_inertia(shifted(hz, tol))
+        sigma = None
+        if negatives == 0:
+            sigma = -(tol + 1e-3 * scale)
+        elif negatives > 0:
+            s, bound = -2.0 * tol, -(2.0 * scale + 1.0)
+            while s >= bound:
+                _, below = factor_with_inertia(shifted(hz, -s))
+                if below < 0:
+                    break
+                if below == 0:
+                    sigma = s
+                    break
+                s *= 2.0
+        try:
+            if sigma is not None:
+                w, v = lowest_eigenvalues(hz, modes, k=1, sigma=sigma, tol=1e-6)
+            else:  # the inertia is unknown: a short Lanczos run
+                w, v = lowest_eigenvalues(hz, modes, k=1, tol=1e-6, maxiter=LANCZOS_MAXITER)
+            return float(w[0]), v[:, 0]
+        except ArpackNoConvergence:
+            pass
+    w, v = lowest_eigenvalues(hz, modes, k=1, dense_below=n)
+    return float(w[0]), v[:, 0]
 
 
 def shifted(h: sp.spmatrix, s: float) -> sp.csr_matrix:
@@ -352,15 +435,10 @@ def escape_saddle(
     if vector is None:
         hz, z, _ = reduced_hessian_of(mini, state, coords)
         modes = translation_modes(coords, hz.shape[0])
-        try:
-            w, vv = lowest_eigenvalues(hz, modes, k=1)
-        except ArpackNoConvergence:
-            # as in certify: a cluster of near-zero eigenvalues can stall Lanczos (a 64-cell
-            # T1 path at p0 = 3.88 failed on it); dense eigh instead
-            w, vv = lowest_eigenvalues(hz, modes, k=1, dense_below=hz.shape[0])
-        if not w[0] < 0:
+        scale = hessian_scale(hz) if hz.shape[0] else 1.0
+        mu, vector = lowest_eigenpair(hz, modes, zero_eigenvalue_tol(scale, mini.ftol), scale)
+        if not mu < 0:
             return False
-        vector = vv[:, 0]
     v = vector / max(np.max(np.abs(vector)), 1e-300)
     x0 = state.x
     e0, _, d0, *_ = mini.full_evaluation(x0, state)
