@@ -119,3 +119,21 @@ def test_without_bootstrap_every_estimate_is_a_number_and_says_so():
         assert np.isfinite(est[key].value)
         assert est[key].details["fraction"] == 1.0
         assert est[key].n_boot == 0
+
+
+def test_separated_neighbours_counts_pairs_inside_the_window_with_errors():
+    from intercalate.analysis.rigidity_barriers import separated_neighbours
+
+    p0 = [3.70, 3.74, 3.76, 3.78, 3.84, 3.86]
+    mean = [0.12, 0.08, 0.079, None, 0.005, 0.004]
+    se = [0.01, 0.01, 0.01, 0.01, 0.001, 0.001]
+    r = separated_neighbours(p0, mean, se, window=(3.70, 3.84), z=2.0)
+    # 3.70-3.74 separated (z = 2.83), 3.74-3.76 not (0.07); the pairs with 3.78 have no mean
+    # and 3.84-3.86 lies outside the window
+    assert r["n_pairs"] == 2 and r["n_separated"] == 1
+    assert [q[:2] for q in r["pairs"]] == [[3.70, 3.74], [3.74, 3.76]]
+    assert r["pairs"][0][2] == pytest.approx(0.04 / np.hypot(0.01, 0.01))
+    # equal means with no error are not separated; different ones are
+    flat = separated_neighbours([3.8, 3.81], [0.0, 0.0], [0.0, 0.0])
+    assert flat["n_pairs"] == 1 and flat["n_separated"] == 0
+    assert separated_neighbours([3.8, 3.81], [0.1, 0.0], [0.0, 0.0])["n_separated"] == 1

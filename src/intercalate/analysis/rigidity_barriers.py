@@ -84,6 +84,7 @@ __all__ = [
     "mean_se",
     "p0_report",
     "regular_polygon_shape_index",
+    "separated_neighbours",
     "tail_by_point",
 ]
 
@@ -597,3 +598,63 @@ def p0_report(
             t256, observable="energy_per_cell", n_boot=n_boot, seed=seed
         ).get("fit")
     return out
+
+
+def separated_neighbours(
+    p0: Sequence[float],
+    mean: Sequence[float | None],
+    se: Sequence[float | None],
+    window: tuple[float, float] = P0_FIT_WINDOW,
+    z: float = 2.0,
+) -> dict:
+    """Which neighbouring points of a curve are told apart by their standard errors.
+
+    Two consecutive points ``i, i + 1`` (both in ``window``, both with a mean and a
+    standard error) are *separated* when ``|mean_i - mean_{i+1}| > z sqrt(se_i**2 +
+    se_{i+1}**2)``: a sample large enough for intervals that separate neighbouring points,
+    pair by pair.
+
+    Parameters
+    ----------
+    p0 : sequence of float, shape (m,)
+        Increasing.
+    mean, se : sequences of float or None, shape (m,)
+        A point without either is left out (its pairs are not counted).
+    window : (float, float)
+        The closed range of ``p0`` whose pairs count (default the fit window of ``<du>``).
+    z : float
+        Separation in combined standard errors.
+
+    Returns
+    -------
+    dict
+        ``n_pairs``, ``n_separated``, ``window``, ``z``, and ``pairs``: per counted pair
+        ``[p0_i, p0_{i+1}, |difference| / combined s.e.]``.
+
+    Examples
+    --------
+    >>> r = separated_neighbours([3.70, 3.74, 3.76], [0.10, 0.07, 0.065], [0.01, 0.01, 0.01])
+    >>> r["n_pairs"], r["n_separated"], [round(q[2], 2) for q in r["pairs"]]
+    (2, 1, [2.12, 0.35])
+    """
+    lo, hi = window
+    eps = 1e-9
+    pairs = []
+    for i in range(len(p0) - 1):
+        a, b = float(p0[i]), float(p0[i + 1])
+        if not (lo - eps <= a and b <= hi + eps):
+            continue
+        vals = (mean[i], mean[i + 1], se[i], se[i + 1])
+        if any(v is None or not np.isfinite(v) for v in vals):
+            continue
+        combined = float(np.hypot(vals[2], vals[3]))
+        diff = abs(float(vals[0]) - float(vals[1]))
+        zz = diff / combined if combined > 0 else (np.inf if diff > 0 else 0.0)
+        pairs.append([a, b, float(zz)])
+    return {
+        "n_pairs": len(pairs),
+        "n_separated": sum(q[2] > z for q in pairs),
+        "window": [float(lo), float(hi)],
+        "z": float(z),
+        "pairs": pairs,
+    }

@@ -629,10 +629,13 @@ def sizes_report(
         ``published``; ``rigid_G_tol``; ``G_gap``: per size, among the certified ``G`` of
         non-floppy tissues, how many are at or below the threshold (``n_below``), the largest
         of them and the smallest above (``max_below``, ``min_above``) and how many lie within
-        a decade above it (``n_decade_above``): the threshold should sit in a gap.
+        a decade above it (``n_decade_above``): the threshold should sit in a gap;
+        ``du_separation``: per size with barriers, which neighbouring points of ``<du>`` in
+        the fit window differ by more than twice their combined standard error
+        (:func:`~intercalate.analysis.rigidity_barriers.separated_neighbours`).
     """
     from .rigidity import rigidity_estimate
-    from .rigidity_barriers import P0_FIT_WINDOW, estimate_p0_star
+    from .rigidity_barriers import P0_FIT_WINDOW, estimate_p0_star, separated_neighbours
 
     out: dict = {
         "published": PUBLISHED_P0_STAR,
@@ -643,6 +646,7 @@ def sizes_report(
         "n_boot": n_boot,
         "rigid_G_tol": RIGID_G_TOL,
         "G_gap": {},
+        "du_separation": {},
     }
     series: dict[str, dict[int, SizeSeries]] = {k: {} for k in OBSERVABLES}
     for n in sizes:
@@ -670,6 +674,13 @@ def sizes_report(
                 "median of the tissues' G -> 0", r.p0_median, r.p0_median_ci, n_tissues=g.n_tissues
             )
         if b_res is not None:
+            rows = out["points"][str(n)]
+            out["du_separation"][str(n)] = separated_neighbours(
+                [r["p0"] for r in rows],
+                [r.get("mean_du") for r in rows],
+                [r.get("se_du") for r in rows],
+                window=P0_FIT_WINDOW,
+            )
             series["mean_du"][n] = _with_data(size_series(b_res, "mean_du"))
             series["frac_zero"][n] = _with_data(size_series(b_res, "frac_zero"))
             e = estimate_p0_star(

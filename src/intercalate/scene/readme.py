@@ -375,6 +375,23 @@ def render_rigidity(report: Mapping) -> str:
                     f"{r['failed']}/{r['refused']}/{r['missing']}",
                 ]
             out.append(f"| {p:.2f} | " + " | ".join(cells) + " |")
+        seps = report.get("du_separation") or {}
+        if seps:
+            parts = []
+            for n, sep in seps.items():
+                weak = [f"{a:.2f}-{b:.2f}" for a, b, zz in sep["pairs"] if not zz > sep["z"]]
+                parts.append(
+                    f"N = {n}: {sep['n_separated']} of {sep['n_pairs']}"
+                    + (f" (not: {', '.join(weak)})" if weak else "")
+                )
+            lo, hi = next(iter(seps.values()))["window"]
+            out += [
+                "",
+                f"Neighbouring points of `<du>` in [{lo:.2f}, {hi:.2f}] that differ by more than "
+                f"{fmt(next(iter(seps.values()))['z'], 'g')} combined standard errors: "
+                + "; ".join(parts)
+                + ".",
+            ]
     out += ["", "| estimate of p0* | N | p0* | 95% interval |", "|---|---|---|---|"]
     out.append(f"| Bi, Lopez, Schwarz & Manning, Nat. Phys. 2015 | | {report['published']} | |")
     names = {
