@@ -384,11 +384,12 @@ def render_rigidity(report: Mapping) -> str:
                     f"N = {n}: {sep['n_separated']} of {sep['n_pairs']}"
                     + (f" (not: {', '.join(weak)})" if weak else "")
                 )
-            lo, hi = next(iter(seps.values()))["window"]
+            first = next(iter(seps.values()))
+            lo, hi = first["window"]
             out += [
                 "",
                 f"Neighbouring points of `<du>` in [{lo:.2f}, {hi:.2f}] that differ by more than "
-                f"{fmt(next(iter(seps.values()))['z'], 'g')} combined standard errors: "
+                f"{fmt(first['z'], 'g')} combined standard errors: "
                 + "; ".join(parts)
                 + ".",
             ]
