@@ -89,12 +89,14 @@ def test_rigidity_page_and_readme_blocks_are_exactly_the_committed_numbers():
 def test_rigidity_prose_quotes_only_numbers_of_the_generated_tables():
     """The hand-written reading of the study below the generated block quotes its p0
     estimates, intervals and counts from the block: after a recomputation a stale number in
-    the prose fails here (every ``3.ddd`` and every ``k/n`` of the prose is in the block)."""
+    the prose fails here (every ``3.ddd``, every ``k/n`` and every ``k of n`` of the prose is in
+    the block)."""
     page = RIGIDITY_PAGE.read_text()
     block = readme.generated_block(page, readme.RIGIDITY_BEGIN, readme.RIGIDITY_END)
     after = page.split(readme.RIGIDITY_END, 1)[1]
     prose = after.split("\n## ", 1)[0]
     quoted = set(re.findall(r"\b3\.\d{3}\b", prose)) | set(re.findall(r"\b\d+/\d+\b", prose))
+    quoted |= set(re.findall(r"\b\d+ of \d+\b", prose))
     assert quoted, "the prose quotes no estimate"
     stale = sorted(q for q in quoted if q not in block)
     assert not stale, f"numbers in the prose that the generated tables do not hold: {stale}"
