@@ -47,6 +47,7 @@ def test_a_grid_runs_into_the_store_and_resumes_from_it(tmp_path, capsys):
     [
         (["sweep", "--param", "gama=1"], "unknown sweep parameter 'gama'"),
         (["sweep", "--study", "sizes", "--tissues", "64=x", "--no-compute"], "--tissues"),
+        (["sweep", "--study", "sizes", "--edges", "64=0", "--no-compute"], "N=EDGES with"),
         (["sweep", "--study", "protocol", "--only", "nothing", "--no-compute"], "no sweep"),
     ],
 )
@@ -54,3 +55,26 @@ def test_bad_options_are_one_line_and_exit_code_2(argv, match, capsys, tmp_path)
     assert cli_main([*argv, "--store", str(tmp_path / "s.sqlite")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and match in err[0] and "Traceback" not in err[0]
+
+
+def test_sizes_study_edges_per_size_extend_the_store(tmp_path, capsys):
+    """``--edges N=K``: K barrier edges a tissue of that size, the first K of the tissue's
+    fixed permutation, so a larger K adds rows and keeps the stored ones."""
+    import sqlite3
+
+    store = tmp_path / "sizes.sqlite"
+    base = ["sweep", "--study", "sizes", "--only", "N64", "--p0", "3.70", "--tissues", "64=1"]
+    base += ["--n-boot", "0", "-q", "--store", str(store)]
+
+    def barrier_rows():
+        with sqlite3.connect(store) as db:
+            q = "select edge_id, barrier from transitions where task like 'barrier%'"
+            return dict(db.execute(q).fetchall())
+
+    assert cli_main([*base, "--edges", "64=1"]) == 0
+    one = barrier_rows()
+    assert len(one) == 1
+    assert cli_main([*base, "--edges", "64=2"]) == 0
+    two = barrier_rows()
+    assert len(two) == 2 and all(two[e] == b for e, b in one.items())
+    capsys.readouterr()

@@ -85,6 +85,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
         "1..T, so fewer tissues are a subset); with --study protocol: 64=T (default 20)",
     )
     p.add_argument(
+        "--edges",
+        default=None,
+        metavar="N=K,...",
+        help="with --study sizes: barrier edges per tissue per size (default 64=4,256=2,1024=1; "
+        "the first K of each tissue's fixed edge permutation, so more extend the store; give "
+        "the same option to the --no-compute run that writes the tables)",
+    )
+    p.add_argument(
         "--only",
         default=None,
         help="with --study: run only these of its sweeps (comma-separated names)",
@@ -126,7 +134,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
     return p
 
 
-def _sizes(text: str | None, option: str) -> dict[int, int] | None:
+def _sizes(text: str | None, option: str, what: str = "TISSUES") -> dict[int, int] | None:
     """``"64=40,256=20"`` -> ``{64: 40, 256: 20}`` (None for None); a bad item is an error."""
     if text is None:
         return None
@@ -136,9 +144,9 @@ def _sizes(text: str | None, option: str) -> dict[int, int] | None:
         try:
             out[int(n)] = int(t)
         except ValueError:
-            raise ValueError(f"{option}: {item!r} is not N=TISSUES (e.g. 64=40)") from None
+            raise ValueError(f"{option}: {item!r} is not N={what} (e.g. 64=40)") from None
         if not eq or out[int(n)] < 1:
-            raise ValueError(f"{option}: {item!r} is not N=TISSUES with TISSUES >= 1")
+            raise ValueError(f"{option}: {item!r} is not N={what} with {what} >= 1")
     return out
 
 
@@ -241,9 +249,11 @@ def run_from_args(args: argparse.Namespace) -> int:
             _print_p0_report(done, args.n_boot)
         elif args.study == "sizes":
             n_e = args.edges_per_tissue
+            edges = {} if n_e is None else {64: n_e, 256: n_e, 1024: n_e}
+            edges.update(_sizes(args.edges, "--edges", "EDGES") or {})
             study = p0_sizes_study(
                 tissues=_sizes(args.tissues, "--tissues"),
-                edges=None if n_e is None else {64: n_e, 256: n_e, 1024: n_e},
+                edges=edges or None,
                 p0_values=None if args.p0 is None else parse_values(args.p0),
             )
             study = select_sweeps(study, args.only)

@@ -389,9 +389,7 @@ def render_rigidity(report: Mapping) -> str:
             out += [
                 "",
                 f"Neighbouring points of `<du>` in [{lo:.2f}, {hi:.2f}] that differ by more than "
-                f"{fmt(first['z'], 'g')} combined standard errors: "
-                + "; ".join(parts)
-                + ".",
+                f"{fmt(first['z'], 'g')} combined standard errors: " + "; ".join(parts) + ".",
             ]
     out += ["", "| estimate of p0* | N | p0* | 95% interval |", "|---|---|---|---|"]
     out.append(f"| Bi, Lopez, Schwarz & Manning, Nat. Phys. 2015 | | {report['published']} | |")
