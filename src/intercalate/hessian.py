@@ -37,6 +37,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from .workstate import Coordinates
 
 __all__ = [
+    "DENSE_EIGEN_BELOW",
     "HessianAssembler",
     "assembler_for",
     "hessian",
@@ -341,11 +342,15 @@ def translation_modes(coords: Coordinates, nz: int) -> np.ndarray:
     return t / np.linalg.norm(t, axis=0)
 
 
+#: Unknowns up to which the lowest eigenvalues come from dense ``eigh``.
+DENSE_EIGEN_BELOW = 64
+
+
 def lowest_eigenvalues(
     hz: sp.spmatrix,
     modes: np.ndarray | None = None,
     k: int = 1,
-    dense_below: int = 64,
+    dense_below: int = DENSE_EIGEN_BELOW,
     sigma: float | None = None,
     tol: float = 1e-8,
     maxiter: int | None = None,

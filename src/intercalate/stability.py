@@ -65,7 +65,13 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.linalg import ArpackNoConvergence
 
-from .hessian import assembler_for, lowest_eigenvalues, reduced_hessian, translation_modes
+from .hessian import (
+    DENSE_EIGEN_BELOW,
+    assembler_for,
+    lowest_eigenvalues,
+    reduced_hessian,
+    translation_modes,
+)
 from .newton import factor_with_inertia, is_sum_of_squares
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -311,15 +317,15 @@ def lowest_eigenpair(
 ) -> tuple[float, np.ndarray | None]:
     """The lowest eigenvalue of ``hz`` (``modes`` projected out) and its eigenvector.
 
-    Below ``64`` unknowns by dense ``eigh``. Above, by shift-invert ``eigsh`` around a shift
-    ``s`` below the whole spectrum, found by the inertia of factorisations of ``hz - s I``
-    (Sylvester's law: the number of negative pivots is the number of eigenvalues below
-    ``s``): ``s = -(tol + 1e-3 scale)`` when no eigenvalue is below ``-tol``; otherwise
-    ``s = -2 tol, -4 tol, ...`` until none is below ``s``, so the lowest eigenvalue lies in
-    ``[s, s/2)`` and shift-invert separates it from the rest in a few iterations however
-    many eigenvalues crowd near zero. Where a factorisation cannot count (non-symmetric
-    pivoting, a zero pivot): Lanczos of at most :data:`LANCZOS_MAXITER` restarts. Where
-    ARPACK does not converge: dense ``eigh``.
+    Up to :data:`~intercalate.hessian.DENSE_EIGEN_BELOW` unknowns by dense ``eigh``. Above, by
+    shift-invert ``eigsh`` around a shift ``s`` below the whole spectrum, found by the inertia
+    of factorisations of ``hz - s I`` (Sylvester's law: the number of negative pivots is the
+    number of eigenvalues below ``s``): ``s = -(tol + 1e-3 scale)`` when no eigenvalue is below
+    ``-tol``; otherwise ``s = -2 tol, -4 tol, ...`` until none is below ``s``, so the lowest
+    eigenvalue lies in ``[s, s/2)`` and shift-invert separates it from the rest in a few
+    iterations however many eigenvalues crowd near zero. Where a factorisation cannot count
+    (non-symmetric pivoting, a zero pivot): Lanczos of at most :data:`LANCZOS_MAXITER` restarts.
+    Where ARPACK does not converge: dense ``eigh``.
 
     Parameters
     ----------
@@ -353,7 +359,7 @@ def lowest_eigenpair(
     n = hz.shape[0]
     if n == 0:
         return float("nan"), None
-    if n > 64:
+    if n > DENSE_EIGEN_BELOW:
         if negatives is None:
             _, negatives = factor_with_inertia(shifted(hz, tol))
         sigma = None
