@@ -78,3 +78,25 @@ def test_sizes_study_edges_per_size_extend_the_store(tmp_path, capsys):
     two = barrier_rows()
     assert len(two) == 2 and all(two[e] == b for e, b in one.items())
     capsys.readouterr()
+
+
+def test_sizes_study_pairs_neighbouring_points_and_reports_it(tmp_path, capsys):
+    """The study computes the rows that pair its edges across neighbouring points (once: a
+    second run computes none) and reports the paired differences in its JSON and page."""
+    store = tmp_path / "sizes.sqlite"
+    out = tmp_path / "sizes.json"
+    argv = ["sweep", "--study", "sizes", "--only", "N64", "--p0", "3.70,3.74"]
+    argv += ["--tissues", "64=2", "--edges", "64=2", "--n-boot", "0", "-q"]
+    argv += ["--store", str(store), "--json", str(out), "-j", "1"]
+    assert cli_main(argv) == 0
+    first = capsys.readouterr().out
+    assert "N64: pairing neighbouring points:" in first
+    paired = json.loads(out.read_text())["du_paired"]["64"]
+    (q,) = paired["pairs"]
+    assert q["p0"] == [3.70, 3.74] and q["n_tissues"] == 2
+    assert 4 <= q["n_wanted"] <= 8 and q["n_matched"] <= q["n_wanted"]
+    assert "Paired: the same pairs told apart" in first
+    assert cli_main(argv) == 0
+    again = capsys.readouterr().out
+    assert " 0 to compute" in again
+    assert json.loads(out.read_text())["du_paired"]["64"] == paired

@@ -137,3 +137,90 @@ def test_separated_neighbours_counts_pairs_inside_the_window_with_errors():
     flat = separated_neighbours([3.8, 3.81], [0.0, 0.0], [0.0, 0.0])
     assert flat["n_pairs"] == 1 and flat["n_separated"] == 0
     assert separated_neighbours([3.8, 3.81], [0.1, 0.0], [0.0, 0.0])["n_separated"] == 1
+
+
+# -- paired differences of neighbouring points ----------------------------------------------
+
+
+def _paired_result(p0s, per_point):
+    """A result-like object: ``per_point[i][seed] = [(cells, du, kind), ...]``."""
+    from types import SimpleNamespace
+
+    sw = Sweep({"p0": list(p0s)}, n_cells=16, seeds=len(per_point[0]))
+    points = []
+    for pt, rows in zip(sw.points, per_point, strict=True):
+        tissues = []
+        for spec in pt.specs:
+            mine = rows.get(spec.seed, [])
+            cells = np.array([c for c, _, _ in mine], dtype=np.int64).reshape(-1, 2)
+            du = np.array([d for _, d, _ in mine], dtype=float)
+            kinds = np.array([k for _, _, k in mine], dtype=str)
+            tissues.append(
+                TissueResult(
+                    spec, 0.0, 3.8, False, np.arange(len(mine)), du, kinds, du, cells=cells
+                )
+            )
+        points.append(SimpleNamespace(values=pt.values, p0=pt.values["p0"], tissues=tissues))
+    return SimpleNamespace(points=points)
+
+
+def test_paired_neighbours_cancel_the_tissue_spread_that_hides_a_small_step():
+    """Three tissues whose barriers differ by 0.1 from one to the next and all fall by 0.01
+    (+- 0.001) from 3.70 to 3.74: the points' own intervals overlap, their paired
+    difference is many standard errors from zero. Hand-computed mean and cluster s.e."""
+    from intercalate.analysis.rigidity_barriers import (
+        cluster_mean,
+        paired_neighbours,
+        separated_neighbours,
+    )
+
+    base = {1: 0.10, 2: 0.20, 3: 0.30}
+    step = {1: -0.011, 2: -0.010, 3: -0.009}
+    a = {s: [((0, 1), b, "ok"), ((2, 5), b + 0.05, "ok")] for s, b in base.items()}
+    b = {
+        s: [((0, 1), x + step[s], "ok"), ((2, 5), x + 0.05 + step[s], "ok")]
+        for s, x in base.items()
+    }
+    study = _paired_result([3.70, 3.74], [a, b])
+    r = paired_neighbours(study, study, window=(3.70, 3.74))
+    (q,) = r["pairs"]
+    assert q["p0"] == [3.70, 3.74] and q["n_tissues"] == 3
+    assert q["n_matched"] == q["n_wanted"] == 6
+    assert q["mean"] == pytest.approx(-0.010)
+    # equal cluster sizes: the cluster s.e. is sqrt(t/(t-1)) * std(cluster means, ddof=0)/sqrt(t)
+    means = np.array(list(step.values()))
+    se = np.sqrt(3 / 2) * means.std() / np.sqrt(3)
+    assert q["se"] == pytest.approx(se)
+    assert q["z"] == pytest.approx(0.010 / se) and r["n_separated"] == 1
+    # the same data point by point: the 0.1 spread between tissues hides the step
+    ma, sa = cluster_mean([np.array([d for _, d, _ in a[s]]) for s in a])
+    mb, sb = cluster_mean([np.array([d for _, d, _ in b[s]]) for s in b])
+    assert separated_neighbours([3.70, 3.74], [ma, mb], [sa, sb])["n_separated"] == 0
+
+
+def test_paired_neighbours_pair_by_cells_and_count_what_is_left_out():
+    """Pairs are named by cells, not by position; a contact without a valid row at the other
+    point (lost, failed) is counted in n_wanted and left out of the mean; rows computed only
+    for pairing (in ``every``, not in ``study``) complete a pair; pairs outside the window
+    are not counted."""
+    from intercalate.analysis.rigidity_barriers import paired_neighbours
+
+    a = {1: [((0, 1), 0.5, "ok"), ((3, 4), 0.4, "ok")], 2: [((7, 9), 0.3, "ok")]}
+    b = {1: [((3, 4), 0.2, "ok"), ((0, 1), np.nan, "failed")], 2: [((1, 2), 0.9, "ok")]}
+    c = {1: [((0, 1), 0.1, "ok")], 2: [((7, 9), 0.1, "ok")]}
+    study = _paired_result([3.70, 3.74, 3.90], [a, b, c])
+    # pairing rows stored at 3.74: seed 2's (7, 9) and (1, 2) at 3.70
+    b_every = {1: b[1], 2: [*b[2], ((7, 9), 0.25, "ok")]}
+    a_every = {1: a[1], 2: [*a[2], ((1, 2), 0.8, "ok")]}
+    every = _paired_result([3.70, 3.74, 3.90], [a_every, b_every, c])
+    r = paired_neighbours(study, every, window=(3.70, 3.80))
+    assert r["n_pairs"] == 1
+    (q,) = r["pairs"]
+    # wanted: seed 1 {(0,1), (3,4)}, seed 2 {(7,9), (1,2)}; (0,1) failed at 3.74
+    assert q["n_wanted"] == 4 and q["n_matched"] == 3 and q["n_tissues"] == 2
+    # pooled: (0.2 - 0.4) + (0.25 - 0.3) + (0.9 - 0.8) over 3 rows
+    assert q["mean"] == pytest.approx((-0.2 - 0.05 + 0.1) / 3)
+    # without the pairing rows only seed 1's (3, 4) matches: one tissue, no s.e., no verdict
+    alone = paired_neighbours(study, study, window=(3.70, 3.80))["pairs"][0]
+    assert alone["n_matched"] == 1 and alone["z"] is None
+    assert paired_neighbours(study, study, window=(3.70, 3.80))["n_separated"] == 0

@@ -83,6 +83,7 @@ __all__ = [
     "is_floppy",
     "mean_se",
     "p0_report",
+    "paired_neighbours",
     "regular_polygon_shape_index",
     "separated_neighbours",
     "tail_by_point",
@@ -654,6 +655,109 @@ def separated_neighbours(
     return {
         "n_pairs": len(pairs),
         "n_separated": sum(q[2] > z for q in pairs),
+        "window": [float(lo), float(hi)],
+        "z": float(z),
+        "pairs": pairs,
+    }
+
+
+def _valid_by_cells(tissue) -> dict[tuple[int, int], float]:
+    """A tissue result's valid barriers by the cell pair of their edge (first row wins)."""
+    out: dict[tuple[int, int], float] = {}
+    if tissue.cells is None:
+        return out
+    for (c1, c2), d, ok in zip(tissue.cells, tissue.du, tissue.valid, strict=True):
+        if ok and c1 >= 0:
+            out.setdefault((int(c1), int(c2)), float(d))
+    return out
+
+
+def paired_neighbours(
+    study: SweepResult,
+    every: SweepResult,
+    window: tuple[float, float] = P0_FIT_WINDOW,
+    z: float = 2.0,
+    param: str = "p0",
+) -> dict:
+    """Neighbouring points of ``<du>`` told apart by paired differences (same cells at both).
+
+    The tissues of a sweep are the same at every point (the same seed points, relaxed at
+    each ``p0``), and so are their cells. For two consecutive points ``a < b`` in ``window``
+    the pairs are the study's edges at ``a`` and at ``b``, named by the two cells sharing
+    them; a pair counts where both points hold a valid barrier of the edge between those
+    cells (``every`` has the rows computed for the other point,
+    :func:`intercalate.survey.pairing.completion_edges`; a contact lost in the relaxation
+    at the other point, or a failed or refused row, leaves the pair out and is counted).
+    The difference ``du_b - du_a`` is averaged like ``<du>`` (pooled over rows, standard
+    error over tissues, :func:`cluster_mean`); the points are separated when
+    ``|mean| > z se``. The tissue-to-tissue spread that dominates the standard error of each
+    point is common to both points of a pair and cancels in the difference.
+
+    Parameters
+    ----------
+    study : SweepResult
+        The sweep's own rows (``Sweep.collect``): which edges are the study's.
+    every : SweepResult
+        Every stored row of the same sweep (``Sweep.collect(..., every_row=True)``).
+    window : (float, float)
+        The closed range of ``param`` whose pairs count.
+    z : float
+        Separation in standard errors of the mean difference.
+    param : str
+        The swept parameter.
+
+    Returns
+    -------
+    dict
+        ``n_pairs``, ``n_separated``, ``window``, ``z``, and ``pairs``: per pair of
+        neighbouring points ``{"p0": [a, b], "mean": <du_b - du_a>, "se", "z": |mean|/se
+        (None without an s.e.), "n_tissues", "n_matched", "n_wanted"}``.
+    """
+    lo, hi = window
+    eps = 1e-9
+
+    def key(p):
+        return float(p.values.get(param, p.p0))
+
+    pts = sorted(study.points, key=key)
+    other = {round(key(p), 9): p for p in every.points}
+    pairs = []
+    for pa, pb in zip(pts, pts[1:], strict=False):
+        a, b = key(pa), key(pb)
+        if not (lo - eps <= a and b <= hi + eps):
+            continue
+        ea, eb = other.get(round(a, 9)), other.get(round(b, 9))
+        if ea is None or eb is None:
+            continue
+        va = {t.spec.seed: _valid_by_cells(t) for t in ea.tissues}
+        vb = {t.spec.seed: _valid_by_cells(t) for t in eb.tissues}
+        wanted: dict[int, set] = {}
+        for t in (*pa.tissues, *pb.tissues):
+            if t.cells is not None:
+                cs = wanted.setdefault(t.spec.seed, set())
+                cs.update((int(c1), int(c2)) for c1, c2 in t.cells if c1 >= 0)
+        parts, n_matched = [], 0
+        for seed, cells in sorted(wanted.items()):
+            da, db = va.get(seed, {}), vb.get(seed, {})
+            d = np.array([db[c] - da[c] for c in sorted(cells) if c in da and c in db])
+            n_matched += d.size
+            parts.append(d)
+        m, se = cluster_mean(parts)
+        zz = abs(m) / se if np.isfinite(se) and se > 0 else None
+        pairs.append(
+            {
+                "p0": [a, b],
+                "mean": m,
+                "se": se,
+                "z": zz,
+                "n_tissues": sum(1 for d in parts if d.size),
+                "n_matched": n_matched,
+                "n_wanted": sum(len(c) for c in wanted.values()),
+            }
+        )
+    return {
+        "n_pairs": len(pairs),
+        "n_separated": sum(1 for q in pairs if q["z"] is not None and q["z"] > z),
         "window": [float(lo), float(hi)],
         "z": float(z),
         "pairs": pairs,

@@ -603,6 +603,7 @@ def sizes_report(
     n_boot: int = 500,
     seed: int = 0,
     sizes: Sequence[int] = (64, 256, 1024),
+    every: Mapping[str, SweepResult] | None = None,
 ) -> dict:
     """Every number of the three-size rigidity study, as plain JSON data.
 
@@ -614,6 +615,9 @@ def sizes_report(
         only in part counts what its store holds).
     n_boot : int
         Bootstrap replicates of every interval (the collapses use ``n_boot // 5``).
+    every : mapping of str to SweepResult, optional
+        Every stored row of the barrier sweeps (``Sweep.collect(..., every_row=True)``, by
+        the same names), for the paired differences ``du_paired``.
 
     Returns
     -------
@@ -632,10 +636,18 @@ def sizes_report(
         a decade above it (``n_decade_above``): the threshold should sit in a gap;
         ``du_separation``: per size with barriers, which neighbouring points of ``<du>`` in
         the fit window differ by more than twice their combined standard error
-        (:func:`~intercalate.analysis.rigidity_barriers.separated_neighbours`).
+        (:func:`~intercalate.analysis.rigidity_barriers.separated_neighbours`);
+        ``du_paired`` (with ``every``): the same pairs told apart by the difference of the
+        same cells' barriers at both points
+        (:func:`~intercalate.analysis.rigidity_barriers.paired_neighbours`).
     """
     from .rigidity import rigidity_estimate
-    from .rigidity_barriers import P0_FIT_WINDOW, estimate_p0_star, separated_neighbours
+    from .rigidity_barriers import (
+        P0_FIT_WINDOW,
+        estimate_p0_star,
+        paired_neighbours,
+        separated_neighbours,
+    )
 
     out: dict = {
         "published": PUBLISHED_P0_STAR,
@@ -647,6 +659,7 @@ def sizes_report(
         "rigid_G_tol": RIGID_G_TOL,
         "G_gap": {},
         "du_separation": {},
+        "du_paired": {},
     }
     series: dict[str, dict[int, SizeSeries]] = {k: {} for k in OBSERVABLES}
     for n in sizes:
@@ -681,6 +694,10 @@ def sizes_report(
                 [r.get("se_du") for r in rows],
                 window=P0_FIT_WINDOW,
             )
+            if every and every.get(f"N{n}") is not None:
+                out["du_paired"][str(n)] = paired_neighbours(
+                    b_res, every[f"N{n}"], window=P0_FIT_WINDOW
+                )
             series["mean_du"][n] = _with_data(size_series(b_res, "mean_du"))
             series["frac_zero"][n] = _with_data(size_series(b_res, "frac_zero"))
             e = estimate_p0_star(

@@ -150,13 +150,35 @@ def _sizes(text: str | None, option: str, what: str = "TISSUES") -> dict[int, in
     return out
 
 
-def _sizes_outputs(done: Mapping[str, SweepResult], args: argparse.Namespace) -> int:
+def _paired_rows(name: str, sweep: Sweep, args: argparse.Namespace, kw: Mapping) -> SweepResult:
+    """Compute (unless ``--no-compute``) the rows that pair the study's edges across
+    neighbouring points, and read every stored row of the sweep."""
+    from ..survey.pairing import completion_edges
+
+    if not args.no_compute:
+        extra, counts = completion_edges(sweep, args.store, progress=not args.quiet)
+        print(
+            f"{name}: pairing neighbouring points: {counts['wanted']} contacts without a row at "
+            f"the neighbour, {counts['edges']} to compute, {counts['lost']} lost there, "
+            f"{counts['unrelaxed']} in unrelaxed tissues",
+            flush=True,
+        )
+        if extra:
+            sweep.with_extra_edges(extra).run(args.store, **kw)
+    return sweep.collect(args.store, every_row=True)
+
+
+def _sizes_outputs(
+    done: Mapping[str, SweepResult],
+    args: argparse.Namespace,
+    every: Mapping[str, SweepResult] | None = None,
+) -> int:
     """The three-size study's report: printed; ``--json``, ``--page``, ``--figure``."""
     from ..analysis.rigidity_sizes import protocol_report, sizes_report
     from ..scene.readme import render_rigidity, update_rigidity_page
     from ..survey.studies import p0_protocol_study
 
-    report = sizes_report(done, n_boot=args.n_boot)
+    report = sizes_report(done, n_boot=args.n_boot, every=every)
     if "N64" in done:  # the protocol comparison, from what the store holds (never computed)
         proto = {k: s.collect(args.store) for k, s in p0_protocol_study().items()}
         report["protocol"] = protocol_report(proto, done["N64"], n_boot=args.n_boot)
@@ -262,7 +284,12 @@ def run_from_args(args: argparse.Namespace) -> int:
                 done[k] = s.run(args.store, **kw)
                 print(s.describe(), flush=True)
                 print(done[k].text(), flush=True)
-            return _sizes_outputs(done, args)
+            every = {
+                k: _paired_rows(k, s, args, kw)
+                for k, s in study.items()
+                if s.selects_edges and s.edges_per_tissue != 0
+            }
+            return _sizes_outputs(done, args, every)
         elif args.study == "protocol":
             t = _sizes(args.tissues, "--tissues") or {}
             study = p0_protocol_study(

@@ -391,6 +391,31 @@ def render_rigidity(report: Mapping) -> str:
                 f"Neighbouring points of `<du>` in [{lo:.2f}, {hi:.2f}] that differ by more than "
                 f"{fmt(first['z'], 'g')} combined standard errors: " + "; ".join(parts) + ".",
             ]
+        paired = report.get("du_paired") or {}
+        if paired:
+            parts = []
+            for n, sep in paired.items():
+                weak = [
+                    f"{q['p0'][0]:.2f}-{q['p0'][1]:.2f}"
+                    for q in sep["pairs"]
+                    if q["z"] is None or not q["z"] > sep["z"]
+                ]
+                matched = sum(q["n_matched"] for q in sep["pairs"])
+                wanted = sum(q["n_wanted"] for q in sep["pairs"])
+                zs = [q["z"] for q in sep["pairs"] if q["z"] is not None]
+                parts.append(
+                    f"N = {n}: {sep['n_separated']} of {sep['n_pairs']}"
+                    + (f", smallest {min(zs):.1f} s.e." if zs else "")
+                    + f", {matched} of {wanted} contacts paired"
+                    + (f" (not: {', '.join(weak)})" if weak else "")
+                )
+            first = next(iter(paired.values()))
+            out += [
+                "",
+                "Paired: the same pairs told apart by the difference of the same cells' "
+                "barriers at both points (mean difference beyond "
+                f"{fmt(first['z'], 'g')} standard errors over tissues): " + "; ".join(parts) + ".",
+            ]
     out += ["", "| estimate of p0* | N | p0* | 95% interval |", "|---|---|---|---|"]
     out.append(f"| Bi, Lopez, Schwarz & Manning, Nat. Phys. 2015 | | {report['published']} | |")
     names = {

@@ -39,6 +39,7 @@ Floppy tissues, vanishing barriers and the fits of the transition:
 
 from __future__ import annotations
 
+import copy
 import itertools
 import json
 import math
@@ -352,6 +353,12 @@ class Sweep:
         Barrier task (default :func:`intercalate.task.barrier_task`).
     name : str, optional
         A name for reports.
+    extra_edges : mapping of str to sequence of int, optional
+        Edge ids computed in addition to the selection, per tissue (by ``TissueSpec.key``):
+        e.g. the edges of the same cells as a neighbouring point's
+        (:func:`intercalate.survey.pairing.completion_edges`). They are computed by
+        :meth:`run` but not counted by :meth:`collect` unless ``every_row=True``, so the
+        sweep's statistics stay those of its own selection. Not part of :meth:`to_dict`.
 
     Examples
     --------
@@ -378,6 +385,7 @@ class Sweep:
         zip_axes: bool = False,
         task_fn: Callable | str | None = None,
         name: str = "sweep",
+        extra_edges: Mapping[str, Sequence[int]] | None = None,
     ):
         self.axes = {str(k): [_clean_number(v) for v in vs] for k, vs in dict(axes).items()}
         for k, vs in self.axes.items():
@@ -410,7 +418,10 @@ class Sweep:
         self.zip_axes = bool(zip_axes)
         self.task_fn = task_fn
         self.name = name
+        self.extra_edges: dict[str, list[int]] = {}
         self.points = self._make_points()
+        if extra_edges:
+            self.extra_edges = self.with_extra_edges(extra_edges).extra_edges
 
     # ------------------------------------------------------------------ building
     def _make_points(self) -> list[SweepPoint]:
@@ -464,6 +475,23 @@ class Sweep:
         -------
         list of int or None
         """
+        own = self.selected_edges(spec)
+        extra = self.extra_edges.get(spec.key)
+        if own is None or not extra:
+            return own
+        return sorted(set(own) | set(extra))
+
+    def selected_edges(self, spec: TissueSpec) -> list[int] | None:
+        """The edge ids of the sweep's own selection (:meth:`edges_for` without ``extra_edges``).
+
+        Parameters
+        ----------
+        spec : TissueSpec
+
+        Returns
+        -------
+        list of int or None
+        """
         if self.edges is not None:
             if isinstance(self.edges, list) and all(isinstance(e, int) for e in self.edges):
                 return list(self.edges)  # ids beyond the tissue give failed rows
@@ -476,6 +504,23 @@ class Sweep:
         k = min(self.edges_per_tissue, n_e)
         rng = np.random.default_rng([self.edge_seed, spec.seed, spec.n_cells])
         return sorted(int(e) for e in rng.permutation(n_e)[:k])
+
+    def with_extra_edges(self, extra_edges: Mapping[str, Sequence[int]]) -> Sweep:
+        """The same sweep with edges computed in addition to its selection, per tissue key.
+
+        Parameters
+        ----------
+        extra_edges : mapping of str to sequence of int
+
+        Returns
+        -------
+        Sweep
+        """
+        if not self.selects_edges:
+            raise ValueError("extra_edges needs an edge selection (edges or edges_per_tissue)")
+        out = copy.copy(self)
+        out.extra_edges = {str(k): sorted({int(e) for e in v}) for k, v in extra_edges.items()}
+        return out
 
     def n_transitions(self) -> int | None:
         """Number of barriers the sweep asks for (``None`` when all edges are asked)."""
@@ -648,8 +693,14 @@ class Sweep:
         *,
         zero_tol: float | None = None,
         floppy_tol: float = FLOPPY_ENERGY_TOL,
+        every_row: bool = False,
     ) -> SweepResult:
-        """Summarise what the store holds for this sweep (nothing is computed)."""
+        """Summarise what the store holds for this sweep (nothing is computed).
+
+        ``every_row=True`` counts every stored barrier row of the sweep's tissues at each
+        point, not only the rows of :meth:`selected_edges` (e.g. for paired differences,
+        :func:`intercalate.analysis.rigidity_barriers.paired_neighbours`).
+        """
         own = not isinstance(store, SurveyStore)
         st = SurveyStore(store) if own else store
         try:
@@ -671,7 +722,7 @@ class Sweep:
                     by_tissue.setdefault(r["tissue_key"], []).append(r)
                 tissues = []
                 for spec in p.specs:
-                    wanted = self.edges_for(spec)
+                    wanted = None if every_row else self.selected_edges(spec)
                     mine = by_tissue.get(spec.key, [])
                     if wanted is not None:
                         w = set(wanted)

@@ -62,6 +62,10 @@ class TissueResult:
         Requested rows not yet in the store (-1: all edges were asked and none is stored).
     info : dict
         The tissue row's ``extra`` (``n_few_sided``, ``min_sides``, ...).
+    cells : ndarray of int, shape (k, 2)
+        The two cells sharing each row's edge (``E1``, ``E2``, the smaller first): the same
+        pair names the same cell-cell contact at every point of a sweep (cell ids are the
+        tissue's seed points). ``-1`` where a row has none (a failed or absent row).
     """
 
     spec: TissueSpec
@@ -75,6 +79,7 @@ class TissueResult:
     n_missing: int = 0
     info: dict = field(default_factory=dict)
     protocol_raw: np.ndarray | None = None
+    cells: np.ndarray | None = None
 
     @property
     def valid(self) -> np.ndarray:
@@ -192,7 +197,15 @@ def tissue_result(
             [np.nan if r.get("protocol_barrier") is None else r["protocol_barrier"] for r in rows],
             dtype=float,
         ),
+        cells=np.array([_cell_pair(r) for r in rows], dtype=np.int64).reshape(-1, 2),
     )
+
+
+def _cell_pair(row: Mapping) -> tuple[int, int]:
+    a, b = row.get("E1"), row.get("E2")
+    if a is None or b is None or a < 0 or b < 0:
+        return (-1, -1)
+    return (min(int(a), int(b)), max(int(a), int(b)))
 
 
 @dataclass
