@@ -100,3 +100,39 @@ def test_sizes_study_pairs_neighbouring_points_and_reports_it(tmp_path, capsys):
     again = capsys.readouterr().out
     assert " 0 to compute" in again
     assert json.loads(out.read_text())["du_paired"]["64"] == paired
+
+
+def test_verify_recomputes_stored_rows_and_exits_1_when_one_moved(tmp_path, capsys):
+    import sqlite3
+
+    store = tmp_path / "sizes.sqlite"
+    base = ["sweep", "--study", "sizes", "--only", "N64", "--p0", "3.70", "--tissues", "64=1"]
+    base += ["--edges", "64=2", "--n-boot", "0", "-q", "--store", str(store)]
+    assert cli_main(base) == 0
+    capsys.readouterr()
+    assert cli_main([*base, "--verify", "5"]) == 0
+    out = capsys.readouterr().out
+    assert "2 of 2 stored rows recomputed" in out and "2 equal (same bits and status)" in out
+    with sqlite3.connect(store) as db:
+        db.execute(
+            "update transitions set barrier = barrier * 1.01 where task like 'barrier%' "
+            "and edge_id = (select min(edge_id) from transitions where task like 'barrier%')"
+        )
+    assert cli_main([*base, "--verify", "5"]) == 1
+    cap = capsys.readouterr()
+    assert "1 moved" in cap.out and "verify: 1 rows moved beyond rel. 1e-09" in cap.err
+    assert "Traceback" not in cap.err
+
+
+@pytest.mark.parametrize(
+    "extra, match",
+    [
+        (["--study", "sizes", "--verify", "0"], "--verify: K must be >= 1"),
+        (["--study", "p0", "--verify", "1"], "--verify works with --study sizes"),
+        (["--study", "sizes", "--only", "N64", "--verify", "1"], "holds no barrier row"),
+    ],
+)
+def test_verify_bad_requests_are_one_line(tmp_path, capsys, extra, match):
+    assert cli_main(["sweep", *extra, "-q", "--store", str(tmp_path / "empty.sqlite")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and match in err[0]

@@ -117,6 +117,22 @@ def add_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
     p.add_argument("--chunk-size", type=int, default=8)
     p.add_argument("--no-compute", action="store_true", help="only summarise the store")
     p.add_argument(
+        "--verify",
+        type=int,
+        default=None,
+        metavar="K",
+        help="with --study sizes or protocol: recompute K randomly drawn stored barrier rows "
+        "of each selected sweep with this code and report what moved (nothing is stored; "
+        "exit 1 if a row moved)",
+    )
+    p.add_argument(
+        "--verify-rtol",
+        type=float,
+        default=1e-9,
+        help="relative change of a barrier up to which --verify calls a row close (1e-9)",
+    )
+    p.add_argument("--verify-seed", type=int, default=0, help="seed of the --verify draw (0)")
+    p.add_argument(
         "--retry-failed", action="store_true", help="compute again the rows stored as failed"
     )
     p.add_argument("--n-boot", type=int, default=500, help="bootstrap replicates (default 500)")
@@ -166,6 +182,34 @@ def _paired_rows(name: str, sweep: Sweep, args: argparse.Namespace, kw: Mapping)
         if extra:
             sweep.with_extra_edges(extra).run(args.store, **kw)
     return sweep.collect(args.store, every_row=True)
+
+
+def _verify(study: Mapping[str, Sweep], args: argparse.Namespace) -> int:
+    """``--verify K``: recompute K stored rows of each barrier sweep; 1 if any moved."""
+    from ..survey.verify import verify_rows
+
+    if args.verify < 1:
+        raise ValueError(f"--verify: K must be >= 1, got {args.verify}")
+    moved = stored = 0
+    for s in study.values():
+        if s.edges_per_tissue == 0:
+            continue  # tissue rows only
+        r = verify_rows(
+            s,
+            args.store,
+            args.verify,
+            seed=args.verify_seed,
+            rtol=args.verify_rtol,
+            progress=not args.quiet,
+        )
+        print(r.text(), flush=True)
+        moved += r.n_moved
+        stored += r.n_stored
+    if not stored:
+        raise ValueError(f"--verify: {args.store} holds no barrier row of these sweeps")
+    if moved:
+        print(f"verify: {moved} rows moved beyond rel. {args.verify_rtol:g}", file=sys.stderr)
+    return 1 if moved else 0
 
 
 def _sizes_outputs(
@@ -247,6 +291,8 @@ def run_from_args(args: argparse.Namespace) -> int:
     from ..survey.studies import p0_protocol_study, p0_sizes_study, p0_study, robustness_study
     from ..survey.sweep import Sweep, parse_values
 
+    if args.verify is not None and args.study not in ("sizes", "protocol"):
+        raise ValueError("--verify works with --study sizes or --study protocol")
     executor = args.executor if args.executor is not None else args.jobs
     kw = dict(
         executor=executor,
@@ -279,6 +325,8 @@ def run_from_args(args: argparse.Namespace) -> int:
                 p0_values=None if args.p0 is None else parse_values(args.p0),
             )
             study = select_sweeps(study, args.only)
+            if args.verify is not None:
+                return _verify(study, args)
             done = {}
             for k, s in study.items():
                 done[k] = s.run(args.store, **kw)
@@ -298,6 +346,8 @@ def run_from_args(args: argparse.Namespace) -> int:
                 p0_values=None if args.p0 is None else parse_values(args.p0),
             )
             study = select_sweeps(study, args.only)
+            if args.verify is not None:
+                return _verify(study, args)
             for s in study.values():
                 r = s.run(args.store, **kw)
                 print(s.describe(), flush=True)
