@@ -296,6 +296,42 @@ def _ci(e: Mapping | None, spec: str = ".3f") -> tuple[str, str]:
     return fmt(e["value"], spec), f"{fmt(lo, spec)} .. {fmt(hi, spec)}"
 
 
+def _paired_table(paired: Mapping) -> list[str]:
+    """Markdown rows: per neighbouring pair, each size's paired difference of ``<du>``."""
+    sizes = list(paired)
+
+    def key(q):
+        return (round(q["p0"][0], 6), round(q["p0"][1], 6))
+
+    by = {n: {key(q): q for q in sep["pairs"]} for n, sep in paired.items()}
+    keys = sorted({k for d in by.values() for k in d})
+    head = " | ".join(f"N = {n}" for n in sizes)
+    out = [
+        "",
+        "Per pair `a - b`: the mean of `du_b - du_a` over the paired contacts (its s.e. over "
+        "tissues), its distance from zero in s.e., and the contacts paired of those wanted "
+        "(the study's edges at either point; a contact is left out where the two cells share no "
+        "edge at the other point, or a row there failed or was refused).",
+        "",
+        f"| pair | {head} |",
+        "|---|" + "---:|" * len(sizes),
+    ]
+    for k in keys:
+        cells = []
+        for n in sizes:
+            q = by[n].get(k)
+            if q is None:
+                cells.append("")
+                continue
+            z = "-" if q["z"] is None else f"{q['z']:.1f}"
+            cells.append(
+                f"{fmt(q['mean'], '.4f')} ({fmt(q['se'], '.4f')}), {z} s.e., "
+                f"{q['n_matched']}/{q['n_wanted']}"
+            )
+        out.append(f"| {k[0]:.2f} - {k[1]:.2f} | " + " | ".join(cells) + " |")
+    return out
+
+
 def _sci(x: float) -> str:
     return f"{float(x):.0e}".replace("e-0", "e-").replace("e+0", "e")
 
@@ -416,6 +452,7 @@ def render_rigidity(report: Mapping) -> str:
                 "barriers at both points (mean difference beyond "
                 f"{fmt(first['z'], 'g')} standard errors over tissues): " + "; ".join(parts) + ".",
             ]
+            out += _paired_table(paired)
     out += ["", "| estimate of p0* | N | p0* | 95% interval |", "|---|---|---|---|"]
     out.append(f"| Bi, Lopez, Schwarz & Manning, Nat. Phys. 2015 | | {report['published']} | |")
     names = {
