@@ -613,3 +613,48 @@ def test_summary_counts_flagged_rows_as_the_rows_do():
     )
     assert table.summary.flagged == int(np.sum(table["flagged"])) == 3
     assert table.summary.ok == 7 and "flagged 3" in str(table.summary)
+
+
+# -- CPU time beside wall time ---------------------------------------------------------------
+
+
+def sleeping_task(spec, edge_ids, settings):
+    """Waits without using the CPU, then burns a little: wall and CPU time differ."""
+    for e in edge_ids:
+        time.sleep(0.15)
+        t = time.process_time()
+        while time.process_time() - t < 0.02:
+            pass
+        yield _row(spec, e, settings)
+
+
+def test_rows_store_cpu_seconds_beside_wall_seconds(tmp_path):
+    store = tmp_path / "s.sqlite"
+    t = survey(specs(1), [0, 1], task_fn=sleeping_task, store=store, executor="serial", **quiet())
+    with sqlite3.connect(store) as db:
+        rows = db.execute("select seconds, cpu_seconds from transitions").fetchall()
+    assert len(rows) == 2
+    for wall, cpu in rows:
+        assert wall >= 0.15  # the sleep
+        assert 0.02 <= cpu < 0.15  # the burn, not the sleep
+    assert t.summary.cpu_seconds == pytest.approx(sum(c for _, c in rows))
+    assert " CPU); store " in str(t.summary)
+
+
+def test_a_store_made_before_cpu_seconds_gains_the_column(tmp_path):
+    from intercalate.survey.store import ALL_FIELDS
+
+    store = tmp_path / "old.sqlite"
+    survey(specs(1), [0], task_fn=seeded_task, store=store, executor="serial", **quiet())
+    with sqlite3.connect(store) as db:  # the schema of a store made before the column
+        db.execute("alter table transitions drop column cpu_seconds")
+        assert "cpu_seconds" not in {r[1] for r in db.execute("pragma table_info(transitions)")}
+    with SurveyStore(store) as st:
+        (old,) = st.rows()
+        assert old["cpu_seconds"] is None and old["barrier"] is not None
+    survey(specs(1), [0, 1], task_fn=seeded_task, store=store, executor="serial", **quiet())
+    with sqlite3.connect(store) as db:
+        cols = [r[1] for r in db.execute("pragma table_info(transitions)")]
+        got = dict(db.execute("select edge_id, cpu_seconds from transitions").fetchall())
+    assert set(cols) == {name for name, _ in ALL_FIELDS}
+    assert got[0] is None and got[1] is not None and got[1] >= 0

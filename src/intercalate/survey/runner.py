@@ -11,7 +11,8 @@ A task function computes the transitions of some edges of one tissue::
 
 It returns (or yields) one dict per edge, keyed by the names of
 :data:`~intercalate.survey.store.RESULT_FIELDS`, plus optionally ``status`` (``"ok"`` or
-``"failed"``), ``reason``, ``seconds``, and anything else (kept in the row's JSON ``extra``).
+``"failed"``), ``reason``, ``seconds``, ``cpu_seconds``, and anything else (kept in the row's
+JSON ``extra``).
 A result that is usable but suspect sets ``flagged=True`` (the barrier task flags a path on
 which another edge closed); the survey summary counts those rows as ``flagged``, whatever
 their status. (A legacy ``status="flagged"`` is stored as ``"ok"`` with ``flagged=True``.)
@@ -165,6 +166,7 @@ def _call(task_fn, spec, edge_ids, settings) -> tuple[dict[int, dict], BaseExcep
     """Run the task, collecting rows as they come; returns (rows by edge id, exception)."""
     rows: dict[int, dict] = {}
     t0 = t = time.perf_counter()
+    c0 = c = time.process_time()
     try:
         result = task_fn(spec, None if edge_ids is None else list(edge_ids), settings)
         if result is None:
@@ -173,7 +175,7 @@ def _call(task_fn, spec, edge_ids, settings) -> tuple[dict[int, dict], BaseExcep
             result = [result]
         eager = isinstance(result, (list, tuple))
         for row in result:
-            now = time.perf_counter()
+            now, cpu = time.perf_counter(), time.process_time()
             row = dict(row)
             if "edge_id" not in row:
                 if edge_ids is not None and len(edge_ids) == 1:
@@ -182,8 +184,9 @@ def _call(task_fn, spec, edge_ids, settings) -> tuple[dict[int, dict], BaseExcep
                     raise ValueError(f"the task returned a row without edge_id: {row!r}")
             if not eager:
                 row.setdefault("seconds", now - t)
+                row.setdefault("cpu_seconds", cpu - c)
             row.setdefault("host", _HOST)
-            t = now
+            t, c = now, cpu
             row["edge_id"] = int(row["edge_id"])
             status = row.get("status", "ok")
             if status == "flagged":  # one meaning of flagged: the row's flag, not a status
@@ -193,8 +196,10 @@ def _call(task_fn, spec, edge_ids, settings) -> tuple[dict[int, dict], BaseExcep
             rows[row["edge_id"]] = row
         if eager and rows:
             share = (time.perf_counter() - t0) / len(rows)
+            cpu_share = (time.process_time() - c0) / len(rows)
             for row in rows.values():
                 row.setdefault("seconds", share)
+                row.setdefault("cpu_seconds", cpu_share)
     except Exception as exc:
         # a SIGTERM or Ctrl-C inside compiled code arrives as a SystemError: an interruption,
         # not a failure of this edge (in a serial survey nothing else would stop the run)
@@ -274,6 +279,8 @@ class SurveySummary:
     flagged: int = 0
     tissues: int = 0
     seconds: float = 0.0
+    #: CPU time of the computed rows in their workers (the sum of their ``cpu_seconds``)
+    cpu_seconds: float = 0.0
     executor: str = ""
     store: str = ""
     interrupted: bool = False
@@ -285,7 +292,9 @@ class SurveySummary:
             f"{head}: {self.rows} transitions of {self.tissues} tissues "
             f"(ok {self.ok}, failed {self.failed}, flagged {self.flagged}); "
             f"computed {self.computed}, reused {self.reused} from the store; "
-            f"{format_duration(self.seconds)}{rate} on {self.executor}; store {self.store}"
+            f"{format_duration(self.seconds)}{rate} on {self.executor}"
+            + (f" ({format_duration(self.cpu_seconds)} CPU)" if self.computed else "")
+            + f"; store {self.store}"
         )
 
 
@@ -492,6 +501,7 @@ def survey(
                 rows = [r for r in rows if r["edge_id"] not in {f["edge_id"] for f in fixed}]
                 rows += fixed
             summary.computed += len(rows)
+            summary.cpu_seconds += sum(float(r.get("cpu_seconds") or 0.0) for r in rows)
             bar.update(
                 len(rows),
                 failed=sum(r.get("status") == "failed" for r in rows),

@@ -19,8 +19,10 @@ it already has by key. Rows are written by one process only (the survey's parent
 transaction per finished chunk, in WAL mode: a kill at any moment leaves every committed row
 in place and the database consistent.
 
-``seconds``, ``host`` and ``finished_at`` are stored but are not part of what makes two rows
-equal (:data:`NONDETERMINISTIC_FIELDS`, :func:`comparable`).
+``seconds`` (wall time of the row in its worker), ``cpu_seconds`` (that worker's CPU time:
+on shared or niced cores the honest cost; absent from rows of stores made before it, which
+gain the column when opened), ``host`` and ``finished_at`` are stored but are not part of what
+makes two rows equal (:data:`NONDETERMINISTIC_FIELDS`, :func:`comparable`).
 """
 
 from __future__ import annotations
@@ -105,7 +107,12 @@ RESULT_FIELDS = (
     ("evaluations", "int"),
 )
 STATUS_FIELDS = (("status", "str"), ("reason", "str"), ("extra", "json"))
-RUN_FIELDS = (("seconds", "float"), ("host", "str"), ("finished_at", "float"))
+RUN_FIELDS = (
+    ("seconds", "float"),
+    ("cpu_seconds", "float"),
+    ("host", "str"),
+    ("finished_at", "float"),
+)
 
 #: Fields that differ between two runs of the same inputs; excluded by :func:`comparable`.
 NONDETERMINISTIC_FIELDS = tuple(name for name, _ in RUN_FIELDS)
@@ -113,7 +120,13 @@ NONDETERMINISTIC_FIELDS = tuple(name for name, _ in RUN_FIELDS)
 ALL_FIELDS = KEY_FIELDS + TISSUE_FIELDS + RESULT_FIELDS + STATUS_FIELDS + RUN_FIELDS
 _KIND = dict(ALL_FIELDS)
 _SQL_TYPE = {"int": "INTEGER", "bool": "INTEGER", "float": "REAL", "str": "TEXT", "json": "TEXT"}
-_TASK_FIELDS = {name for name, _ in RESULT_FIELDS} | {"status", "reason", "seconds", "host"}
+_TASK_FIELDS = {name for name, _ in RESULT_FIELDS} | {
+    "status",
+    "reason",
+    "seconds",
+    "cpu_seconds",
+    "host",
+}
 
 
 def comparable(rows: Iterable[Mapping]) -> list[dict]:
@@ -419,6 +432,10 @@ class SurveyStore:
   PRIMARY KEY (task, tissue_key, settings_key, edge_id)
 ) WITHOUT ROWID"""
             )
+            have = {r[1] for r in c.execute("PRAGMA table_info(transitions)")}
+            for name, kind in ALL_FIELDS:  # columns added since a store was made (all optional)
+                if name not in have:
+                    c.execute(f"ALTER TABLE transitions ADD COLUMN {name} {_SQL_TYPE[kind]}")
             c.execute("CREATE TABLE IF NOT EXISTS tissues (tissue_key TEXT PRIMARY KEY, spec TEXT)")
             c.execute(
                 "CREATE TABLE IF NOT EXISTS settings (settings_key TEXT PRIMARY KEY, settings TEXT)"
