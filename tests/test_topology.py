@@ -109,3 +109,21 @@ def test_t1_of_a_non_edge_is_refused():
         topo.t1_roles(cells, a, far)
     with pytest.raises(topo.TopologyError):
         topo.t1_allowed(cells, a, far)
+
+
+def test_shared_edge_is_the_edge_tables_and_works_on_an_open_tiling():
+    t = voronoi_tissue(32, seed=4)
+    for e in range(0, t.n_edges, 5):
+        c1, c2 = (int(c) for c in t.edge_cells[e])
+        assert topo.shared_edge(t.cells, c1, c2) == tuple(int(v) for v in t.edges[e])
+    # an open tiling (the first cell and its neighbours): no edge table, the pair still found
+    c1, c2 = (int(c) for c in t.edge_cells[0])
+    keep = sorted({c1, c2, *topo.neighbour_lists(t.cells)[c1]})
+    part = [t.cells[c] for c in keep]
+    with pytest.raises(topo.TopologyError):
+        topo.edge_table(part)
+    got = topo.shared_edge(part, keep.index(c1), keep.index(c2))
+    assert got == tuple(int(v) for v in t.edges[0])
+    far = next(c for c in range(t.n_cells) if c != c1 and c not in keep)
+    with pytest.raises(topo.TopologyError, match="share 0 edges"):
+        topo.shared_edge(t.cells, c1, far)

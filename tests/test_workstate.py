@@ -120,3 +120,15 @@ def test_split_rate_is_the_energy_slope_of_opening_with_per_cell_parameters():
             slopes.append((mini.evaluate(s.x, s)[0] - e0) / delta)
         # first order: (E(delta) - E0) / delta = rate + O(delta); extrapolate delta -> 0
         assert abs((2 * slopes[0] - slopes[1]) - rate) < 1e-5 * max(1.0, abs(rate))
+
+
+def test_snapshot_keeps_the_frozen_vertices():
+    from intercalate.generate import honeycomb
+    from intercalate.workstate import State
+
+    st = State.from_tissue(honeycomb(4, 4))
+    st.frozen = frozenset({1, 2})
+    snap = st.snapshot()
+    assert snap.frozen == st.frozen and snap.copy().frozen == st.frozen
+    snap.x[0] += 1.0
+    assert st.x[0, 0] != snap.x[0, 0]

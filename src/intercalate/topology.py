@@ -345,6 +345,31 @@ def cells_share_edge(cells: list[np.ndarray], c1: int, c2: int) -> bool:
     return any((int(v2[(k + 1) % len(v2)]), int(v2[k])) in e1 for k in range(len(v2)))
 
 
+def shared_edge(cells: list[np.ndarray], c1: int, c2: int) -> tuple[int, int]:
+    """The end vertices ``(u, v)``, ``u < v``, of the one edge cells ``c1`` and ``c2`` share.
+
+    Needs no edge table, so it also works on an open tiling (a patch of a tissue,
+    :mod:`intercalate.patch`); on a closed one it gives the pair of ``edge_table``.
+
+    Raises
+    ------
+    TopologyError
+        If the two cells do not share exactly one edge.
+    """
+    v1 = cells[c1]
+    e1 = {(int(v1[k]), int(v1[(k + 1) % len(v1)])) for k in range(len(v1))}
+    v2 = cells[c2]
+    hits = [
+        (int(v2[k]), int(v2[(k + 1) % len(v2)]))
+        for k in range(len(v2))
+        if (int(v2[(k + 1) % len(v2)]), int(v2[k])) in e1
+    ]
+    if len(hits) != 1:
+        raise TopologyError(f"cells {c1} and {c2} share {len(hits)} edges, not one")
+    u, v = hits[0]
+    return (min(u, v), max(u, v))
+
+
 def adjacency_pairs(cells: list[np.ndarray]) -> set[tuple[int, int]]:
     """Set of cell pairs ``(i, j)``, ``i < j``, that share at least one edge.
 

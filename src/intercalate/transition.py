@@ -35,7 +35,7 @@ tension holds them shut, split along the force when it does not) and recorded in
 from __future__ import annotations
 
 import copy
-from collections.abc import Sequence
+from collections.abc import Collection, Sequence
 from typing import Any
 
 import numpy as np
@@ -272,8 +272,16 @@ class T1Path:
         return out
 
     # ---------------------------------------------------------------------------------
-    def run(self, tissue: Tissue, edge: int | tuple[int, int]) -> T1Result:
+    def run(
+        self, tissue: Tissue, edge: int | tuple[int, int], *, held: Collection[int] = ()
+    ) -> T1Result:
         """Run the protocol on one edge (an index or the pair of cells sharing it).
+
+        ``held``: vertices every relaxation of the path holds where they are in ``tissue``
+        (the rim of a patch, :func:`intercalate.patch.local_barrier`); with any, ``tissue``
+        may be an open patch and ``edge`` must be the pair of cells sharing it. An edge at a
+        held vertex that closes is merged as any other (which moves that vertex by half the
+        merge length); :mod:`intercalate.patch` does not trust such a path.
 
         A path on which a relaxation fails is computed again with the ``fallback`` minimisers
         in turn; with the speed options (``warm_start="linear"``, ``path_ftol``), one that
@@ -290,7 +298,7 @@ class T1Path:
             or S1 and S2 already share an edge.
         """
         fast = self.warm_start == "linear" or self.step_minimizer() is not None
-        res = self._run(tissue, edge, self.warm_start == "linear", self.path_ftol)
+        res = self._run(tissue, edge, self.warm_start == "linear", self.path_ftol, held)
         tried = [res]
         for method in self.fallback or ():
             if res.converged:
@@ -303,12 +311,12 @@ class T1Path:
             self.minimizer = copy.copy(keep)
             self.minimizer.method = method
             try:
-                res = self._run(tissue, edge, self.warm_start == "linear", self.path_ftol)
+                res = self._run(tissue, edge, self.warm_start == "linear", self.path_ftol, held)
             finally:
                 self.minimizer = keep
             tried.append(res)
         if not res.converged and fast:
-            res = self._run(tissue, edge, False, None)
+            res = self._run(tissue, edge, False, None, held)
             tried.append(res)
         for other in tried[:-1]:
             res.iterations += other.iterations
@@ -341,9 +349,9 @@ class T1Path:
         out.ftol = f
         return out
 
-    def _run(self, tissue: Tissue, edge, linear: bool, path_ftol) -> T1Result:
+    def _run(self, tissue: Tissue, edge, linear: bool, path_ftol, held=()) -> T1Result:
         """One attempt of the protocol, step by step (:class:`T1Run`)."""
-        run = T1Run(self, tissue, edge, linear, path_ftol)
+        run = T1Run(self, tissue, edge, linear, path_ftol, held)
         run.relax_start()
         run.flip()
         run.grow()

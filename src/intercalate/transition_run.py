@@ -30,6 +30,8 @@ from .presets import FLOPPY_ENERGY_TOL
 from .tissue import Tissue
 
 if TYPE_CHECKING:  # pragma: no cover
+    from collections.abc import Collection
+
     from .transition import T1Path
 
 __all__ = ["PathEvent", "T1Result", "T1Run", "check_relaxed", "floppy_zero"]
@@ -199,15 +201,28 @@ class T1Run:
         Linear warm starts.
     path_ftol : float or None
         Tolerance of the constrained steps, if looser than the minimiser's.
+    held : collection of int, optional
+        Vertices held where they are by every relaxation of the run (``State.frozen``). With
+        any, ``tissue`` may be an open tiling (a patch, :mod:`intercalate.patch`) and
+        ``edge`` must then be the pair of cells that share it (resolved without an edge
+        table).
     """
 
-    def __init__(self, path: T1Path, tissue: Tissue, edge, linear: bool, path_ftol):
+    def __init__(
+        self, path: T1Path, tissue: Tissue, edge, linear: bool, path_ftol, held: Collection = ()
+    ):
         self.t_start = time.perf_counter()
         self.path = path
         path.model.check_cells(tissue.n_cells)
-        e = tissue.resolve_edge(edge)
-        self.a, self.b = (int(v) for v in tissue.edges[e])
         cells = tissue.cells
+        held = frozenset(int(v) for v in held)
+        if held:
+            if not (isinstance(edge, (tuple, list, np.ndarray)) and len(edge) == 2):
+                raise ValueError("with held vertices the edge must be a pair of cells")
+            self.a, self.b = topo.shared_edge(cells, int(edge[0]), int(edge[1]))
+        else:
+            e = tissue.resolve_edge(edge)
+            self.a, self.b = (int(v) for v in tissue.edges[e])
         self.roles = roles = topo.t1_allowed(cells, self.a, self.b)
         self.e1, self.e2, self.s1, self.s2 = roles["E1"], roles["E2"], roles["S1"], roles["S2"]
         self.z = {k: len(cells[v]) for k, v in roles.items()}
@@ -220,6 +235,7 @@ class T1Run:
         self.allowed = None if path.passive_t1 else self.ref
         self.allowed_after = None if path.passive_t1 else self.ref_after
         self.state = State.from_tissue(tissue)
+        self.state.frozen = held
         self.L_in = float(np.linalg.norm(self.state.edge_vector(self.a, self.b)))
         self.lengths, self.energies, self.states = [], [], []
         # how each recorded state was relaxed (constraint, pinned vertex, topology), and

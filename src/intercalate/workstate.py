@@ -131,10 +131,11 @@ class State:
         )
 
     def snapshot(self) -> State:
-        """A recorded copy: its own positions, the same (never modified) cell arrays."""
+        """A recorded copy: its own positions, the same (never modified) cell arrays and
+        frozen vertices (so that a recorded state relaxed again holds them too)."""
         cells = [c if c.dtype == np.int64 else np.asarray(c, dtype=np.int64) for c in self.cells]
         return State._of_arrays(
-            self.x.copy(), cells, self.box, frozenset(), self._corners, self._live
+            self.x.copy(), cells, self.box, self.frozen, self._corners, self._live
         )
 
     @property
