@@ -1,0 +1,556 @@
+"""T1 barriers on a local patch of the tissue, with a check of the far field.
+
+A T1 barrier is mostly a local relaxation (``docs/guide/locality.md``: holding every vertex
+outside the four cells and ``k`` rings of neighbours at A raises the barrier by 13, 5 and 1%
+for ``k = 1, 2, 3``). This module computes the barrier on a *patch*, a subset of the tissue's
+cells, so that an energy evaluation costs the patch's size and not the tissue's:
+
+* :func:`edge_patch`: the cells within ``rings`` rings of the four T1 cells are *free* (all
+  their vertices move); the cells that touch a free vertex but are not free form the *rim*,
+  whose other vertices are *held* at their positions in A. The patch is the free cells and
+  the rim, in the periodic box of the tissue (each cell is unwrapped by the minimum image, as
+  everywhere). Cells outside the patch keep their vertices, hence their energies, so the
+  patch energy is the tissue's energy less a constant, and its gradient on the free vertices
+  is the tissue's (exactly): the patch barrier *is* the barrier of the whole tissue with the
+  held vertices, and everything beyond them, held at A. A patch that reaches around the box
+  onto itself (small tissue, many rings) is replaced by the whole tissue.
+* :func:`patch_barrier`: the full protocol of :class:`~intercalate.transition.T1Path`
+  (shrink, flip, grow, the saddle search and the Hessian certification) on a patch, the held
+  vertices fixed throughout (``T1Path.run(..., held=...)``, through ``State.frozen``).
+* :func:`local_barrier`: the barrier with a far-field check. Holding vertices can only
+  raise the constrained minima, and the excess falls roughly geometrically with the rings,
+  so the difference ``B(R) - B(R + 1)`` between two patches bounds the error of
+  ``B(R + 1)`` while successive excesses fall by more than half (measured:
+  ``benchmarks/bench_patch.py``). Rings grow until that estimate is within ``rtol`` of the
+  barrier, up to ``max_rings``; then the whole tissue is used.
+
+A path on which an edge between two rim cells closes (a topological event that may move a
+held vertex) or a relaxation fails is never trusted.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import time
+from collections import deque
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from . import topology as topo
+from .energy import VertexModel
+from .geometry import minimum_image
+from .hessian import hessian
+from .locality import cell_rings, free_vertices
+from .tissue import Tissue
+from .transition import T1Path, T1Result
+
+__all__ = [
+    "Patch",
+    "edge_patch",
+    "patch_model",
+    "PatchBarrier",
+    "patch_barrier",
+    "FarField",
+    "LocalBarrier",
+    "local_barrier",
+]
+
+
+@dataclass(frozen=True)
+class Patch:
+    """The cells around one edge of a tissue that a local barrier relaxes.
+
+    Attributes
+    ----------
+    tissue : Tissue
+        The patch as a tissue (an open tiling, built with ``validate=False``: its outer edges
+        have one cell, so it has no edge table), in the tissue's box; the whole tissue when
+        ``whole``.
+    vertices : ndarray of int, shape (V_p,)
+        Tissue vertex of each patch vertex (increasing, so the order of ids is kept).
+    cells : ndarray of int, shape (F_p,)
+        Tissue cell of each patch cell (increasing).
+    held : ndarray of int
+        Patch vertices held at their positions (the rim's vertices on no free cell).
+    edge_cells : (int, int)
+        Patch cells E1, E2 that share the T1 edge (the patch's name of the edge; pass it to
+        ``T1Path.run``).
+    ends : (int, int)
+        Patch vertices of the T1 edge (lower id first, as in ``Tissue.edges``).
+    rings : int
+        Rings of free cells around the four T1 cells.
+    n_free_cells : int
+        Free cells (rings ``0..rings``); the rim is the rest of ``cells``.
+    whole : bool
+        The patch would have reached around the periodic box onto itself (or covered every
+        cell): it is the whole tissue, with nothing held.
+    """
+
+    tissue: Tissue
+    vertices: np.ndarray
+    cells: np.ndarray
+    held: np.ndarray
+    edge_cells: tuple[int, int]
+    ends: tuple[int, int]
+    rings: int
+    n_free_cells: int
+    whole: bool
+
+    @property
+    def n_cells(self) -> int:
+        """Cells of the patch (free and rim)."""
+        return len(self.cells)
+
+
+def _wraps(x: np.ndarray, cells: list[np.ndarray], box: np.ndarray, start: int) -> bool:
+    """Whether the open tiling ``cells`` reaches around the periodic box onto itself.
+
+    Vertices are unwrapped from ``start`` breadth-first along the edges by the minimum image;
+    the tiling wraps when some edge disagrees with that unwrapping by a box vector (it holds
+    a loop around the torus) or the unwrapped vertices span a whole box length.
+    """
+    cv, _, cn, _, _ = topo.corner_arrays(cells)
+    u, w = cv, cv[cn]
+    nbr: dict[int, list[int]] = {}
+    for p, q in zip(u.tolist(), w.tolist(), strict=True):
+        nbr.setdefault(p, []).append(q)
+        nbr.setdefault(q, []).append(p)
+    pos = {start: x[start].copy()}
+    todo = deque([start])
+    while todo:
+        p = todo.popleft()
+        for q in nbr[p]:
+            if q not in pos:
+                pos[q] = pos[p] + minimum_image(x[q] - x[p], box)
+                todo.append(q)
+    if len(pos) != len(nbr):
+        return True  # not connected: the patch met itself across the box
+    pu = np.array([pos[p] for p in u.tolist()])
+    pw = np.array([pos[q] for q in w.tolist()])
+    if np.any(np.abs(pw - pu - minimum_image(x[w] - x[u], box)) > 1e-9 * box.max()):
+        return True
+    every = np.array(list(pos.values()))
+    return bool(np.any(every.max(axis=0) - every.min(axis=0) >= box))
+
+
+def edge_patch(tissue: Tissue, edge: int | tuple[int, int], rings: int) -> Patch:
+    """The patch of ``rings`` free rings around the T1 of ``edge``, with its held rim.
+
+    Parameters
+    ----------
+    tissue : Tissue
+        The relaxed state A.
+    edge : int or (int, int)
+        An edge index or the pair of cells sharing it.
+    rings : int
+        Rings of free cells around the four cells (0: the four cells alone).
+
+    Returns
+    -------
+    Patch
+
+    Examples
+    --------
+    >>> from intercalate.generate import honeycomb
+    >>> p = edge_patch(honeycomb(12, 12), 0, 1)
+    >>> p.whole, p.n_free_cells, p.n_cells, len(p.held) > 0
+    (False, 14, 30, True)
+    >>> edge_patch(honeycomb(4, 4), 0, 2).whole
+    True
+    """
+    if isinstance(rings, bool) or int(rings) != rings or rings < 0:
+        raise ValueError(f"rings must be an integer >= 0, got {rings!r}")
+    rings = int(rings)
+    e = tissue.resolve_edge(edge)
+    a, b = (int(v) for v in tissue.edges[e])
+    cells = tissue.cells
+    roles = topo.t1_roles(cells, a, b)
+    four = [roles[k] for k in ("E1", "E2", "S1", "S2")]
+    ring = cell_rings(cells, four, rings)
+    free_c = np.flatnonzero(ring <= rings)
+    free_v = free_vertices(tissue, e, rings)
+    vc = topo.vertex_cells(cells, tissue.n_vertices)
+    touch = sorted({c for v in free_v.tolist() for c in vc[v]})
+    n_outer = len(touch) - len(free_c)
+    pcells = np.asarray(touch, dtype=np.int64)
+    pverts = np.unique(np.concatenate([cells[c] for c in touch]))
+    idx = np.full(tissue.n_vertices, -1, dtype=np.int64)
+    idx[pverts] = np.arange(len(pverts))
+    local = [idx[cells[c]] for c in touch]
+    x = tissue.vertices
+    whole = (
+        n_outer == 0
+        or len(touch) == tissue.n_cells
+        or _wraps(x[pverts], local, tissue.box, int(idx[a]))
+    )
+    if whole:
+        return Patch(
+            tissue=tissue,
+            vertices=np.arange(tissue.n_vertices),
+            cells=np.arange(tissue.n_cells),
+            held=np.zeros(0, dtype=np.int64),
+            edge_cells=(roles["E1"], roles["E2"]),
+            ends=(a, b),
+            rings=rings,
+            n_free_cells=tissue.n_cells,
+            whole=True,
+        )
+    cmap = {int(c): i for i, c in enumerate(touch)}
+    return Patch(
+        tissue=Tissue(x[pverts], local, tissue.box, validate=False),
+        vertices=pverts,
+        cells=pcells,
+        held=idx[np.setdiff1d(pverts, free_v)],
+        edge_cells=(cmap[roles["E1"]], cmap[roles["E2"]]),
+        ends=(int(idx[a]), int(idx[b])),
+        rings=rings,
+        n_free_cells=len(free_c),
+        whole=False,
+    )
+
+
+def patch_model(model: VertexModel, cells: np.ndarray) -> VertexModel:
+    """The model restricted to some cells (per-cell parameter arrays taken at ``cells``).
+
+    Parameters
+    ----------
+    model : VertexModel
+    cells : ndarray of int
+        Tissue cell of each patch cell.
+
+    Returns
+    -------
+    VertexModel
+        ``model`` itself when no parameter is per cell.
+    """
+    terms, changed = [], False
+    for t in model.terms:
+        arrays = {k: v[cells] for k, v in vars(t).items() if isinstance(v, np.ndarray)}
+        changed = changed or bool(arrays)
+        terms.append(dataclasses.replace(t, **arrays) if arrays else t)
+    return VertexModel(terms=terms) if changed else model
+
+
+@dataclass
+class PatchBarrier:
+    """The T1 path on one patch (:func:`patch_barrier`).
+
+    Attributes
+    ----------
+    patch : Patch
+    result : T1Result
+        The path on the patch (energies are the patch's: the tissue's less a constant).
+    barrier : float
+        ``result.barrier``.
+    rim_event : bool
+        An edge between two rim cells closed on the path (it may have moved a held vertex).
+    rim_vertices : ndarray of int, shape (k,)
+        Tissue vertices of the held rim (none for the whole tissue).
+    rim_forces : ndarray, shape (k, 2)
+        The tissue's force on them at the barrier state, ``g(barrier) - g(A)`` of the patch
+        energy (energy per length): what holding them costs.
+    cpu_seconds : float
+        Process time of the path (``time.process_time``).
+    """
+
+    patch: Patch
+    result: T1Result
+    barrier: float
+    rim_event: bool
+    rim_vertices: np.ndarray
+    rim_forces: np.ndarray
+    cpu_seconds: float
+
+    @property
+    def rim_force(self) -> float:
+        """Norm of ``rim_forces``."""
+        return float(np.linalg.norm(self.rim_forces))
+
+    @property
+    def ok(self) -> bool:
+        """Converged, and no rim event."""
+        return bool(self.result.converged and not self.rim_event)
+
+
+def _barrier_index(r: T1Result) -> int:
+    """Index of the barrier state in the trace."""
+    en = np.asarray(r.energies) - r.u_a
+    return int(np.argmin(np.abs(en - r.barrier) + np.abs(np.asarray(r.lengths) - r.barrier_length)))
+
+
+def patch_barrier(
+    tissue: Tissue, edge: int | tuple[int, int], rings: int, path: T1Path
+) -> PatchBarrier:
+    """The barrier of ``edge`` on its patch of ``rings`` free rings, the rim held at A.
+
+    Parameters
+    ----------
+    tissue : Tissue
+        The relaxed state A.
+    edge : int or (int, int)
+    rings : int
+    path : T1Path
+        The protocol (its model is the tissue's; per-cell parameters are restricted to the
+        patch's cells).
+
+    Returns
+    -------
+    PatchBarrier
+    """
+    t0 = time.process_time()
+    p = edge_patch(tissue, edge, rings)
+    if p.whole:
+        r = path.run(tissue, edge)
+        none = np.zeros(0, dtype=np.int64)
+        return PatchBarrier(
+            p, r, r.barrier, False, none, np.zeros((0, 2)), time.process_time() - t0
+        )
+    model = patch_model(path.model, p.cells)
+    if model is not path.model:
+        path = copy.copy(path)
+        path.model = model
+        path.minimizer = copy.copy(path.minimizer)
+        path.minimizer.model = model
+    r = path.run(p.tissue, p.edge_cells, held=p.held)
+    rim = _rim_cells(p)
+    rim_event = any(ev.kind == "merge" and set(ev.cells) <= rim for ev in r.events)
+    held = p.held
+    forces = np.zeros((len(held), 2))
+    if len(r.states) > 1:
+        s_a, s_b = r.states[0], r.states[_barrier_index(r)]
+        _, g_a = path.minimizer.evaluate(s_a.x, s_a)
+        _, g_b = path.minimizer.evaluate(s_b.x, s_b)
+        forces = g_b[held] - g_a[held]
+    return PatchBarrier(
+        p, r, r.barrier, rim_event, p.vertices[held], forces, time.process_time() - t0
+    )
+
+
+def _rim_cells(p: Patch) -> set[int]:
+    """Patch ids of the rim cells (those with a held vertex)."""
+    held = set(p.held.tolist())
+    return {i for i, c in enumerate(p.tissue.cells) if held.intersection(c.tolist())}
+
+
+class FarField:
+    """The linear response of a relaxed tissue to forces on the held rim of a patch.
+
+    Holding the rim at A leaves a force ``f`` on the held vertices at the barrier state (the
+    tissue's gradient there, minus that at A: the cells beyond the rim keep their shapes).
+    Releasing them would lower the energy by about ``f . H^-1 f / 2``, ``H`` the Hessian of
+    the whole tissue at A (its translations projected out): the error of the patch barrier
+    to second order in ``f``, if the tissue beyond the patch responds as it does at A. One
+    sparse factorisation per tissue, one solve per patch barrier.
+
+    Parameters
+    ----------
+    tissue : Tissue
+        The relaxed state A.
+    model : VertexModel
+    """
+
+    def __init__(self, tissue: Tissue, model: VertexModel):
+        h = hessian(model, tissue.vertices, topo.corner_arrays(tissue.cells), tissue.box)
+        n = h.shape[0]
+        scale = float(np.abs(h.diagonal()).max()) if n else 1.0
+        self.n_vertices = tissue.n_vertices
+        self._lu = spla.splu((h + 1e-9 * scale * sp.identity(n)).tocsc())
+
+    def energy(self, vertices: np.ndarray, forces: np.ndarray) -> float:
+        """``f . H^-1 f / 2`` for forces ``forces`` (shape (k, 2)) on tissue ``vertices``.
+
+        Returns
+        -------
+        float
+            Energy; ``inf`` where the solve is not finite (a floppy tissue's zero modes).
+        """
+        f = np.zeros((self.n_vertices, 2))
+        np.add.at(f, np.asarray(vertices, dtype=np.int64), forces)
+        f -= f.mean(axis=0)  # no net force: orthogonal to the translations
+        u = self._lu.solve(f.ravel())
+        out = 0.5 * float(f.ravel() @ u)
+        return out if np.isfinite(out) and out >= 0 else float("inf")
+
+
+@dataclass
+class LocalBarrier:
+    """A T1 barrier from a patch, with its far-field check (:func:`local_barrier`).
+
+    Attributes
+    ----------
+    barrier : float
+        The patch barrier (the rim held at A: an upper bound of the full barrier, to the
+        minimiser's tolerance), or the whole tissue's when ``whole``.
+    error : float
+        Estimated excess of ``barrier`` over the full barrier (:class:`FarField`); 0 for the
+        whole tissue, ``inf`` where it cannot be estimated.
+    corrected : float
+        ``barrier - error``: the patch barrier corrected by the linear far-field response
+        (measured to be several times closer to the full barrier than ``barrier``,
+        ``benchmarks/bench_patch.py``; it has no error estimate of its own).
+    trusted : bool
+        Converged, no rim event, and ``error <= rtol * corrected`` (or below ``10 * ftol``).
+    rings : int
+        Free rings of the patch that gave ``barrier`` (the last one tried when ``whole``).
+    whole : bool
+        The barrier is that of the whole tissue (the patch wrapped, or no patch up to
+        ``max_rings`` was trusted).
+    converged : bool
+    n_cells : int
+        Cells of the patch (of the tissue when ``whole``).
+    evaluations : int
+        Energy evaluations of every path tried.
+    cpu_seconds : float
+        Process time of every path tried and of the far-field solves.
+    attempts : int
+        Paths run (patches and, when ``whole`` by fallback, the whole tissue).
+    reason : str
+    """
+
+    barrier: float
+    error: float
+    corrected: float
+    trusted: bool
+    rings: int
+    whole: bool
+    converged: bool
+    n_cells: int
+    evaluations: int
+    cpu_seconds: float
+    attempts: int
+    reason: str
+
+    def summary(self) -> dict:
+        """The attributes as a dict of plain numbers (one survey row)."""
+        return dataclasses.asdict(self)
+
+
+def _next_rings(rings: int, ratio: float, max_rings: int) -> int:
+    """Rings at which an excess ``ratio`` times the tolerance falls to it, were the excess to
+    fall as ``(rings + 1.5)**-2`` (the elastic far field of a force dipole, as measured)."""
+    if not np.isfinite(ratio):
+        return max_rings
+    want = int(np.ceil((rings + 1.5) * np.sqrt(max(ratio, 1.0)) - 1.5))
+    return int(min(max(want, rings + 1), max_rings))
+
+
+def local_barrier(
+    tissue: Tissue,
+    model: VertexModel,
+    edge: int | tuple[int, int],
+    *,
+    rings: int = 4,
+    rtol: float = 1e-2,
+    max_rings: int = 12,
+    far_field: FarField | None = None,
+    **options: Any,
+) -> LocalBarrier:
+    """The T1 barrier of ``edge`` on a patch, grown until its far-field error is within ``rtol``.
+
+    The patch of ``rings`` free rings is tried first; while its estimated excess over the
+    full barrier (:class:`FarField`) is above ``rtol`` times the corrected barrier, or the
+    path is not trusted (not converged, a rim event), the rings grow (to where the excess
+    would fall within ``rtol`` were it to fall as ``(rings + 1.5)**-2``, at least by one) up to
+    ``max_rings``; after that, and whenever the patch reaches around the box, the whole
+    tissue is used (then the result is exact, ``error = 0``).
+
+    Parameters
+    ----------
+    tissue : Tissue
+        The relaxed state A.
+    model : VertexModel
+    edge : int or (int, int)
+    rings : int, default 4
+        Free rings of the first patch.
+    rtol : float, default 1e-2
+        Relative tolerance of the far-field error.
+    max_rings : int, default 12
+        Largest patch tried before the whole tissue.
+    far_field : FarField, optional
+        The tissue's far-field response (one factorisation per tissue: pass it when
+        computing several edges of one tissue); built here if not given.
+    **options
+        :class:`~intercalate.transition.T1Path` options (default preset when left out).
+
+    Returns
+    -------
+    LocalBarrier
+
+    Examples
+    --------
+    >>> from intercalate.generate import honeycomb
+    >>> m = VertexModel(p0=3.6)
+    >>> r = local_barrier(honeycomb(12, 12), m, 0, rings=1, rtol=0.5, K=4)
+    >>> r.trusted, r.whole, 0 < r.corrected < r.barrier
+    (True, False, True)
+    """
+    if not (np.isfinite(rtol) and rtol > 0):
+        raise ValueError(f"rtol must be positive, got {rtol}")
+    if int(max_rings) != max_rings or max_rings < rings:
+        raise ValueError(f"max_rings must be an integer >= rings, got {max_rings}")
+    t0 = time.process_time()
+    path = T1Path(model, **options)
+    ff = far_field
+    evals = attempts = 0
+    zero = 10.0 * path.minimizer.ftol
+    reason = "whole tissue"
+    R = int(rings)
+    while True:
+        pb = patch_barrier(tissue, edge, R, path)
+        evals += pb.result.evaluations
+        attempts += 1
+        r = pb.result
+        if pb.patch.whole:
+            reason = "the patch reaches around the box: whole tissue"
+            break
+        if ff is None:
+            ff = FarField(tissue, model)
+        err = ff.energy(pb.rim_vertices, pb.rim_forces)
+        corrected = pb.barrier - err
+        ok = pb.ok and (err <= rtol * max(corrected, 0.0) or err <= zero)
+        if ok or R >= max_rings:
+            if ok:
+                return LocalBarrier(
+                    barrier=pb.barrier,
+                    error=err,
+                    corrected=corrected,
+                    trusted=True,
+                    rings=R,
+                    whole=False,
+                    converged=bool(r.converged),
+                    n_cells=pb.patch.n_cells,
+                    evaluations=evals,
+                    cpu_seconds=time.process_time() - t0,
+                    attempts=attempts,
+                    reason="ok",
+                )
+            reason = (
+                f"no patch up to {max_rings} rings within rtol (last: error {err:.3g}, "
+                f"{'converged' if r.converged else 'not converged'}, "
+                f"{'a rim event' if pb.rim_event else 'no rim event'}): whole tissue"
+            )
+            r = path.run(tissue, edge)
+            evals += r.evaluations
+            attempts += 1
+            break
+        ratio = err / (rtol * corrected) if corrected > 0 and pb.ok else np.inf
+        R = _next_rings(R, ratio if pb.ok else 1.0, int(max_rings))
+    return LocalBarrier(
+        barrier=float(r.barrier),
+        error=0.0,
+        corrected=float(r.barrier),
+        trusted=bool(r.converged),
+        rings=R,
+        whole=True,
+        converged=bool(r.converged),
+        n_cells=tissue.n_cells,
+        evaluations=evals,
+        cpu_seconds=time.process_time() - t0,
+        attempts=attempts,
+        reason=reason if r.converged else f"{reason}; not converged: {r.reason}",
+    )

@@ -1,0 +1,182 @@
+"""T1 barriers on local patches (intercalate.patch): exactness, wrapping, the far-field check."""
+
+import numpy as np
+import pytest
+
+from intercalate import topology as topo
+from intercalate.energy import VertexModel
+from intercalate.generate import voronoi_tissue
+from intercalate.minimize import Minimizer, State
+from intercalate.patch import (
+    FarField,
+    edge_patch,
+    local_barrier,
+    patch_barrier,
+    patch_model,
+)
+from intercalate.transition import T1Path
+
+MODEL = VertexModel(kappa=1.0, p0=3.722)
+
+
+def _relaxed(n, seed):
+    res = Minimizer(MODEL, topology="fixed").relax(voronoi_tissue(n, seed=seed))
+    assert res.converged
+    return res.tissue
+
+
+@pytest.fixture(scope="module")
+def relaxed256():
+    return _relaxed(256, 3)
+
+
+def _allowed_edges(t):
+    out = []
+    for e, (a, b) in enumerate(t.edges):
+        try:
+            topo.t1_allowed(t.cells, int(a), int(b))
+        except topo.TopologyError:
+            continue
+        out.append(e)
+    return out
+
+
+def _crossing_edge(t):
+    """An allowed edge whose two ends lie on opposite sides of the periodic box."""
+    raw = t.vertices[t.edges[:, 1]] - t.vertices[t.edges[:, 0]]
+    for e in _allowed_edges(t):
+        if np.any(np.abs(raw[e]) > 0.5 * t.box):
+            return e
+    raise AssertionError("no edge across the box")
+
+
+def _gradient(x, cells, box):
+    st = State(x, cells, box)
+    return Minimizer(MODEL).evaluate(st.x, st)
+
+
+@pytest.mark.parametrize("rings", [0, 2])
+def test_patch_energy_and_gradient_are_the_tissues(relaxed256, rings):
+    t = relaxed256
+    e = _crossing_edge(t)
+    p = edge_patch(t, e, rings)
+    assert not p.whole
+    free = np.setdiff1d(np.arange(len(p.vertices)), p.held)
+    rng = np.random.default_rng(0)
+    dx = np.zeros_like(p.tissue.vertices)
+    dx[free] = 0.02 * rng.standard_normal((len(free), 2))
+    xp = p.tissue.vertices + dx
+    xt = t.vertices.copy()
+    xt[p.vertices] = xp
+    e_p0, _ = _gradient(p.tissue.vertices, p.tissue.cells, t.box)
+    e_p1, g_p = _gradient(xp, p.tissue.cells, t.box)
+    e_t0, _ = _gradient(t.vertices, t.cells, t.box)
+    e_t1, g_t = _gradient(xt, t.cells, t.box)
+    # moving free vertices changes the patch energy as it changes the tissue's
+    assert abs((e_p1 - e_p0) - (e_t1 - e_t0)) < 1e-12 * max(1.0, e_t1)
+    assert np.max(np.abs(g_p[free] - g_t[p.vertices[free]])) < 1e-12
+    # and the free vertices are exactly those of the cells within the rings
+    assert not set(p.vertices[free]) & set(p.vertices[p.held])
+
+
+def test_patch_barrier_is_the_held_tissue_barrier_across_the_box(relaxed256):
+    # the path on the patch is the path on the whole tissue with the rim (and all beyond)
+    # held: same barrier, whatever the tissue outside the patch
+    t = relaxed256
+    e = _crossing_edge(t)
+    path = T1Path(MODEL)
+    pb = patch_barrier(t, e, 2, path)
+    assert not pb.patch.whole and pb.result.converged
+    p = pb.patch
+    pair = tuple(int(c) for c in p.cells[list(p.edge_cells)])
+    assert t.resolve_edge(pair) == e
+    outside = np.setdiff1d(np.arange(t.n_vertices), p.vertices)
+    held = np.concatenate([p.vertices[p.held], outside])
+    ref = path.run(t, pair, held=held)
+    assert abs(pb.barrier - ref.barrier) < 1e-10
+    assert pb.result.q_s == ref.q_s
+    # the held vertices did not move, on any recorded state
+    for st in pb.result.states:
+        assert np.array_equal(st.x[p.held], p.tissue.vertices[p.held])
+
+
+def test_rings_covering_the_tissue_give_t1paths_barrier(relaxed64):
+    t = relaxed64
+    path = T1Path(MODEL)
+    e = _allowed_edges(t)[3]
+    p = edge_patch(t, e, 20)
+    assert p.whole and len(p.held) == 0 and p.n_cells == t.n_cells
+    full = path.run(t, e).barrier
+    assert abs(patch_barrier(t, e, 20, path).barrier - full) < 1e-10
+    r = local_barrier(t, MODEL, e, rings=20, max_rings=20)
+    assert r.whole and r.trusted and r.error == 0.0
+    assert abs(r.barrier - full) < 1e-10
+
+
+def test_tiny_tissue_patch_wraps_onto_itself():
+    t = _relaxed(16, 2)
+    e = _allowed_edges(t)[0]
+    # one ring around the four cells and its rim reach around a 4 x 4 box
+    p = edge_patch(t, e, 1)
+    assert p.whole
+    r = local_barrier(t, MODEL, e, rings=1)
+    assert r.whole and "around the box" in r.reason
+    assert abs(r.barrier - T1Path(MODEL).run(t, e).barrier) < 1e-10
+
+
+def test_error_shrinks_as_rings_grow_and_estimate_tracks_it(relaxed256):
+    t = relaxed256
+    path = T1Path(MODEL)
+    ff = FarField(t, MODEL)
+    for e in _allowed_edges(t)[10:12]:
+        full = path.run(t, e).barrier
+        errs, ests = [], []
+        for rings in (1, 2, 3):
+            pb = patch_barrier(t, e, rings, path)
+            assert not pb.patch.whole and pb.ok
+            errs.append(pb.barrier - full)
+            ests.append(ff.energy(pb.rim_vertices, pb.rim_forces))
+        # holding the rim raises the barrier, less and less as the patch grows
+        assert errs[0] > errs[1] > errs[2] > 0
+        # the far-field estimate is of the size of the true excess, and not below it by much
+        for err, est in zip(errs, ests, strict=True):
+            assert 0.8 * err <= est <= 2.0 * err
+
+
+def test_patch_not_trusted_when_the_far_field_moves(relaxed256):
+    t = relaxed256
+    e = _allowed_edges(t)[20]
+    full = T1Path(MODEL).run(t, e).barrier
+    ff = FarField(t, MODEL)
+    # one ring: the rim holds back a relaxation of several per cent; at 1% the patch is
+    # not trusted, so the answer falls back on the whole tissue (exact)
+    r = local_barrier(t, MODEL, e, rings=1, max_rings=1, rtol=1e-2, far_field=ff)
+    assert r.whole and r.attempts == 2 and "no patch" in r.reason
+    assert abs(r.barrier - full) < 1e-10
+    # a trusted patch barrier is within (about) its tolerance of the full one
+    r = local_barrier(t, MODEL, e, rings=1, max_rings=8, rtol=5e-2, far_field=ff)
+    assert r.trusted and not r.whole and r.error <= 5e-2 * r.corrected
+    assert 0 <= r.barrier - full <= 1.5 * 5e-2 * full
+    assert abs(r.corrected - full) < abs(r.barrier - full)
+
+
+def test_per_cell_parameters_are_restricted_to_the_patch(relaxed256):
+    t = relaxed256
+    p0 = np.full(t.n_cells, 3.722)
+    m = VertexModel(kappa=1.0, p0=p0)
+    e = _allowed_edges(t)[5]
+    p = edge_patch(t, e, 1)
+    pm = patch_model(m, p.cells)
+    assert pm.terms[1].p0.shape == (p.n_cells,)
+    assert patch_model(MODEL, p.cells) is MODEL
+    b1 = patch_barrier(t, e, 1, T1Path(m)).barrier
+    b2 = patch_barrier(t, e, 1, T1Path(MODEL)).barrier
+    assert abs(b1 - b2) < 1e-10
+
+
+def test_held_run_needs_a_cell_pair(relaxed64):
+    t = relaxed64
+    with pytest.raises(ValueError, match="pair of cells"):
+        T1Path(MODEL).run(t, 0, held=[1])
+    with pytest.raises(ValueError, match="rings"):
+        edge_patch(t, 0, -1)
