@@ -25,7 +25,9 @@ cells, so that an energy evaluation costs the patch's size and not the tissue's:
   barrier, up to ``max_rings``; then the whole tissue is used.
 
 A path on which an edge between two rim cells closes (a topological event that may move a
-held vertex) or a relaxation fails is never trusted.
+held vertex) or a relaxation fails is never trusted; one whose outcome hangs on a topological
+decision (another edge closing, the saddle past the four-fold point) only when a second,
+larger patch agrees: such decisions can go the other way with the rim held.
 """
 
 from __future__ import annotations
@@ -56,6 +58,7 @@ __all__ = [
     "PatchBarrier",
     "patch_barrier",
     "FarField",
+    "delicate_path",
     "LocalBarrier",
     "local_barrier",
 ]
@@ -394,7 +397,8 @@ class LocalBarrier:
         (measured to be several times closer to the full barrier than ``barrier``,
         ``benchmarks/bench_patch.py``; it has no error estimate of its own).
     trusted : bool
-        Converged, no rim event, and ``error <= rtol * corrected`` (or below ``10 * ftol``).
+        Converged, no rim event, and ``error <= rtol * corrected`` (or below ``10 * ftol``);
+        for a path that hangs on a topological decision, confirmed by a second patch.
     rings : int
         Free rings of the patch that gave ``barrier`` (the last one tried when ``whole``).
     whole : bool
@@ -439,6 +443,11 @@ def _next_rings(rings: int, ratio: float, max_rings: int) -> int:
     return int(min(max(want, rings + 1), max_rings))
 
 
+def delicate_path(r: T1Result) -> bool:
+    """Whether the path's outcome hangs on a topological decision (see :func:`local_barrier`)."""
+    return bool(r.events) or not r.c_stable or r.saddle_step not in (None, r.flip_index)
+
+
 def local_barrier(
     tissue: Tissue,
     model: VertexModel,
@@ -458,6 +467,12 @@ def local_barrier(
     would fall within ``rtol`` were it to fall as ``(rings + 1.5)**-2``, at least by one) up to
     ``max_rings``; after that, and whenever the patch reaches around the box, the whole
     tissue is used (then the result is exact, ``error = 0``).
+
+    A path whose outcome hangs on a topological decision (another edge closed or opened on
+    the way, C lost the new edge, or the saddle side runs past the four-fold point) can take
+    another branch on a patch than on the whole tissue, with another barrier; such a patch
+    result is trusted only when a second, larger patch (the next one tried) is also within
+    ``rtol`` and their corrected barriers agree within it, with the same C.
 
     Parameters
     ----------
@@ -500,6 +515,7 @@ def local_barrier(
     zero = 10.0 * path.minimizer.ftol
     reason = "whole tissue"
     R = int(rings)
+    prev = None  # (corrected, c_stable) of the last patch within rtol
     while True:
         pb = patch_barrier(tissue, edge, R, path)
         evals += pb.result.evaluations
@@ -512,33 +528,44 @@ def local_barrier(
             ff = FarField(tissue, model)
         err = ff.energy(pb.rim_vertices, pb.rim_forces)
         corrected = pb.barrier - err
-        ok = pb.ok and (err <= rtol * max(corrected, 0.0) or err <= zero)
-        if ok or R >= max_rings:
-            if ok:
-                return LocalBarrier(
-                    barrier=pb.barrier,
-                    error=err,
-                    corrected=corrected,
-                    trusted=True,
-                    rings=R,
-                    whole=False,
-                    converged=bool(r.converged),
-                    n_cells=pb.patch.n_cells,
-                    evaluations=evals,
-                    cpu_seconds=time.process_time() - t0,
-                    attempts=attempts,
-                    reason="ok",
-                )
-            reason = (
-                f"no patch up to {max_rings} rings within rtol (last: error {err:.3g}, "
-                f"{'converged' if r.converged else 'not converged'}, "
-                f"{'a rim event' if pb.rim_event else 'no rim event'}): whole tissue"
+        tol = max(rtol * max(corrected, 0.0), zero)
+        within = pb.ok and err <= tol
+        # a path whose outcome hangs on a topological decision (another edge closed, C lost
+        # the new edge, or the saddle lies past the four-fold point) can take another branch
+        # on a patch than on the tissue: it needs a second patch that agrees
+        agree = prev is not None and abs(corrected - prev[0]) <= tol and prev[1] == r.c_stable
+        if within and (not delicate_path(r) or agree):
+            return LocalBarrier(
+                barrier=pb.barrier,
+                error=err,
+                corrected=corrected,
+                trusted=True,
+                rings=R,
+                whole=False,
+                converged=bool(r.converged),
+                n_cells=pb.patch.n_cells,
+                evaluations=evals,
+                cpu_seconds=time.process_time() - t0,
+                attempts=attempts,
+                reason="ok" if not delicate_path(r) else "ok (confirmed by a second patch)",
             )
+        if R >= max_rings:
+            why = (
+                "a rim event"
+                if pb.rim_event
+                else "not converged"
+                if not r.converged
+                else f"error {err:.3g}"
+                if not within
+                else "a topological decision not confirmed by a second patch"
+            )
+            reason = f"no patch up to {max_rings} rings trusted (last: {why}): whole tissue"
             r = path.run(tissue, edge)
             evals += r.evaluations
             attempts += 1
             break
-        ratio = err / (rtol * corrected) if corrected > 0 and pb.ok else np.inf
+        prev = (corrected, r.c_stable) if within else None
+        ratio = err / (rtol * corrected) if within is False and corrected > 0 else 1.0
         R = _next_rings(R, ratio if pb.ok else 1.0, int(max_rings))
     return LocalBarrier(
         barrier=float(r.barrier),
