@@ -16,10 +16,13 @@ For relaxed RSA tissues (``recipe.relax(TissueSpec(N, seed))``, default preset, 
   paths whose outcome hangs on a topological decision (:func:`~intercalate.patch.delicate_path`,
   which ``local_barrier`` confirms by a second patch).
 
-Then :func:`~intercalate.patch.local_barrier` itself at ``rtol = 1e-2`` and ``1e-3``
-(starting at 4 rings, up to 12, then the whole tissue): mean rings, whole-tissue fallbacks,
-CPU per barrier, and its true error. Barriers below ``1e-3`` are left out of the relative
-statistics. Nothing is asserted: this is a measurement.
+Then :func:`~intercalate.patch.local_barrier` itself at ``rtol = 1e-2`` and ``1e-3``, with
+the corrected barrier of two patches (``correct=True``, the default) and with the patch
+barrier alone (starting at 3 rings, up to 12, then the whole tissue), one
+:class:`~intercalate.patch.TissueTables` per tissue: mean rings, whole-tissue fallbacks,
+CPU per barrier (the tables' one-off cost is printed apart), and its true error. Barriers
+below ``1e-3`` are left out of the relative statistics. Nothing is asserted: this is a
+measurement.
 
 Usage::
 
@@ -35,7 +38,7 @@ import numpy as np
 
 from intercalate import topology as topo
 from intercalate.energy import VertexModel
-from intercalate.patch import FarField, delicate_path, local_barrier, patch_barrier
+from intercalate.patch import TissueTables, delicate_path, local_barrier, patch_barrier
 from intercalate.recipe import TissueSpec, model_for, relax
 from intercalate.transition import T1Path
 
@@ -73,13 +76,14 @@ def measure(n: int, n_edges: int, rings: list[int], seed: int) -> None:
     assert isinstance(model, VertexModel)
     path = T1Path(model)
     c0 = time.process_time()
-    ff = FarField(t, model)
+    tables = TissueTables(t, model)
+    ff = tables.far_field
     c_ff = time.process_time() - c0
     rng = np.random.default_rng(seed)
     edges = sorted(rng.choice(_allowed(t), n_edges, replace=False).tolist())
     print(
         f"\n## N = {n} (seed {seed}, {t.n_edges} edges, {len(edges)} sampled): relax "
-        f"{c_relax:.1f} s CPU, FarField factorisation {c_ff:.2f} s CPU"
+        f"{c_relax:.1f} s CPU, TissueTables (graph, FarField factorisation) {c_ff:.2f} s CPU"
     )
     full, fcpu, fev = {}, [], []
     for e in edges:
@@ -105,7 +109,7 @@ def measure(n: int, n_edges: int, rings: list[int], seed: int) -> None:
         whole = bad = delicate = 0
         cur = {}
         for e in edges:
-            pb = patch_barrier(t, e, R, path)
+            pb = patch_barrier(t, e, R, path, tables=tables)
             cpu.append(pb.cpu_seconds)
             ev.append(pb.result.evaluations)
             cells.append(pb.patch.n_cells)
@@ -129,19 +133,28 @@ def measure(n: int, n_edges: int, rings: list[int], seed: int) -> None:
             f"| {bad} | {delicate} |"
         )
     print(
-        "\n| local_barrier rtol | mean rings | whole | trusted | err mean / max | CPU s | evals |"
+        "\n| local_barrier | rtol | mean rings | whole | trusted | err mean / max "
+        "| err/rtol max | CPU s | evals |"
     )
-    print("|---:|---:|---:|---:|---|---:|---:|")
-    for rtol in (1e-2, 1e-3):
-        rs = [local_barrier(t, model, e, rtol=rtol, far_field=ff) for e in edges]
-        errs = [(r.barrier - full[e]) / full[e] for r, e in zip(rs, edges, strict=True) if e in big]
-        print(
-            f"| {rtol:g} | {np.mean([r.rings for r in rs]):.1f} | {sum(r.whole for r in rs)} "
-            f"| {sum(r.trusted for r in rs)} | {_stats(errs)} "
-            f"| {np.mean([r.cpu_seconds for r in rs]):.3f} "
-            f"| {np.mean([r.evaluations for r in rs]):.0f} |",
-            flush=True,
-        )
+    print("|---|---:|---:|---:|---:|---|---:|---:|---:|")
+    for correct in (True, False):
+        for rtol in (1e-2, 1e-3):
+            rs = [
+                local_barrier(t, model, e, rtol=rtol, correct=correct, tables=tables) for e in edges
+            ]
+            errs = [
+                abs(r.barrier - full[e]) / full[e]
+                for r, e in zip(rs, edges, strict=True)
+                if e in big
+            ]
+            print(
+                f"| {'corrected' if correct else 'patch'} | {rtol:g} "
+                f"| {np.mean([r.rings for r in rs]):.1f} | {sum(r.whole for r in rs)} "
+                f"| {sum(r.trusted for r in rs)} | {_stats(errs)} | {max(errs) / rtol:.2f} "
+                f"| {np.mean([r.cpu_seconds for r in rs]):.3f} "
+                f"| {np.mean([r.evaluations for r in rs]):.0f} |",
+                flush=True,
+            )
 
 
 def main() -> None:

@@ -6,10 +6,14 @@ import pytest
 from intercalate import topology as topo
 from intercalate.energy import VertexModel
 from intercalate.generate import voronoi_tissue
+from intercalate.locality import free_vertices
 from intercalate.minimize import Minimizer, State
 from intercalate.patch import (
     FarField,
+    TissueTables,
+    delicate_path,
     edge_patch,
+    fragile_path,
     local_barrier,
     patch_barrier,
     patch_model,
@@ -76,7 +80,7 @@ def test_patch_energy_and_gradient_are_the_tissues(relaxed256, rings):
     assert abs((e_p1 - e_p0) - (e_t1 - e_t0)) < 1e-12 * max(1.0, e_t1)
     assert np.max(np.abs(g_p[free] - g_t[p.vertices[free]])) < 1e-12
     # and the free vertices are exactly those of the cells within the rings
-    assert not set(p.vertices[free]) & set(p.vertices[p.held])
+    assert np.array_equal(p.vertices[free], free_vertices(t, e, rings))
 
 
 def test_patch_barrier_is_the_held_tissue_barrier_across_the_box(relaxed256):
@@ -128,12 +132,15 @@ def test_error_shrinks_as_rings_grow_and_estimate_tracks_it(relaxed256):
     t = relaxed256
     path = T1Path(MODEL)
     ff = FarField(t, MODEL)
+    tables = TissueTables(t, MODEL)
     for e in _allowed_edges(t)[10:12]:
         full = path.run(t, e).barrier
         errs, ests = [], []
         for rings in (1, 2, 3):
-            pb = patch_barrier(t, e, rings, path)
+            pb = patch_barrier(t, e, rings, path, tables=tables)
             assert not pb.patch.whole and pb.ok
+            # the tables give the patch that the tissue alone gives
+            assert np.array_equal(pb.patch.cells, edge_patch(t, e, rings).cells)
             errs.append(pb.barrier - full)
             ests.append(ff.energy(pb.rim_vertices, pb.rim_forces))
         # holding the rim raises the barrier, less and less as the patch grows
@@ -145,19 +152,31 @@ def test_error_shrinks_as_rings_grow_and_estimate_tracks_it(relaxed256):
 
 def test_patch_not_trusted_when_the_far_field_moves(relaxed256):
     t = relaxed256
-    e = _allowed_edges(t)[20]
+    tables = TissueTables(t, MODEL)
+    e = next(
+        e
+        for e in _allowed_edges(t)[20:]
+        if not delicate_path(patch_barrier(t, e, 1, T1Path(MODEL), tables=tables).result)
+    )
     full = T1Path(MODEL).run(t, e).barrier
-    ff = FarField(t, MODEL)
     # one ring: the rim holds back a relaxation of several per cent; at 1% the patch is
     # not trusted, so the answer falls back on the whole tissue (exact)
-    r = local_barrier(t, MODEL, e, rings=1, max_rings=1, rtol=1e-2, far_field=ff)
-    assert r.whole and r.attempts == 2 and "no patch" in r.reason
-    assert abs(r.barrier - full) < 1e-10
+    for correct in (False, True):
+        r = local_barrier(
+            t, MODEL, e, rings=1, max_rings=1, rtol=1e-2, correct=correct, tables=tables
+        )
+        assert r.whole and "no patch" in r.reason and r.attempts == 2
+        assert abs(r.barrier - full) < 1e-10
     # a trusted patch barrier is within (about) its tolerance of the full one
-    r = local_barrier(t, MODEL, e, rings=1, max_rings=8, rtol=5e-2, far_field=ff)
-    assert r.trusted and not r.whole and r.error <= 5e-2 * r.corrected
+    r = local_barrier(t, MODEL, e, rings=1, max_rings=8, rtol=5e-2, correct=False, tables=tables)
+    assert r.trusted and not r.whole and r.error <= 5e-2 * r.barrier
     assert 0 <= r.barrier - full <= 1.5 * 5e-2 * full
     assert abs(r.corrected - full) < abs(r.barrier - full)
+    # the corrected barrier of two patches that agree within 1%
+    r = local_barrier(t, MODEL, e, rings=1, max_rings=8, rtol=1e-2, tables=tables)
+    assert r.trusted and not r.whole and r.attempts >= 2 and r.error <= 1e-2 * r.barrier
+    assert abs(r.barrier - full) <= 1.5e-2 * full
+    assert r.raw > r.barrier
 
 
 def test_per_cell_parameters_are_restricted_to_the_patch(relaxed256):
@@ -180,3 +199,30 @@ def test_held_run_needs_a_cell_pair(relaxed64):
         T1Path(MODEL).run(t, 0, held=[1])
     with pytest.raises(ValueError, match="rings"):
         edge_patch(t, 0, -1)
+
+
+def test_delicate_patch_paths_need_a_second_patch_or_the_whole_tissue(relaxed256):
+    t = relaxed256
+    path = T1Path(MODEL)
+    tables = TissueTables(t, MODEL)
+    found = {}
+    for e in _allowed_edges(t):
+        r = patch_barrier(t, e, 2, path, tables=tables).result
+        if r.converged and delicate_path(r):
+            found.setdefault(fragile_path(r), e)
+        if len(found) == 2:
+            break
+    assert len(found) == 2, "no fragile and non-fragile delicate paths"
+    for fragile, e in found.items():
+        # within any tolerance, one patch alone is not trusted
+        r = local_barrier(
+            t, MODEL, e, rings=2, max_rings=2, rtol=10.0, correct=False, tables=tables
+        )
+        assert r.whole
+        assert ("fragile" in r.reason) == fragile
+        if not fragile:
+            # with room for a second patch, two agree
+            r = local_barrier(
+                t, MODEL, e, rings=2, max_rings=4, rtol=10.0, correct=False, tables=tables
+            )
+            assert r.trusted and not r.whole and r.rings > 2

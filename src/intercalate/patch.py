@@ -1,9 +1,11 @@
 """T1 barriers on a local patch of the tissue, with a check of the far field.
 
-A T1 barrier is mostly a local relaxation (``docs/guide/locality.md``: holding every vertex
-outside the four cells and ``k`` rings of neighbours at A raises the barrier by 13, 5 and 1%
-for ``k = 1, 2, 3``). This module computes the barrier on a *patch*, a subset of the tissue's
-cells, so that an energy evaluation costs the patch's size and not the tissue's:
+A T1 barrier is mostly a local relaxation (``docs/guide/locality.md``: in 64-cell tissues,
+holding every vertex outside the four cells and ``k`` rings of neighbours at A raises the
+barrier by 13, 5 and 1% for ``k = 1, 2, 3``; in a 4096-cell tissue by 15, 8 and 5%: ring 3
+of a 64-cell tissue reaches across most of its box). This module computes the barrier on a
+*patch*, a subset of the tissue's cells, so that an energy evaluation costs the patch's size
+and not the tissue's:
 
 * :func:`edge_patch`: the cells within ``rings`` rings of the four T1 cells are *free* (all
   their vertices move); the cells that touch a free vertex but are not free form the *rim*,
@@ -17,17 +19,26 @@ cells, so that an energy evaluation costs the patch's size and not the tissue's:
 * :func:`patch_barrier`: the full protocol of :class:`~intercalate.transition.T1Path`
   (shrink, flip, grow, the saddle search and the Hessian certification) on a patch, the held
   vertices fixed throughout (``T1Path.run(..., held=...)``, through ``State.frozen``).
-* :func:`local_barrier`: the barrier with a far-field check. Holding vertices can only
-  raise the constrained minima, and the excess falls roughly geometrically with the rings,
-  so the difference ``B(R) - B(R + 1)`` between two patches bounds the error of
-  ``B(R + 1)`` while successive excesses fall by more than half (measured:
-  ``benchmarks/bench_patch.py``). Rings grow until that estimate is within ``rtol`` of the
-  barrier, up to ``max_rings``; then the whole tissue is used.
+* :class:`FarField`: the far-field check. Holding the rim leaves a force on it at the
+  barrier state; the linear response of the whole tissue at A to that force,
+  ``f . H^-1 f / 2``, estimates the patch barrier's excess over the full barrier (measured
+  within a few per cent of the true excess from 3 rings on, ``benchmarks/bench_patch.py``,
+  while the excess itself falls only as about ``(rings + 1.5)**-2``, the elastic far field
+  of a force dipole).
+* :func:`local_barrier`: by default the patch barrier less that excess (the *corrected*
+  barrier, an order of magnitude closer to the full barrier), from two patches of
+  successive ring counts whose corrected barriers must agree within ``rtol``; or the patch
+  barrier alone once its estimated excess is within ``rtol``. Rings grow up to
+  ``max_rings``; then the whole tissue is used. :class:`TissueTables` holds what the
+  patches of one tissue share (its cell graph and the far-field factorisation), so that a
+  patch barrier costs the patch's size.
 
-A path on which an edge between two rim cells closes (a topological event that may move a
-held vertex) or a relaxation fails is never trusted; one whose outcome hangs on a topological
-decision (another edge closing, the saddle past the four-fold point) only when a second,
-larger patch agrees: such decisions can go the other way with the rim held.
+A patch path on which an edge between two rim cells closes (a topological event that may
+move a held vertex), a relaxation fails, or the outcome hangs on a decision the held rim can
+tip (:func:`fragile_path`: a closed edge reopened, C lost the new edge, the saddle side past
+the four-fold point after another edge closed) is never trusted: the whole tissue is used.
+Measured: on such paths every patch can agree with the next one on another branch than the
+whole tissue's (barriers 60% above it at 1024 cells, from 3 to 8 rings).
 """
 
 from __future__ import annotations
@@ -47,7 +58,6 @@ from . import topology as topo
 from .energy import VertexModel
 from .geometry import minimum_image
 from .hessian import hessian
-from .locality import cell_rings, free_vertices
 from .tissue import Tissue
 from .transition import T1Path, T1Result
 
@@ -58,7 +68,9 @@ __all__ = [
     "PatchBarrier",
     "patch_barrier",
     "FarField",
+    "TissueTables",
     "delicate_path",
+    "fragile_path",
     "LocalBarrier",
     "local_barrier",
 ]
@@ -141,7 +153,61 @@ def _wraps(x: np.ndarray, cells: list[np.ndarray], box: np.ndarray, start: int) 
     return bool(np.any(every.max(axis=0) - every.min(axis=0) >= box))
 
 
-def edge_patch(tissue: Tissue, edge: int | tuple[int, int], rings: int) -> Patch:
+class TissueTables:
+    """What every patch of one tissue shares, built once per tissue.
+
+    The cell graph (neighbour lists, the cells at each vertex), so that a patch costs its own
+    size, and, on first use, the far-field response :class:`FarField` (one sparse
+    factorisation). Pass one to :func:`edge_patch`, :func:`patch_barrier` and
+    :func:`local_barrier` when computing several edges of a tissue.
+
+    Parameters
+    ----------
+    tissue : Tissue
+        The relaxed state A.
+    model : VertexModel, optional
+        Needed for ``far_field``.
+    """
+
+    def __init__(self, tissue: Tissue, model: VertexModel | None = None):
+        self.tissue = tissue
+        self.model = model
+        self.neighbours = topo.neighbour_lists(tissue.cells)
+        self.vertex_cells = topo.vertex_cells(tissue.cells, tissue.n_vertices)
+        self._far: FarField | None = None
+
+    @property
+    def far_field(self) -> FarField:
+        """The tissue's :class:`FarField` (built on first use)."""
+        if self._far is None:
+            if self.model is None:
+                raise ValueError("the far field needs the model: TissueTables(tissue, model)")
+            self._far = FarField(self.tissue, self.model)
+        return self._far
+
+    def rings(self, seeds: list[int], n: int) -> dict[int, int]:
+        """Ring of each cell within ``n`` rings of ``seeds`` (breadth-first, as
+        :func:`~intercalate.locality.cell_rings`, over those cells only)."""
+        ring = {int(c): 0 for c in seeds}
+        front = list(ring)
+        for k in range(1, n + 1):
+            nxt = []
+            for c in front:
+                for m in self.neighbours[c]:
+                    if m not in ring:
+                        ring[m] = k
+                        nxt.append(m)
+            front = nxt
+        return ring
+
+
+def edge_patch(
+    tissue: Tissue,
+    edge: int | tuple[int, int],
+    rings: int,
+    *,
+    tables: TissueTables | None = None,
+) -> Patch:
     """The patch of ``rings`` free rings around the T1 of ``edge``, with its held rim.
 
     Parameters
@@ -152,6 +218,8 @@ def edge_patch(tissue: Tissue, edge: int | tuple[int, int], rings: int) -> Patch
         An edge index or the pair of cells sharing it.
     rings : int
         Rings of free cells around the four cells (0: the four cells alone).
+    tables : TissueTables, optional
+        The tissue's cell graph (built here if not given: a cost of the tissue's size).
 
     Returns
     -------
@@ -169,15 +237,17 @@ def edge_patch(tissue: Tissue, edge: int | tuple[int, int], rings: int) -> Patch
     if isinstance(rings, bool) or int(rings) != rings or rings < 0:
         raise ValueError(f"rings must be an integer >= 0, got {rings!r}")
     rings = int(rings)
+    tables = tables or TissueTables(tissue)
     e = tissue.resolve_edge(edge)
     a, b = (int(v) for v in tissue.edges[e])
     cells = tissue.cells
-    roles = topo.t1_roles(cells, a, b)
+    vc = tables.vertex_cells
+    near = sorted(set(vc[a]) | set(vc[b]))
+    sub = topo.t1_roles([cells[c] for c in near], a, b)
+    roles = {k: near[v] for k, v in sub.items()}
     four = [roles[k] for k in ("E1", "E2", "S1", "S2")]
-    ring = cell_rings(cells, four, rings)
-    free_c = np.flatnonzero(ring <= rings)
-    free_v = free_vertices(tissue, e, rings)
-    vc = topo.vertex_cells(cells, tissue.n_vertices)
+    free_c = sorted(tables.rings(four, rings))
+    free_v = np.unique(np.concatenate([cells[c] for c in free_c]))
     touch = sorted({c for v in free_v.tolist() for c in vc[v]})
     n_outer = len(touch) - len(free_c)
     pcells = np.asarray(touch, dtype=np.int64)
@@ -287,7 +357,12 @@ def _barrier_index(r: T1Result) -> int:
 
 
 def patch_barrier(
-    tissue: Tissue, edge: int | tuple[int, int], rings: int, path: T1Path
+    tissue: Tissue,
+    edge: int | tuple[int, int],
+    rings: int,
+    path: T1Path,
+    *,
+    tables: TissueTables | None = None,
 ) -> PatchBarrier:
     """The barrier of ``edge`` on its patch of ``rings`` free rings, the rim held at A.
 
@@ -300,13 +375,15 @@ def patch_barrier(
     path : T1Path
         The protocol (its model is the tissue's; per-cell parameters are restricted to the
         patch's cells).
+    tables : TissueTables, optional
+        The tissue's cell graph (:func:`edge_patch`).
 
     Returns
     -------
     PatchBarrier
     """
     t0 = time.process_time()
-    p = edge_patch(tissue, edge, rings)
+    p = edge_patch(tissue, edge, rings, tables=tables)
     if p.whole:
         r = path.run(tissue, edge)
         none = np.zeros(0, dtype=np.int64)
@@ -382,27 +459,29 @@ class FarField:
 
 @dataclass
 class LocalBarrier:
-    """A T1 barrier from a patch, with its far-field check (:func:`local_barrier`).
+    """A T1 barrier from patches, with its far-field check (:func:`local_barrier`).
 
     Attributes
     ----------
     barrier : float
-        The patch barrier (the rim held at A: an upper bound of the full barrier, to the
-        minimiser's tolerance), or the whole tissue's when ``whole``.
+        The barrier: the corrected barrier of the larger of the two patches compared
+        (``correct=True``), the patch barrier (``correct=False``), or the whole tissue's
+        (``whole``).
     error : float
-        Estimated excess of ``barrier`` over the full barrier (:class:`FarField`); 0 for the
-        whole tissue, ``inf`` where it cannot be estimated.
+        Its estimated error: ``|corrected(R) - corrected(R - 1)|`` (``correct=True``), the
+        far-field excess (``correct=False``), 0 for the whole tissue.
+    raw : float
+        The patch barrier of ``rings`` (the rim held at A: above the full barrier by about
+        ``raw - corrected``), or the whole tissue's.
     corrected : float
-        ``barrier - error``: the patch barrier corrected by the linear far-field response
-        (measured to be several times closer to the full barrier than ``barrier``,
-        ``benchmarks/bench_patch.py``; it has no error estimate of its own).
+        ``raw`` less the far-field excess (:class:`FarField`).
     trusted : bool
-        Converged, no rim event, and ``error <= rtol * corrected`` (or below ``10 * ftol``);
-        for a path that hangs on a topological decision, confirmed by a second patch.
+        Converged, no rim event, ``error <= rtol * barrier`` (or below ``10 * ftol``), and the
+        path's outcome did not hang on a fragile topological decision (or the whole tissue).
     rings : int
-        Free rings of the patch that gave ``barrier`` (the last one tried when ``whole``).
+        Free rings of the patch that gave ``raw`` (the last one tried when ``whole``).
     whole : bool
-        The barrier is that of the whole tissue (the patch wrapped, or no patch up to
+        The barrier is that of the whole tissue (a patch wrapped, or no patch up to
         ``max_rings`` was trusted).
     converged : bool
     n_cells : int
@@ -418,6 +497,7 @@ class LocalBarrier:
 
     barrier: float
     error: float
+    raw: float
     corrected: float
     trusted: bool
     rings: int
@@ -434,6 +514,27 @@ class LocalBarrier:
         return dataclasses.asdict(self)
 
 
+def delicate_path(r: T1Result) -> bool:
+    """Whether a path's outcome hangs on a topological decision: another edge closed or
+    opened on the way, C lost the new edge, or the saddle side runs past the four-fold
+    point."""
+    return bool(r.events) or not r.c_stable or r.saddle_step not in (None, r.flip_index)
+
+
+def fragile_path(r: T1Result) -> bool:
+    """Whether a path's outcome hangs on a decision a held rim can tip: an edge that closed
+    reopened (a split), C lost the new edge, or another edge closed and the saddle side runs
+    past the four-fold point. Measured: such patch paths can follow another branch than the
+    whole tissue's, every ring count agreeing with the next (``benchmarks/bench_patch.py``)."""
+    split = any(ev.kind == "split" for ev in r.events)
+    late = r.saddle_step not in (None, r.flip_index)
+    return split or not r.c_stable or (bool(r.events) and late)
+
+
+def _signature(r: T1Result) -> tuple:
+    return (r.c_stable, r.saddle_step == r.flip_index, tuple(ev.kind for ev in r.events))
+
+
 def _next_rings(rings: int, ratio: float, max_rings: int) -> int:
     """Rings at which an excess ``ratio`` times the tolerance falls to it, were the excess to
     fall as ``(rings + 1.5)**-2`` (the elastic far field of a force dipole, as measured)."""
@@ -443,36 +544,33 @@ def _next_rings(rings: int, ratio: float, max_rings: int) -> int:
     return int(min(max(want, rings + 1), max_rings))
 
 
-def delicate_path(r: T1Result) -> bool:
-    """Whether the path's outcome hangs on a topological decision (see :func:`local_barrier`)."""
-    return bool(r.events) or not r.c_stable or r.saddle_step not in (None, r.flip_index)
-
-
 def local_barrier(
     tissue: Tissue,
     model: VertexModel,
     edge: int | tuple[int, int],
     *,
-    rings: int = 4,
+    rings: int = 3,
     rtol: float = 1e-2,
     max_rings: int = 12,
-    far_field: FarField | None = None,
+    correct: bool = True,
+    tables: TissueTables | None = None,
     **options: Any,
 ) -> LocalBarrier:
-    """The T1 barrier of ``edge`` on a patch, grown until its far-field error is within ``rtol``.
+    """The T1 barrier of ``edge`` from patches, grown until the far-field error is within ``rtol``.
 
-    The patch of ``rings`` free rings is tried first; while its estimated excess over the
-    full barrier (:class:`FarField`) is above ``rtol`` times the corrected barrier, or the
-    path is not trusted (not converged, a rim event), the rings grow (to where the excess
-    would fall within ``rtol`` were it to fall as ``(rings + 1.5)**-2``, at least by one) up to
-    ``max_rings``; after that, and whenever the patch reaches around the box, the whole
-    tissue is used (then the result is exact, ``error = 0``).
+    With ``correct`` (default), each patch barrier is corrected by its far-field excess
+    (:class:`FarField`), and the patches of ``R - 1`` and ``R`` rings are compared, from
+    ``R = rings + 1`` on: when their corrected barriers agree within ``rtol`` (and the two
+    paths end the same way), the corrected barrier of ``R`` is returned, with their
+    difference as its error. Without, the patch barrier itself is returned once its
+    far-field excess is within ``rtol``; the rings then grow to where the excess would fall
+    within it were it to fall as ``(rings + 1.5)**-2`` (the measured decay; the corrected
+    barrier converges much faster, ``benchmarks/bench_patch.py``).
 
-    A path whose outcome hangs on a topological decision (another edge closed or opened on
-    the way, C lost the new edge, or the saddle side runs past the four-fold point) can take
-    another branch on a patch than on the whole tissue, with another barrier; such a patch
-    result is trusted only when a second, larger patch (the next one tried) is also within
-    ``rtol`` and their corrected barriers agree within it, with the same C.
+    Past ``max_rings``, when a patch reaches around the box, and when a patch path hangs on
+    a fragile topological decision (:func:`fragile_path`), the whole tissue is used (then
+    the result is exact, ``error = 0``). A path with another edge closing
+    (:func:`delicate_path`) always needs the second patch to agree.
 
     Parameters
     ----------
@@ -480,15 +578,17 @@ def local_barrier(
         The relaxed state A.
     model : VertexModel
     edge : int or (int, int)
-    rings : int, default 4
+    rings : int, default 3
         Free rings of the first patch.
     rtol : float, default 1e-2
         Relative tolerance of the far-field error.
     max_rings : int, default 12
         Largest patch tried before the whole tissue.
-    far_field : FarField, optional
-        The tissue's far-field response (one factorisation per tissue: pass it when
-        computing several edges of one tissue); built here if not given.
+    correct : bool, default True
+        Return the corrected barrier (two patches) rather than the patch barrier.
+    tables : TissueTables, optional
+        The tissue's cell graph and far field, built once per tissue: pass it when
+        computing several edges of one tissue (built here if not given).
     **options
         :class:`~intercalate.transition.T1Path` options (default preset when left out).
 
@@ -500,9 +600,9 @@ def local_barrier(
     --------
     >>> from intercalate.generate import honeycomb
     >>> m = VertexModel(p0=3.6)
-    >>> r = local_barrier(honeycomb(12, 12), m, 0, rings=1, rtol=0.5, K=4)
-    >>> r.trusted, r.whole, 0 < r.corrected < r.barrier
-    (True, False, True)
+    >>> r = local_barrier(honeycomb(12, 12), m, 0, rings=1, rtol=0.1, K=4)
+    >>> r.trusted, r.whole, r.rings, 0 < r.barrier < r.raw
+    (True, False, 2, True)
     """
     if not (np.isfinite(rtol) and rtol > 0):
         raise ValueError(f"rtol must be positive, got {rtol}")
@@ -510,66 +610,80 @@ def local_barrier(
         raise ValueError(f"max_rings must be an integer >= rings, got {max_rings}")
     t0 = time.process_time()
     path = T1Path(model, **options)
-    ff = far_field
+    tables = tables or TissueTables(tissue, model)
+    if tables.model is None:
+        tables.model = model
     evals = attempts = 0
     zero = 10.0 * path.minimizer.ftol
-    reason = "whole tissue"
     R = int(rings)
-    prev = None  # (corrected, c_stable) of the last patch within rtol
+    prev = None  # (corrected, signature, within) of the last patch
+    reason = ""
     while True:
-        pb = patch_barrier(tissue, edge, R, path)
+        pb = patch_barrier(tissue, edge, R, path, tables=tables)
         evals += pb.result.evaluations
         attempts += 1
         r = pb.result
         if pb.patch.whole:
             reason = "the patch reaches around the box: whole tissue"
             break
-        if ff is None:
-            ff = FarField(tissue, model)
-        err = ff.energy(pb.rim_vertices, pb.rim_forces)
-        corrected = pb.barrier - err
-        tol = max(rtol * max(corrected, 0.0), zero)
-        within = pb.ok and err <= tol
-        # a path whose outcome hangs on a topological decision (another edge closed, C lost
-        # the new edge, or the saddle lies past the four-fold point) can take another branch
-        # on a patch than on the tissue: it needs a second patch that agrees
-        agree = prev is not None and abs(corrected - prev[0]) <= tol and prev[1] == r.c_stable
-        if within and (not delicate_path(r) or agree):
-            return LocalBarrier(
-                barrier=pb.barrier,
-                error=err,
-                corrected=corrected,
-                trusted=True,
-                rings=R,
-                whole=False,
-                converged=bool(r.converged),
-                n_cells=pb.patch.n_cells,
-                evaluations=evals,
-                cpu_seconds=time.process_time() - t0,
-                attempts=attempts,
-                reason="ok" if not delicate_path(r) else "ok (confirmed by a second patch)",
-            )
-        if R >= max_rings:
+        if fragile_path(r) or pb.rim_event or not r.converged:
             why = (
                 "a rim event"
                 if pb.rim_event
                 else "not converged"
                 if not r.converged
-                else f"error {err:.3g}"
-                if not within
-                else "a topological decision not confirmed by a second patch"
+                else "a fragile topological decision on the patch path"
             )
-            reason = f"no patch up to {max_rings} rings trusted (last: {why}): whole tissue"
+            reason = f"{why} ({R} rings): whole tissue"
             r = path.run(tissue, edge)
             evals += r.evaluations
             attempts += 1
             break
-        prev = (corrected, r.c_stable) if within else None
-        ratio = err / (rtol * corrected) if within is False and corrected > 0 else 1.0
-        R = _next_rings(R, ratio if pb.ok else 1.0, int(max_rings))
+        excess = tables.far_field.energy(pb.rim_vertices, pb.rim_forces)
+        corrected = pb.barrier - excess
+        sig = _signature(r)
+        if correct:
+            value = corrected
+            error = abs(corrected - prev[0]) if prev is not None and prev[1] == sig else np.inf
+        else:
+            value, error = pb.barrier, excess
+        tol = max(rtol * max(value, 0.0), zero)
+        agree = prev is not None and prev[1] == sig and abs(corrected - prev[0]) <= tol
+        confirmed = correct or not delicate_path(r) or agree
+        if error <= tol and confirmed:
+            return LocalBarrier(
+                barrier=float(value),
+                error=float(error),
+                raw=float(pb.barrier),
+                corrected=float(corrected),
+                trusted=True,
+                rings=R,
+                whole=False,
+                converged=True,
+                n_cells=pb.patch.n_cells,
+                evaluations=evals,
+                cpu_seconds=time.process_time() - t0,
+                attempts=attempts,
+                reason="ok",
+            )
+        if R >= max_rings:
+            reason = (
+                f"no patch up to {max_rings} rings within rtol (last error {error:.3g}): "
+                "whole tissue"
+            )
+            r = path.run(tissue, edge)
+            evals += r.evaluations
+            attempts += 1
+            break
+        prev = (corrected, sig)
+        if correct or error <= tol:
+            R += 1
+        else:
+            R = _next_rings(R, error / tol, int(max_rings))
     return LocalBarrier(
         barrier=float(r.barrier),
         error=0.0,
+        raw=float(r.barrier),
         corrected=float(r.barrier),
         trusted=bool(r.converged),
         rings=R,
