@@ -35,8 +35,8 @@ and not the tissue's:
 
 A patch path on which an edge between two rim cells closes (a topological event that may
 move a held vertex), a relaxation fails, or the outcome hangs on a decision the held rim can
-tip (:func:`fragile_path`: a closed edge reopened, C lost the new edge, the saddle side past
-the four-fold point after another edge closed) is never trusted: the whole tissue is used.
+tip (:func:`fragile_path`: a closed edge reopened, or the saddle side past the four-fold
+point) is never trusted: the whole tissue is used.
 Measured: on such paths every patch can agree with the next one on another branch than the
 whole tissue's (barriers 60% above it at 1024 cells, from 3 to 8 rings).
 """
@@ -522,13 +522,15 @@ def delicate_path(r: T1Result) -> bool:
 
 
 def fragile_path(r: T1Result) -> bool:
-    """Whether a path's outcome hangs on a decision a held rim can tip: an edge that closed
-    reopened (a split), C lost the new edge, or another edge closed and the saddle side runs
-    past the four-fold point. Measured: such patch paths can follow another branch than the
-    whole tissue's, every ring count agreeing with the next (``benchmarks/bench_patch.py``)."""
+    """Whether a patch path's barrier hangs on a decision a held rim can tip: an edge that
+    closed reopened (a split), or the saddle side runs past the four-fold point (whether a
+    release falls into C, a discrete test). Up to the four-fold point the barrier is a smooth
+    function of the far field; past it, measured, every patch can agree with the next on
+    another branch than the whole tissue's (``benchmarks/bench_patch.py``). A C that lost
+    the new edge is not fragile by itself: the barrier is then the one up to the four-fold
+    point, as when the saddle is there."""
     split = any(ev.kind == "split" for ev in r.events)
-    late = r.saddle_step not in (None, r.flip_index)
-    return split or not r.c_stable or (bool(r.events) and late)
+    return split or r.saddle_step not in (None, r.flip_index)
 
 
 def _signature(r: T1Result) -> tuple:
