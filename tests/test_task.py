@@ -85,3 +85,48 @@ def test_check_spec_refuses_before_anything_is_built():
     with pytest.raises(ValueError, match="jams"):
         task.check_spec(TissueSpec(16, seed=1, packing_fraction=0.9))
     task.check_spec(TissueSpec(16, seed=1), SurveySettings())  # a good spec passes
+
+
+# -- barriers on local patches (local_rtol) --------------------------------------------------
+
+
+def test_local_rtol_is_a_setting_that_leaves_whole_tissue_keys_alone():
+    base = SurveySettings()
+    assert "local_rtol" not in base.to_dict() and base.local_rtol is None
+    loc = SurveySettings(local_rtol=0.01)
+    assert loc.key != base.key and loc.to_dict()["local_rtol"] == 0.01
+    assert SurveySettings.from_dict(loc.to_dict()) == loc
+    assert SurveySettings.from_dict({"local_rtol": 0.01, "K": 10}).key == loc.key
+    assert "local_rtol=0.01" in repr(loc)
+    for bad in (0, 1.5, True, -0.1):
+        with pytest.raises(ValueError, match="local_rtol must be a number in"):
+            SurveySettings(local_rtol=bad)
+
+
+def test_local_rows_are_whole_tissue_rows_in_tissue_ids_within_the_tolerance():
+    """The same edges of a relaxed 256-cell tissue through the task, on the whole tissue and
+    on patches: the same contacts in the tissue's cell ids, the same U_A, the trace in the
+    tissue's energies, and barriers within the tolerance (the patch barriers are above the
+    whole tissue's before the far-field correction: ``local_raw``)."""
+    import json
+
+    spec = TissueSpec(256, seed=1, params={"kappa": 1.0, "p0": 3.722})
+    edges = [0, 200, 500]
+    rtol = 0.01
+    full = list(barrier_task(spec, edges, SurveySettings()))
+    loc = list(barrier_task(spec, edges, SurveySettings(local_rtol=rtol)))
+    for a, b in zip(full, loc, strict=True):
+        assert b["status"] == "ok" and b["edge_id"] == a["edge_id"]
+        assert [b[k] for k in ("E1", "E2", "S1", "S2", "Z_E1", "Q_S")] == [
+            a[k] for k in ("E1", "E2", "S1", "S2", "Z_E1", "Q_S")
+        ]
+        assert b["U_A"] == pytest.approx(a["U_A"], rel=1e-12)
+        assert b["energy"][0] == pytest.approx(b["U_A"], rel=1e-12)
+        assert abs(b["barrier"] - a["barrier"]) <= rtol * a["barrier"]
+        if b["local_whole"]:  # a fragile patch path: the whole tissue's barrier itself
+            assert b["barrier"] == a["barrier"] and b["local_error"] == 0
+        else:
+            assert b["local_raw"] > a["barrier"]
+            assert 0 <= b["local_error"] <= rtol * b["barrier"] and b["local_rings"] >= 1
+        json.dumps(b)  # a storable row
+    assert sum(not b["local_whole"] for b in loc) >= 2  # patches, not only the whole tissue

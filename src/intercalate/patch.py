@@ -493,6 +493,11 @@ class LocalBarrier:
     attempts : int
         Paths run (patches and, when ``whole`` by fallback, the whole tissue).
     reason : str
+    result : T1Result or None
+        The path that gave ``raw`` (on the patch: its cell ids are the patch's, see
+        ``cell_map``; its energies are the patch's, the tissue's less a constant).
+    cell_map : ndarray of int or None
+        Tissue cell of each cell of ``result`` (``None`` when ``whole``: the tissue's own).
     """
 
     barrier: float
@@ -508,10 +513,17 @@ class LocalBarrier:
     cpu_seconds: float
     attempts: int
     reason: str
+    result: T1Result | None = dataclasses.field(default=None, repr=False)
+    cell_map: np.ndarray | None = dataclasses.field(default=None, repr=False)
 
     def summary(self) -> dict:
-        """The attributes as a dict of plain numbers (one survey row)."""
-        return dataclasses.asdict(self)
+        """The attributes as a dict of plain numbers (one survey row; not ``result`` and
+        ``cell_map``)."""
+        return {
+            f.name: getattr(self, f.name)
+            for f in dataclasses.fields(self)
+            if f.name not in ("result", "cell_map")
+        }
 
 
 def delicate_path(r: T1Result) -> bool:
@@ -556,6 +568,7 @@ def local_barrier(
     max_rings: int = 12,
     correct: bool = True,
     tables: TissueTables | None = None,
+    path: T1Path | None = None,
     **options: Any,
 ) -> LocalBarrier:
     """The T1 barrier of ``edge`` from patches, grown until the far-field error is within ``rtol``.
@@ -591,6 +604,9 @@ def local_barrier(
     tables : TissueTables, optional
         The tissue's cell graph and far field, built once per tissue: pass it when
         computing several edges of one tissue (built here if not given).
+    path : T1Path, optional
+        The protocol (its model must be ``model``), e.g. a survey's
+        (``SurveySettings.path``); instead of ``options``.
     **options
         :class:`~intercalate.transition.T1Path` options (default preset when left out).
 
@@ -610,8 +626,10 @@ def local_barrier(
         raise ValueError(f"rtol must be positive, got {rtol}")
     if int(max_rings) != max_rings or max_rings < rings:
         raise ValueError(f"max_rings must be an integer >= rings, got {max_rings}")
+    if path is not None and options:
+        raise ValueError("give a path or T1Path options, not both")
     t0 = time.process_time()
-    path = T1Path(model, **options)
+    path = T1Path(model, **options) if path is None else path
     tables = tables or TissueTables(tissue, model)
     if tables.model is None:
         tables.model = model
@@ -667,6 +685,8 @@ def local_barrier(
                 cpu_seconds=time.process_time() - t0,
                 attempts=attempts,
                 reason="ok",
+                result=r,
+                cell_map=pb.patch.cells,
             )
         if R >= max_rings:
             reason = (
@@ -696,4 +716,5 @@ def local_barrier(
         cpu_seconds=time.process_time() - t0,
         attempts=attempts,
         reason=reason if r.converged else f"{reason}; not converged: {r.reason}",
+        result=r,
     )

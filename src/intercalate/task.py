@@ -20,7 +20,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, lru_cache
 from typing import Any
 
 import numpy as np
@@ -37,6 +37,7 @@ __all__ = [
     "SurveySettings",
     "barrier_row",
     "barrier_task",
+    "local_barrier_row",
     "check_spec",
     "enumerate_edges",
     "failed_row",
@@ -47,7 +48,7 @@ __all__ = [
 # settings of a barrier computation
 # ------------------------------------------------------------------------------------------
 
-_OWN_SETTINGS = ("passive_t1", "threshold", "max_iterations", "trace", "extra")
+_OWN_SETTINGS = ("passive_t1", "threshold", "max_iterations", "trace", "extra", "local_rtol")
 
 
 @dataclass(frozen=True, init=False, eq=False)
@@ -71,6 +72,11 @@ class SurveySettings:
         Whether rows keep the path's signed lengths and energies.
     extra : dict
         Anything else a custom task reads (JSON-able; the barrier task reads nothing there).
+    local_rtol : float, optional
+        Compute each barrier on a local patch of the tissue, grown until its far-field error
+        is within this relative tolerance (:func:`intercalate.patch.local_barrier`: the cost
+        of a barrier no longer grows with the tissue); ``None`` (default): on the whole
+        tissue. Rows say how (``local_*`` fields in ``extra``).
     **options
         Fields of the accuracy to change (``K``, ``tolerance``, ``method`` or ``minimizer``,
         ``warm_start``, ``path_ftol``, ``refine_saddle``, ``match_by_cells``).
@@ -100,6 +106,7 @@ class SurveySettings:
     max_iterations: int
     trace: bool
     extra: dict
+    local_rtol: float | None
 
     def __init__(
         self,
@@ -110,6 +117,7 @@ class SurveySettings:
         max_iterations: int = 20_000,
         trace: bool = True,
         extra: Mapping | None = None,
+        local_rtol: float | None = None,
         **options: Any,
     ):
         for k in options:
@@ -121,12 +129,17 @@ class SurveySettings:
             raise ValueError(f"max_iterations must be a positive integer, got {mi!r}")
         if not (np.isfinite(float(threshold)) and float(threshold) > 0):
             raise ValueError(f"threshold must be a positive number, got {threshold!r}")
+        if local_rtol is not None and not (
+            not isinstance(local_rtol, bool) and 0 < float(local_rtol) < 1
+        ):
+            raise ValueError(f"local_rtol must be a number in (0, 1), got {local_rtol!r}")
         object.__setattr__(self, "accuracy", acc)
         object.__setattr__(self, "passive_t1", bool(passive_t1))
         object.__setattr__(self, "threshold", float(threshold))
         object.__setattr__(self, "max_iterations", int(mi))
         object.__setattr__(self, "trace", bool(trace))
         object.__setattr__(self, "extra", plain(dict(extra or {})))
+        object.__setattr__(self, "local_rtol", None if local_rtol is None else float(local_rtol))
         canonical_json(self.to_dict())
 
     # the accuracy's numbers, for readers
@@ -154,6 +167,8 @@ class SurveySettings:
             "max_iterations": self.max_iterations,
             "trace": self.trace,
             "extra": dict(self.extra),
+            # only when set, so the keys of whole-tissue settings are those they always were
+            **({} if self.local_rtol is None else {"local_rtol": self.local_rtol}),
         }
 
     @classmethod
@@ -206,7 +221,9 @@ class SurveySettings:
         return (
             f"SurveySettings(accuracy={a.name!r} K={a.K} tolerance={a.tolerance:g}, "
             f"passive_t1={self.passive_t1}, threshold={self.threshold:g}, "
-            f"max_iterations={self.max_iterations}, trace={self.trace}, extra={self.extra})"
+            f"max_iterations={self.max_iterations}, trace={self.trace}, extra={self.extra}"
+            + ("" if self.local_rtol is None else f", local_rtol={self.local_rtol:g}")
+            + ")"
         )
 
 
@@ -312,12 +329,110 @@ def barrier_task(
     tissue = relax(spec, settings.accuracy).tissue
     path = settings.path(model_for(spec))
     ids = range(tissue.n_edges) if edge_ids is None else edge_ids
+    tables = None
     for e in ids:
         e = int(e)
         if not 0 <= e < tissue.n_edges:
             yield failed_row(e, f"edge {e} is not in the tissue (0..{tissue.n_edges - 1})")
             continue
-        yield barrier_row(tissue, path, e, settings.trace)
+        if settings.local_rtol is None:
+            yield barrier_row(tissue, path, e, settings.trace)
+            continue
+        if tables is None:  # once per tissue and process: its cell graph and far field
+            tables = _patch_tables(spec, settings.accuracy)
+        yield local_barrier_row(tissue, path, e, settings.local_rtol, tables, settings.trace)
+
+
+@lru_cache(maxsize=4)
+def _patch_tables(spec: TissueSpec, accuracy: Accuracy):
+    """The :class:`~intercalate.patch.TissueTables` of a spec's relaxed tissue, per process
+    (like the relaxation itself, :func:`~intercalate.recipe.relax`): a survey's chunks of one
+    tissue share its far-field factorisation (1 s at 4096 cells)."""
+    from .patch import TissueTables
+
+    return TissueTables(relax(spec, accuracy).tissue, model_for(spec))
+
+
+def local_barrier_row(
+    tissue: Tissue,
+    path: T1Path,
+    e: int,
+    rtol: float,
+    tables: Any = None,
+    trace: bool = True,
+) -> dict:
+    """One survey row for edge ``e``, its barrier from local patches
+    (:func:`intercalate.patch.local_barrier`).
+
+    The row has the fields of :func:`barrier_row`, in the tissue's cell ids and energies
+    (``U_A`` the tissue's, ``U_C`` that plus the patch's ``U_C - U_A``), with ``barrier`` the
+    local barrier, and in ``extra``: ``local_error`` (its estimated error), ``local_raw``
+    (the patch barrier, the rim held at A), ``local_rings``, ``local_cells``, ``local_whole``
+    (the whole tissue was used), ``local_attempts`` and ``local_reason``. A barrier that is
+    not trusted (not converged) is a failed row.
+
+    Parameters
+    ----------
+    tissue : Tissue
+        The relaxed tissue.
+    path : T1Path
+    e : int
+        Edge id.
+    rtol : float
+        Relative tolerance of the far-field error.
+    tables : intercalate.patch.TissueTables, optional
+        Built once per tissue.
+    trace : bool
+        Keep the signed lengths and energies of the path that gave the barrier.
+
+    Returns
+    -------
+    dict
+    """
+    from .patch import local_barrier
+
+    try:
+        lb = local_barrier(tissue, path.model, e, rtol=rtol, tables=tables, path=path)
+    except TopologyError as exc:
+        return failed_row(e, f"refused: {exc}", L=float(tissue.edge_lengths()[e]))
+    r = lb.result
+    s = r.summary()
+    cmap = lb.cell_map
+
+    def cell(c):
+        return int(c) if cmap is None or c is None or c < 0 else int(cmap[int(c)])
+
+    u_a = float(path.model.energy(tissue)) if cmap is not None else s["U_A"]
+    row = {
+        "edge_id": int(e),
+        **{k: s[k] for k in _SUMMARY_FIELDS},
+        "E1": cell(s["E1"]),
+        "E2": cell(s["E2"]),
+        "S1": cell(s["S1"]),
+        "S2": cell(s["S2"]),
+        "barrier": float(lb.barrier),
+        "U_A": u_a,
+        "U_C": u_a + (s["U_C"] - s["U_A"]),
+        "converged": bool(lb.converged),
+        "evaluations": int(lb.evaluations),
+        "L_peak": s["barrier_length"],
+        "status": "ok" if lb.trusted else "failed",
+        "reason": "" if lb.trusted else lb.reason,
+        "saddle_step": -1 if r.saddle_step is None else int(r.saddle_step),
+        "flip_index": int(r.flip_index),
+        "collapsed": [[cell(c[0]), cell(c[1]), float(length)] for c, length in r.collapsed],
+        "local_error": float(lb.error),
+        "local_raw": float(lb.raw),
+        "local_rings": int(lb.rings),
+        "local_cells": int(lb.n_cells),
+        "local_whole": bool(lb.whole),
+        "local_attempts": int(lb.attempts),
+        "local_reason": lb.reason,
+    }
+    if trace:  # the patch's energies shifted to the tissue's
+        row["signed_length"] = [float(v) for v in r.lengths]
+        row["energy"] = [float(v) + (u_a - s["U_A"]) for v in r.energies]
+    return row
 
 
 def check_spec(spec: TissueSpec, settings: SurveySettings | None = None) -> None:
