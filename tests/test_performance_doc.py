@@ -81,3 +81,20 @@ def test_relax_table_rows_are_lines_of_the_saved_output():
     # above the threshold the recipe relaxed in two stages; at it, by L-BFGS alone
     cells = {int(r.split("|")[1]): r for r in rows[1:]}
     assert "the recipe: lbfgs" in cells[1024] and "the recipe" not in cells[4096]
+
+
+def test_local_patch_numbers_are_those_of_the_saved_outputs():
+    """Every decimal number of the local-patch section is in one of its saved outputs (the
+    two benchmark runs and the 4096-cell survey's summary), or is a setting it names."""
+    import re
+
+    text = section(PAGE.read_text(), "## Barriers on local patches")
+    saved = "\n".join(
+        (ROOT / "docs" / "guide" / name).read_text()
+        for name in ("patch_output.txt", "patch_output_64_1024.txt", "patch_survey_4096.txt")
+    )
+    settings = {"0.01", "0.001", "1.5"}  # rtol values and the decay law's offset
+    numbers = set(re.findall(r"(?<![\w.])\d+\.\d+(?![\w.])", text)) - settings
+    assert len(numbers) >= 15
+    missing = sorted(n for n in numbers if not re.search(rf"(?<![\d.]){re.escape(n)}(?!\d)", saved))
+    assert not missing, missing
