@@ -80,3 +80,39 @@ def test_barrier_means_over_part_of_the_sample_are_drawn_hollow_and_counted():
     assert label == "N = 1024: 14 barriers, 0 failed paths; open: 2 points with rows missing"
     hollow = [ln for ln in ax.get_lines() if ln.get_markerfacecolor() == "white"]
     assert len(hollow) == 1 and list(hollow[0].get_xdata()) == [3.84, 3.86]
+
+
+def test_the_paired_figure_shows_slopes_and_counts_the_separated_pairs(tmp_path):
+    import numpy as np
+
+    from intercalate.render.figures.rigidity import figure_rigidity_paired
+
+    def pair(a, b, mean, se, z):
+        return {"p0": [a, b], "mean": mean, "se": se, "z": z, "n_matched": 4, "n_wanted": 4}
+
+    report = {
+        "du_paired": {
+            "64": {
+                "n_pairs": 2,
+                "n_separated": 1,
+                "z": 2.0,
+                "pairs": [
+                    pair(3.70, 3.74, -0.04, 0.005, 8.0),
+                    pair(3.74, 3.76, -0.002, 0.002, 1.0),
+                ],
+            }
+        }
+    }
+    fig = figure_rigidity_paired(report)
+    a, b = fig.axes[0], fig.axes[1]
+    assert [t.get_text() for t in a.get_legend().get_texts()] == ["N = 64: 1 of 2 pairs separated"]
+    # (a) the drop per unit p0: 0.04 / 0.04 = 1 and 0.002 / 0.02 = 0.1, at the midpoints;
+    # the separated pair solid, the other hollow
+    solid, hollow = (line for line in a.get_lines() if line.get_marker() == "o")
+    assert np.allclose(solid.get_ydata(), [1.0]) and np.allclose(hollow.get_ydata(), [0.1])
+    assert np.allclose(solid.get_xdata(), [3.72]) and hollow.get_markerfacecolor() == "white"
+    # (b) the distance in standard errors, with the threshold
+    zline = [line for line in b.get_lines() if line.get_label() == "N = 64"][0]
+    assert np.allclose(zline.get_ydata(), [8.0, 1.0])
+    save_figure(fig, tmp_path / "p.png")
+    assert imread(tmp_path / "p.png").std() > 0.01

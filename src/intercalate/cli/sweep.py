@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING
@@ -145,7 +146,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
     p.add_argument(
         "--readme", default=None, help="with --study sizes: rewrite the README's summary line"
     )
-    p.add_argument("--figure", default=None, help="with --study sizes: write the figure (PNG)")
+    p.add_argument(
+        "--figure",
+        default=None,
+        help="with --study sizes: write the figure (PNG), and beside it NAME_paired.png",
+    )
     p.add_argument("-q", "--quiet", action="store_true")
     return p
 
@@ -237,10 +242,15 @@ def _sizes_outputs(
             print(f"{page}: {'updated' if changed else 'unchanged'}")
     if args.figure:
         from ..render.figures.common import save_figure
-        from ..render.figures.rigidity import figure_rigidity_sizes
+        from ..render.figures.rigidity import figure_rigidity_paired, figure_rigidity_sizes
 
         save_figure(figure_rigidity_sizes(report), args.figure)
         print(f"figure: {args.figure}")
+        if report.get("du_paired"):
+            root, ext = os.path.splitext(args.figure)
+            paired = f"{root}_paired{ext or '.png'}"
+            save_figure(figure_rigidity_paired(report), paired)
+            print(f"figure: {paired}")
     return 0
 
 

@@ -9,7 +9,7 @@ from matplotlib.figure import Figure
 
 from .common import new_figure
 
-__all__ = ["figure_rigidity_sizes"]
+__all__ = ["figure_rigidity_paired", "figure_rigidity_sizes"]
 
 COLORS = {"64": "C0", "256": "C3", "1024": "C2"}
 
@@ -131,6 +131,58 @@ def figure_rigidity_sizes(report: Mapping) -> Figure:
         ax.set_title("(d) collapse", fontsize=9)
     ax.set_xlabel(r"$(p_0 - p_0^*)\, N^{a}$")
     ax.set_ylabel("fraction rigid")
+    return fig
+
+
+def figure_rigidity_paired(report: Mapping) -> Figure:
+    """The paired steps of ``<du>`` between neighbouring points, per size.
+
+    Parameters
+    ----------
+    report : mapping
+        :func:`intercalate.analysis.rigidity_sizes.sizes_report` output with ``du_paired``.
+
+    Returns
+    -------
+    Figure
+        (a) the slope ``-(du_b - du_a) / (b - a)`` of the same contacts' barriers from each
+        point ``a`` to the next ``b``, at the pair's midpoint (error bars: 2 s.e. over
+        tissues; sizes offset a little for legibility; log scale); (b) the drop in standard
+        errors, with the separation threshold. Hollow: a pair not separated.
+    """
+    fig = new_figure((10.0, 3.8))
+    ax, bx = fig.subplots(1, 2)
+    paired = report.get("du_paired") or {}
+    offsets = np.linspace(-0.0012, 0.0012, len(paired)) if len(paired) > 1 else [0.0]
+    zs = 2.0
+    for off, (n, sep) in zip(offsets, paired.items(), strict=False):
+        zs = float(sep.get("z", 2.0))
+        q = [r for r in sep["pairs"] if r["mean"] is not None and np.isfinite(r["mean"])]
+        if not q:
+            continue
+        x = np.array([(r["p0"][0] + r["p0"][1]) / 2 for r in q]) + off
+        step = np.array([r["p0"][1] - r["p0"][0] for r in q], dtype=float)
+        drop = -np.array([r["mean"] for r in q], dtype=float) / step
+        se = np.array([np.nan if r["se"] is None else r["se"] for r in q], dtype=float) / step
+        z = np.array([np.nan if r["z"] is None else r["z"] for r in q], dtype=float)
+        sep_ok = z > zs
+        color = COLORS.get(n)
+        label = f"N = {n}: {sep['n_separated']} of {sep['n_pairs']} pairs separated"
+        ax.errorbar(x, drop, yerr=2 * se, fmt="none", ecolor=color, lw=1, capsize=2)
+        ax.plot(x[sep_ok], drop[sep_ok], "o", ms=4, color=color, label=label)
+        ax.plot(x[~sep_ok], drop[~sep_ok], "o", ms=4, mfc="white", color=color)
+        bx.plot(x, z, "o-", ms=4, lw=1, color=color, label=f"N = {n}")
+    ax.set_yscale("log")
+    ax.set_xlabel(r"$p_0$ (midpoint of the pair)")
+    ax.set_ylabel(r"$-\langle \Delta u_b - \Delta u_a\rangle / (p_{0,b} - p_{0,a})$")
+    ax.set_title("(a) paired slope of the barrier: the same contacts at both points", fontsize=9)
+    ax.legend(fontsize=7, frameon=False, loc="lower left")
+    bx.axhline(zs, color="0.4", lw=1, ls="--", label=f"{zs:g} s.e.")
+    bx.set_ylim(bottom=0)
+    bx.set_xlabel(r"$p_0$ (midpoint of the pair)")
+    bx.set_ylabel("paired drop / its s.e.")
+    bx.set_title("(b) separation of neighbouring points", fontsize=9)
+    bx.legend(fontsize=7, frameon=False, loc="upper right")
     return fig
 
 
