@@ -44,14 +44,7 @@ from intercalate.transition import T1Path
 
 
 def _allowed(t) -> list[int]:
-    out = []
-    for e, (a, b) in enumerate(t.edges):
-        try:
-            topo.t1_allowed(t.cells, int(a), int(b))
-        except topo.TopologyError:
-            continue
-        out.append(e)
-    return out
+    return topo.allowed_t1_edges(t.cells, t.edges)
 
 
 def _stats(v) -> str:

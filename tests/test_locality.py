@@ -20,18 +20,9 @@ def relaxed32():
 
 
 def _t1_edges(t, n):
-    from intercalate.topology import TopologyError, t1_allowed
+    from intercalate.topology import allowed_t1_edges
 
-    out = []
-    for e in range(t.n_edges):
-        try:
-            t1_allowed(t.cells, *(int(v) for v in t.edges[e]))
-        except TopologyError:
-            continue
-        out.append(e)
-        if len(out) == n:
-            break
-    return out
+    return allowed_t1_edges(t.cells, t.edges)[:n]
 
 
 def test_cell_rings_on_the_honeycomb():

@@ -35,14 +35,7 @@ def relaxed256():
 
 
 def _allowed_edges(t):
-    out = []
-    for e, (a, b) in enumerate(t.edges):
-        try:
-            topo.t1_allowed(t.cells, int(a), int(b))
-        except topo.TopologyError:
-            continue
-        out.append(e)
-    return out
+    return topo.allowed_t1_edges(t.cells, t.edges)
 
 
 def _crossing_edge(t):

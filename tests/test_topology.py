@@ -127,3 +127,18 @@ def test_shared_edge_is_the_edge_tables_and_works_on_an_open_tiling():
     far = next(c for c in range(t.n_cells) if c != c1 and c not in keep)
     with pytest.raises(topo.TopologyError, match="share 0 edges"):
         topo.shared_edge(t.cells, c1, far)
+
+
+def test_allowed_t1_edges_leave_out_exactly_the_refused_ones():
+    """A 16-cell Poisson tissue where some T1s are refused (S1 and S2 already neighbours):
+    the allowed edges are the ones whose flip gives a valid tiling, the others refuse."""
+    t = voronoi_tissue(16, seed=1, method="poisson")
+    allowed = topo.allowed_t1_edges(t.cells, t.edges)
+    assert 0 < len(allowed) < t.n_edges and allowed == sorted(allowed)
+    for e, (a, b) in enumerate(t.edges):
+        if e in allowed:
+            cells, roles = topo.t1_flip(t.cells, int(a), int(b))
+            assert topo.cells_share_edge(cells, roles["S1"], roles["S2"])
+        else:
+            with pytest.raises(topo.TopologyError, match="refused"):
+                topo.t1_flip(t.cells, int(a), int(b))

@@ -308,6 +308,36 @@ def t1_allowed(cells: list[np.ndarray], a: int, b: int) -> dict:
     return roles
 
 
+def allowed_t1_edges(cells: list[np.ndarray], edges: np.ndarray) -> list[int]:
+    """Indices of the edges whose T1 is allowed (:func:`t1_allowed`), in order.
+
+    Parameters
+    ----------
+    cells : list of int arrays
+    edges : ndarray of int, shape (E, 2)
+        End vertices of each edge (``Tissue.edges``).
+
+    Returns
+    -------
+    list of int
+
+    Examples
+    --------
+    >>> from intercalate.generate import honeycomb
+    >>> t = honeycomb(4, 4)
+    >>> len(allowed_t1_edges(t.cells, t.edges)) == t.n_edges
+    True
+    """
+    out = []
+    for e, (a, b) in enumerate(np.asarray(edges)):
+        try:
+            t1_allowed(cells, int(a), int(b))
+        except TopologyError:
+            continue
+        out.append(e)
+    return out
+
+
 def t1_roles(cells: list[np.ndarray], a: int, b: int) -> dict:
     """Roles of the four cells of edge ``a-b``: E1, E2 share it; S1 touches ``a``, S2 ``b``.
 
