@@ -288,6 +288,14 @@ def barrier_row(tissue: Tissue, path: T1Path, e: int, trace: bool = True) -> dic
         r = path.run(tissue, e)
     except TopologyError as exc:
         return failed_row(e, f"refused: {exc}", L=float(tissue.edge_lengths()[e]))
+    row = _path_row(e, r)
+    if trace:
+        _add_trace(row, r)
+    return row
+
+
+def _path_row(e: int, r, cell=int) -> dict:
+    """The row fields of a path's result ``r``; ``cell`` maps its cell ids to the tissue's."""
     s = r.summary()
     row = {
         "edge_id": int(e),
@@ -297,12 +305,17 @@ def barrier_row(tissue: Tissue, path: T1Path, e: int, trace: bool = True) -> dic
         "reason": "" if r.converged else r.reason,
         "saddle_step": -1 if r.saddle_step is None else int(r.saddle_step),
         "flip_index": int(r.flip_index),
-        "collapsed": [[int(c[0]), int(c[1]), float(length)] for c, length in r.collapsed],
+        "collapsed": [[cell(c[0]), cell(c[1]), float(length)] for c, length in r.collapsed],
     }
-    if trace:
-        row["signed_length"] = [float(v) for v in r.lengths]
-        row["energy"] = [float(v) for v in r.energies]
+    for k in ("E1", "E2", "S1", "S2"):
+        row[k] = cell(row[k])
     return row
+
+
+def _add_trace(row: dict, r, shift: float = 0.0) -> None:
+    """The path's signed lengths and energies (shifted by ``shift``) into ``row``."""
+    row["signed_length"] = [float(v) for v in r.lengths]
+    row["energy"] = [float(v) + shift for v in r.energies]
 
 
 def barrier_task(
@@ -396,42 +409,32 @@ def local_barrier_row(
     except TopologyError as exc:
         return failed_row(e, f"refused: {exc}", L=float(tissue.edge_lengths()[e]))
     r = lb.result
-    s = r.summary()
     cmap = lb.cell_map
 
     def cell(c):
         return int(c) if cmap is None or c is None or c < 0 else int(cmap[int(c)])
 
-    u_a = float(path.model.energy(tissue)) if cmap is not None else s["U_A"]
-    row = {
-        "edge_id": int(e),
-        **{k: s[k] for k in _SUMMARY_FIELDS},
-        "E1": cell(s["E1"]),
-        "E2": cell(s["E2"]),
-        "S1": cell(s["S1"]),
-        "S2": cell(s["S2"]),
-        "barrier": float(lb.barrier),
-        "U_A": u_a,
-        "U_C": u_a + (s["U_C"] - s["U_A"]),
-        "converged": bool(lb.converged),
-        "evaluations": int(lb.evaluations),
-        "L_peak": s["barrier_length"],
-        "status": "ok" if lb.trusted else "failed",
-        "reason": "" if lb.trusted else lb.reason,
-        "saddle_step": -1 if r.saddle_step is None else int(r.saddle_step),
-        "flip_index": int(r.flip_index),
-        "collapsed": [[cell(c[0]), cell(c[1]), float(length)] for c, length in r.collapsed],
-        "local_error": float(lb.error),
-        "local_raw": float(lb.raw),
-        "local_rings": int(lb.rings),
-        "local_cells": int(lb.n_cells),
-        "local_whole": bool(lb.whole),
-        "local_attempts": int(lb.attempts),
-        "local_reason": lb.reason,
-    }
-    if trace:  # the patch's energies shifted to the tissue's
-        row["signed_length"] = [float(v) for v in r.lengths]
-        row["energy"] = [float(v) + (u_a - s["U_A"]) for v in r.energies]
+    row = _path_row(e, r, cell)
+    u_a = float(path.model.energy(tissue)) if cmap is not None else row["U_A"]
+    shift = u_a - row["U_A"]  # patch energies are the tissue's less a constant
+    row.update(
+        barrier=float(lb.barrier),
+        U_A=u_a,
+        U_C=u_a + (row["U_C"] - row["U_A"]),
+        converged=bool(lb.converged),
+        evaluations=int(lb.evaluations),
+        status="ok" if lb.trusted else "failed",
+        reason="" if lb.trusted else lb.reason,
+        local_error=float(lb.error),
+        local_raw=float(lb.raw),
+        local_rings=int(lb.rings),
+        local_cells=int(lb.n_cells),
+        local_whole=bool(lb.whole),
+        local_attempts=int(lb.attempts),
+        local_reason=lb.reason,
+    )
+    if trace:
+        _add_trace(row, r, shift)
     return row
 
 

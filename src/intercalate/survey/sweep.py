@@ -250,6 +250,11 @@ def parse_values(text: str) -> list:
     return out
 
 
+def _edge_lists(edges: Mapping[str, Sequence[int]]) -> dict[str, list[int]]:
+    """Sorted distinct edge ids per tissue key."""
+    return {str(k): sorted({int(e) for e in v}) for k, v in edges.items()}
+
+
 def _seed_list(seeds: int | Iterable[int]) -> list[int]:
     if isinstance(seeds, (int, np.integer)):
         if seeds < 1:
@@ -418,10 +423,10 @@ class Sweep:
         self.zip_axes = bool(zip_axes)
         self.task_fn = task_fn
         self.name = name
-        self.extra_edges: dict[str, list[int]] = {}
+        self.extra_edges = _edge_lists(extra_edges or {})
+        if self.extra_edges and not self.selects_edges:
+            raise ValueError("extra_edges needs an edge selection (edges or edges_per_tissue)")
         self.points = self._make_points()
-        if extra_edges:
-            self.extra_edges = self.with_extra_edges(extra_edges).extra_edges
 
     # ------------------------------------------------------------------ building
     def _make_points(self) -> list[SweepPoint]:
@@ -519,7 +524,7 @@ class Sweep:
         if not self.selects_edges:
             raise ValueError("extra_edges needs an edge selection (edges or edges_per_tissue)")
         out = copy.copy(self)
-        out.extra_edges = {str(k): sorted({int(e) for e in v}) for k, v in extra_edges.items()}
+        out.extra_edges = _edge_lists(extra_edges)
         return out
 
     def n_transitions(self) -> int | None:
