@@ -121,6 +121,31 @@ def test_tiny_tissue_patch_wraps_onto_itself():
     assert abs(r.barrier - T1Path(MODEL).run(t, e).barrier) < 1e-10
 
 
+def _euler_characteristic(cells):
+    """V - E + F of an open tiling (a disc has 1, an annulus round the torus 0)."""
+    cv, _, cn, _, _ = topo.corner_arrays(cells)
+    edges = {(min(a, b), max(a, b)) for a, b in zip(cv.tolist(), cv[cn].tolist(), strict=True)}
+    return len(set(cv.tolist())) - len(edges) + len(cells)
+
+
+def test_every_patch_that_is_kept_is_a_disc(relaxed64):
+    # the wrap test unwraps the patch by a breadth-first tree; a patch that reaches round
+    # the torus is an annulus (Euler characteristic 0), so every patch kept must be a disc,
+    # and growing the rings must hit the wrap before the patch is all the cells
+    t = relaxed64
+    tables = TissueTables(t)
+    seen_wrap = 0
+    for e in _allowed_edges(t)[::9]:
+        for rings in range(6):
+            p = edge_patch(t, e, rings, tables=tables)
+            if p.whole:
+                ring = tables.rings(list(topo.t1_roles(t.cells, *t.edges[e]).values()), rings)
+                seen_wrap += len(ring) < t.n_cells
+                break
+            assert _euler_characteristic(p.tissue.cells) == 1
+    assert seen_wrap > 0
+
+
 def test_error_shrinks_as_rings_grow_and_estimate_tracks_it(relaxed256):
     t = relaxed256
     path = T1Path(MODEL)

@@ -142,3 +142,11 @@ def test_allowed_t1_edges_leave_out_exactly_the_refused_ones():
         else:
             with pytest.raises(topo.TopologyError, match="refused"):
                 topo.t1_flip(t.cells, int(a), int(b))
+
+
+def test_cells_at_is_the_scan_of_every_cell():
+    t = voronoi_tissue(25, seed=8)
+    cells = t.cells
+    for v in (0, 7, 31, t.n_vertices - 1):
+        assert topo.cells_at(cells, v)[0] == [c for c, vs in enumerate(cells) if v in vs]
+    assert topo.cells_at([], 3) == [[]]

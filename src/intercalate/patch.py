@@ -46,18 +46,19 @@ from __future__ import annotations
 import copy
 import dataclasses
 import time
-from collections import deque
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+from scipy.sparse.csgraph import breadth_first_order
 
 from . import topology as topo
 from .energy import VertexModel
 from .geometry import minimum_image
 from .hessian import hessian
+from .newton import factor_with_inertia
 from .tissue import Tissue
 from .transition import T1Path, T1Result
 
@@ -125,31 +126,31 @@ class Patch:
 def _wraps(x: np.ndarray, cells: list[np.ndarray], box: np.ndarray, start: int) -> bool:
     """Whether the open tiling ``cells`` reaches around the periodic box onto itself.
 
-    Vertices are unwrapped from ``start`` breadth-first along the edges by the minimum image;
-    the tiling wraps when some edge disagrees with that unwrapping by a box vector (it holds
-    a loop around the torus) or the unwrapped vertices span a whole box length.
+    Vertices are unwrapped from ``start`` along a breadth-first tree of the edges by the
+    minimum image; the tiling wraps when some edge disagrees with that unwrapping by a box
+    vector (it holds a loop around the torus) or the unwrapped vertices span a whole box
+    length.
     """
     cv, _, cn, _, _ = topo.corner_arrays(cells)
     u, w = cv, cv[cn]
-    nbr: dict[int, list[int]] = {}
-    for p, q in zip(u.tolist(), w.tolist(), strict=True):
-        nbr.setdefault(p, []).append(q)
-        nbr.setdefault(q, []).append(p)
-    pos = {start: x[start].copy()}
-    todo = deque([start])
-    while todo:
-        p = todo.popleft()
-        for q in nbr[p]:
-            if q not in pos:
-                pos[q] = pos[p] + minimum_image(x[q] - x[p], box)
-                todo.append(q)
-    if len(pos) != len(nbr):
+    n = len(x)
+    graph = sp.coo_matrix((np.ones(len(u)), (u, w)), shape=(n, n)).tocsr()
+    order, pred = breadth_first_order(graph, start, directed=False)
+    if len(order) != len(np.unique(u)):
         return True  # not connected: the patch met itself across the box
-    pu = np.array([pos[p] for p in u.tolist()])
-    pw = np.array([pos[q] for q in w.tolist()])
-    if np.any(np.abs(pw - pu - minimum_image(x[w] - x[u], box)) > 1e-9 * box.max()):
+    rest = order[1:]
+    step = np.zeros((n, 2))
+    step[rest] = minimum_image(x[rest] - x[pred[rest]], box)
+    pos = np.full((n, 2), np.nan)
+    pos[start] = x[start]
+    while len(rest):  # one level of the tree at a time
+        ready = ~np.isnan(pos[pred[rest], 0])
+        now = rest[ready]
+        pos[now] = pos[pred[now]] + step[now]
+        rest = rest[~ready]
+    if np.any(np.abs(pos[w] - pos[u] - minimum_image(x[w] - x[u], box)) > 1e-9 * box.max()):
         return True
-    every = np.array(list(pos.values()))
+    every = pos[order]
     return bool(np.any(every.max(axis=0) - every.min(axis=0) >= box))
 
 
@@ -175,6 +176,15 @@ class TissueTables:
         self.neighbours = topo.neighbour_lists(tissue.cells)
         self.vertex_cells = topo.vertex_cells(tissue.cells, tissue.n_vertices)
         self._far: FarField | None = None
+        self._energy: float | None = None
+
+    def energy(self) -> float:
+        """The model's energy of the tissue (at A), computed once."""
+        if self._energy is None:
+            if self.model is None:
+                raise ValueError("the energy needs the model: TissueTables(tissue, model)")
+            self._energy = float(self.model.energy(self.tissue))
+        return self._energy
 
     @property
     def far_field(self) -> FarField:
@@ -439,7 +449,12 @@ class FarField:
         n = h.shape[0]
         scale = float(np.abs(h.diagonal()).max()) if n else 1.0
         self.n_vertices = tissue.n_vertices
-        self._lu = spla.splu((h + 1e-9 * scale * sp.identity(n)).tocsc())
+        shifted = (h + 1e-9 * scale * sp.identity(n)).tocsc()
+        # symmetric ordering without pivoting: half the fill of the default COLAMD, so half
+        # the factorisation and solve time (0.35 s and 6 ms at 4096 cells, against 0.80 s
+        # and 12 ms); a general factor where that breaks down
+        lu, _ = factor_with_inertia(shifted)
+        self._lu = lu if lu is not None else spla.splu(shifted)
 
     def energy(self, vertices: np.ndarray, forces: np.ndarray) -> float:
         """``f . H^-1 f / 2`` for forces ``forces`` (shape (k, 2)) on tissue ``vertices``.

@@ -394,7 +394,8 @@ def local_barrier_row(
     rtol : float
         Relative tolerance of the far-field error.
     tables : intercalate.patch.TissueTables, optional
-        Built once per tissue.
+        Built once per tissue, of this tissue and ``path``'s model (their far field and
+        energy are used).
     trace : bool
         Keep the signed lengths and energies of the path that gave the barrier.
 
@@ -415,7 +416,12 @@ def local_barrier_row(
         return int(c) if cmap is None or c is None or c < 0 else int(cmap[int(c)])
 
     row = _path_row(e, r, cell)
-    u_a = float(path.model.energy(tissue)) if cmap is not None else row["U_A"]
+    if cmap is None:
+        u_a = row["U_A"]
+    elif tables is not None and tables.model is not None:
+        u_a = tables.energy()  # once per tissue (the tables are of this tissue and model)
+    else:
+        u_a = float(path.model.energy(tissue))
     shift = u_a - row["U_A"]  # patch energies are the tissue's less a constant
     row.update(
         barrier=float(lb.barrier),

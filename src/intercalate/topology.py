@@ -107,6 +107,23 @@ def vertex_cells(cells: list[np.ndarray], n_vertices: int) -> list[list[int]]:
     return out
 
 
+def cells_at(cells: list[np.ndarray], *vertices: int) -> list[list[int]]:
+    """Cells containing each of ``vertices``, in increasing order (one list per vertex).
+
+    One vectorised pass over the corners instead of a membership test per cell (a scan of
+    ``len(cells)`` small arrays costs some microseconds a cell).
+
+    >>> cells_at([np.array([0, 1, 2]), np.array([2, 1, 3])], 1, 3)
+    [[0, 1], [1]]
+    """
+    if not cells:
+        return [[] for _ in vertices]
+    lens = np.fromiter((len(c) for c in cells), dtype=np.int64, count=len(cells))
+    flat = np.concatenate(cells)
+    owner = np.repeat(np.arange(len(cells)), lens)
+    return [np.unique(owner[flat == v]).tolist() for v in vertices]
+
+
 def ring(
     cells: list[np.ndarray], v: int, around: list[int] | None = None
 ) -> list[tuple[int, int, int]]:
@@ -131,7 +148,7 @@ def ring(
         If the cells around ``v`` do not close into one fan.
     """
     if around is None:
-        around = [c for c, verts in enumerate(cells) if v in verts]
+        (around,) = cells_at(cells, v)
     info = {}
     for c in around:
         verts = cells[c]
@@ -172,12 +189,13 @@ def merge_edge(cells: list[np.ndarray], a: int, b: int) -> list[np.ndarray]:
         If ``a-b`` is not an edge, if a cell sharing it is a triangle (that would be a T2
         collapse), or if the merge would pinch a cell.
     """
-    new = []
+    new = list(cells)
     shared = 0
-    for c, verts in enumerate(cells):
-        has_a = a in verts
-        has_b = b in verts
-        if has_a and has_b:
+    with_a, with_b = cells_at(cells, a, b)
+    both = set(with_a)
+    for c in with_b:  # the cells of b change; the others are kept as they are
+        verts = cells[c]
+        if c in both:
             n = len(verts)
             ia = int(np.flatnonzero(verts == a)[0])
             ib = int(np.flatnonzero(verts == b)[0])
@@ -191,13 +209,11 @@ def merge_edge(cells: list[np.ndarray], a: int, b: int) -> list[np.ndarray]:
                     f"collapsing edge ({a}, {b}) would leave cell {c} with {n - 1} sides (T2)"
                 )
             shared += 1
-            new.append(np.delete(verts, ib))
-        elif has_b:
+            new[c] = np.delete(verts, ib)
+        else:
             out = verts.copy()
             out[out == b] = a
-            new.append(out)
-        else:
-            new.append(verts)
+            new[c] = out
     if shared != 2:
         raise TopologyError(f"({a}, {b}) is not an edge shared by two cells")
     return new
@@ -346,8 +362,7 @@ def t1_roles(cells: list[np.ndarray], a: int, b: int) -> dict:
     TopologyError
         If ``a-b`` is not an edge of two cells with three-fold ends.
     """
-    with_a = [c for c, verts in enumerate(cells) if a in verts]
-    with_b = [c for c, verts in enumerate(cells) if b in verts]
+    with_a, with_b = cells_at(cells, a, b)
     shared = sorted(set(with_a) & set(with_b))
     if len(shared) != 2:
         raise TopologyError(f"({a}, {b}) is not an edge shared by two cells")

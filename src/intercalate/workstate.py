@@ -287,8 +287,7 @@ def merge_vertices(
         a, b = b, a
     if a in pinned and b in pinned:
         return "two pinned vertices met"
-    with_a = [c for c, verts in enumerate(state.cells) if a in verts]
-    with_b = [c for c, verts in enumerate(state.cells) if b in verts]
+    with_a, with_b = topo.cells_at(state.cells, a, b)
     shared = tuple(sorted(set(with_a) & set(with_b)))
     if len(shared) != 2:
         return None  # no longer an edge (an earlier merge in this batch changed it)
