@@ -15,6 +15,7 @@ from intercalate.patch import (
     edge_patch,
     fragile_path,
     local_barrier,
+    past_four_fold,
     patch_barrier,
     patch_model,
 )
@@ -219,3 +220,58 @@ def test_delicate_patch_paths_need_a_second_patch_or_the_whole_tissue(relaxed256
                 t, MODEL, e, rings=2, max_rings=4, rtol=10.0, correct=False, tables=tables
             )
             assert r.trusted and not r.whole and r.rings > 2
+
+
+# Edges of relaxed256 whose 2-ring patch path is fragile (found by scanning its allowed edges
+# at 2 rings; each test first checks that the edge still is what it stands for).
+SPLIT_EDGE = 223  # a closed edge reopens on the 2-ring patch; larger patches are not fragile
+PAST_EDGE = 45  # the saddle runs past the four-fold point on 2 rings, not on 3 and 4
+TRAP_EDGE = 478  # past the four-fold point on 2..4 rings, where 3 and 4 agree 30% too high
+
+
+def _kind(r):
+    return "past" if past_four_fold(r) else "split" if fragile_path(r) else "-"
+
+
+@pytest.mark.parametrize("e, kind", [(SPLIT_EDGE, "split"), (PAST_EDGE, "past")])
+def test_fragile_patch_path_escalates_to_the_whole_tissues_barrier(relaxed256, e, kind):
+    t = relaxed256
+    path = T1Path(MODEL)
+    tables = TissueTables(t, MODEL)
+    assert e in _allowed_edges(t)
+    assert _kind(patch_barrier(t, e, 2, path, tables=tables).result) == kind
+    rtol = 1e-2
+    r = local_barrier(t, MODEL, e, rings=2, rtol=rtol, tables=tables, path=path)
+    assert r.trusted and not r.whole and r.rings >= 4
+    assert r.reason.startswith("ok after fragile patch paths at 2 rings")
+    assert r.attempts == r.rings - 1  # patches 2..rings, no whole tissue
+    assert not fragile_path(r.result)
+    full = path.run(t, e).barrier
+    assert abs(r.barrier - full) <= rtol * full
+    # without room to escalate, the whole tissue, as before
+    r = local_barrier(
+        t, MODEL, e, rings=2, rtol=rtol, tables=tables, path=path, max_rings=2, fragile_rings=2
+    )
+    assert r.whole and "fragile" in r.reason and r.barrier == full
+
+
+def test_patches_agreeing_past_the_four_fold_point_are_not_trusted(relaxed256):
+    t = relaxed256
+    e, rtol = TRAP_EDGE, 1e-2
+    path = T1Path(MODEL)
+    tables = TissueTables(t, MODEL)
+    full = path.run(t, e).barrier
+    corrected = []
+    for rings in (2, 3, 4):
+        pb = patch_barrier(t, e, rings, path, tables=tables)
+        assert pb.ok and _kind(pb.result) == "past"
+        corrected.append(pb.barrier - tables.far_field.energy(pb.rim_vertices, pb.rim_forces))
+    # the trap: two successive patches agree within rtol, on a branch far above the tissue's
+    assert abs(corrected[2] - corrected[1]) <= rtol * corrected[2]
+    assert corrected[2] > (1 + 10 * rtol) * full
+    r = local_barrier(t, MODEL, e, rings=2, rtol=rtol, tables=tables, path=path, fragile_rings=4)
+    assert r.whole and r.barrier == full
+    assert "4 rings: the saddle past the four-fold point" in r.reason
+    assert r.attempts == 4  # 2, 3 and 4 rings, then the whole tissue
+    with pytest.raises(ValueError, match="fragile_rings"):
+        local_barrier(t, MODEL, e, tables=tables, path=path, fragile_rings=-1)

@@ -34,11 +34,20 @@ and not the tissue's:
   patch barrier costs the patch's size.
 
 A patch path on which an edge between two rim cells closes (a topological event that may
-move a held vertex), a relaxation fails, or the outcome hangs on a decision the held rim can
-tip (:func:`fragile_path`: a closed edge reopened, or the saddle side past the four-fold
-point) is never trusted: the whole tissue is used.
-Measured: on such paths every patch can agree with the next one on another branch than the
-whole tissue's (barriers 60% above it at 1024 cells, from 3 to 8 rings).
+move a held vertex) or a relaxation fails is never trusted: the whole tissue is used. A path
+whose outcome hangs on a decision the held rim can tip (:func:`fragile_path`) is never
+trusted either, but larger patches are tried before the whole tissue:
+
+* the saddle side past the four-fold point (:func:`past_four_fold`): measured, successive
+  patches can agree with each other on another branch than the whole tissue's (barriers 60%
+  above it at 1024 cells, from 3 to 10 rings; 1-90% above it at 4096 cells), while the whole
+  tissue's saddle was at the four-fold point in all of 390 such edges. Such a patch is
+  neither returned nor compared with; the rings grow up to ``fragile_rings``, and a barrier
+  needs two successive patches past it that are not past the four-fold point;
+* a closed edge reopened, the saddle at the four-fold point: as accurate as any other patch
+  path (measured: largest error of the corrected barrier 2.6% at 3 rings, as on paths with no
+  event), so it only needs, as any path with an event (:func:`delicate_path`), a second patch
+  that agrees and ends the same way.
 """
 
 from __future__ import annotations
@@ -71,6 +80,7 @@ __all__ = [
     "TissueTables",
     "delicate_path",
     "fragile_path",
+    "past_four_fold",
     "LocalBarrier",
     "local_barrier",
 ]
@@ -477,7 +487,7 @@ class LocalBarrier:
         ``raw`` less the far-field excess (:class:`FarField`).
     trusted : bool
         Converged, no rim event, ``error <= rtol * barrier`` (or below ``10 * ftol``), and the
-        path's outcome did not hang on a fragile topological decision (or the whole tissue).
+        path's saddle side not past the four-fold point (or the whole tissue).
     rings : int
         Free rings of the patch that gave ``raw`` (the last one tried when ``whole``).
     whole : bool
@@ -535,14 +545,27 @@ def delicate_path(r: T1Result) -> bool:
 
 def fragile_path(r: T1Result) -> bool:
     """Whether a patch path's barrier hangs on a decision a held rim can tip: an edge that
-    closed reopened (a split), or the saddle side runs past the four-fold point (whether a
-    release falls into C, a discrete test). Up to the four-fold point the barrier is a smooth
-    function of the far field; past it, measured, every patch can agree with the next on
-    another branch than the whole tissue's (``benchmarks/bench_patch.py``). A C that lost
-    the new edge is not fragile by itself: the barrier is then the one up to the four-fold
-    point, as when the saddle is there."""
+    closed reopened (a split), or the saddle side runs past the four-fold point
+    (:func:`past_four_fold`: whether a release falls into C, a discrete test). Up to the
+    four-fold point the barrier is a smooth function of the far field; past it, measured,
+    every patch can agree with the next on another branch than the whole tissue's
+    (``benchmarks/bench_patch.py``). A C that lost the new edge is not fragile by itself: the
+    barrier is then the one up to the four-fold point, as when the saddle is there.
+    :func:`local_barrier` grows the patch on either kind, and never returns a patch past the
+    four-fold point."""
     split = any(ev.kind == "split" for ev in r.events)
-    return split or r.saddle_step not in (None, r.flip_index)
+    return split or past_four_fold(r)
+
+
+def past_four_fold(r: T1Result) -> bool:
+    """Whether a path's saddle side runs past the four-fold point (the saddle test found the
+    first state falling into C after the flip): the fragile kind that patches, measured, get
+    wrong at every size (:func:`local_barrier`)."""
+    return r.saddle_step not in (None, r.flip_index)
+
+
+def _fragile_kind(r: T1Result) -> str:
+    return "the saddle past the four-fold point" if past_four_fold(r) else "a closed edge reopened"
 
 
 def _signature(r: T1Result) -> tuple:
@@ -566,6 +589,7 @@ def local_barrier(
     rings: int = 3,
     rtol: float = 1e-2,
     max_rings: int = 12,
+    fragile_rings: int = 6,
     correct: bool = True,
     tables: TissueTables | None = None,
     path: T1Path | None = None,
@@ -582,10 +606,15 @@ def local_barrier(
     within it were it to fall as ``(rings + 1.5)**-2`` (the measured decay; the corrected
     barrier converges much faster, ``benchmarks/bench_patch.py``).
 
-    Past ``max_rings``, when a patch reaches around the box, and when a patch path hangs on
-    a fragile topological decision (:func:`fragile_path`), the whole tissue is used (then
-    the result is exact, ``error = 0``). A path with another edge closing
-    (:func:`delicate_path`) always needs the second patch to agree.
+    Past ``max_rings``, when a patch reaches around the box, and on a rim event or a
+    relaxation that failed, the whole tissue is used (then the result is exact,
+    ``error = 0``). A path with another edge closing or opening (:func:`delicate_path`)
+    always needs the second patch to agree. A patch path whose saddle side runs past the
+    four-fold point (:func:`past_four_fold`, one kind of :func:`fragile_path`) is never
+    returned nor compared with: the rings grow, up to ``fragile_rings``, then the whole
+    tissue is used (successive such patches were seen to agree on another branch than the
+    whole tissue's). ``reason`` names the fragile patch paths on the way (``"ok after
+    fragile patch paths at ..."`` when a larger patch gave the barrier).
 
     Parameters
     ----------
@@ -599,6 +628,10 @@ def local_barrier(
         Relative tolerance of the far-field error.
     max_rings : int, default 12
         Largest patch tried before the whole tissue.
+    fragile_rings : int, default 6
+        Largest patch tried after patch paths past the four-fold point (at 4096 cells, those
+        that settled at the four-fold point did so by 6 rings in most cases; beyond, the
+        patches cost about as much as the whole tissue).
     correct : bool, default True
         Return the corrected barrier (two patches) rather than the patch barrier.
     tables : TissueTables, optional
@@ -626,6 +659,8 @@ def local_barrier(
         raise ValueError(f"rtol must be positive, got {rtol}")
     if int(max_rings) != max_rings or max_rings < rings:
         raise ValueError(f"max_rings must be an integer >= rings, got {max_rings}")
+    if int(fragile_rings) != fragile_rings or fragile_rings < 0:
+        raise ValueError(f"fragile_rings must be an integer >= 0, got {fragile_rings}")
     if path is not None and options:
         raise ValueError("give a path or T1Path options, not both")
     t0 = time.process_time()
@@ -636,8 +671,9 @@ def local_barrier(
     evals = attempts = 0
     zero = 10.0 * path.minimizer.ftol
     R = int(rings)
-    prev = None  # (corrected, signature, within) of the last patch
+    prev = None  # (corrected, signature) of the last patch
     reason = ""
+    notes: list[str] = []  # the fragile patch paths on the way
     while True:
         pb = patch_barrier(tissue, edge, R, path, tables=tables)
         evals += pb.result.evaluations
@@ -646,7 +682,11 @@ def local_barrier(
         if pb.patch.whole:
             reason = "the patch reaches around the box: whole tissue"
             break
-        if fragile_path(r) or pb.rim_event or not r.converged:
+        fragile = fragile_path(r)
+        if fragile:
+            notes.append(f"{R} rings: {_fragile_kind(r)}")
+        past = fragile and past_four_fold(r)
+        if pb.rim_event or not r.converged or (past and R >= min(fragile_rings, max_rings)):
             why = (
                 "a rim event"
                 if pb.rim_event
@@ -654,11 +694,16 @@ def local_barrier(
                 if not r.converged
                 else "a fragile topological decision on the patch path"
             )
-            reason = f"{why} ({R} rings): whole tissue"
+            seen = f"; fragile patch paths at {', '.join(notes)}" if notes else ""
+            reason = f"{why} ({R} rings{seen}): whole tissue"
             r = path.run(tissue, edge)
             evals += r.evaluations
             attempts += 1
             break
+        if past:  # never trusted, nor compared with: a larger patch may settle at the flip
+            prev = None
+            R += 1
+            continue
         excess = tables.far_field.energy(pb.rim_vertices, pb.rim_forces)
         corrected = pb.barrier - excess
         sig = _signature(r)
@@ -684,13 +729,14 @@ def local_barrier(
                 evaluations=evals,
                 cpu_seconds=time.process_time() - t0,
                 attempts=attempts,
-                reason="ok",
+                reason=f"ok after fragile patch paths at {', '.join(notes)}" if notes else "ok",
                 result=r,
                 cell_map=pb.patch.cells,
             )
         if R >= max_rings:
+            seen = f"; fragile patch paths at {', '.join(notes)}" if notes else ""
             reason = (
-                f"no patch up to {max_rings} rings within rtol (last error {error:.3g}): "
+                f"no patch up to {max_rings} rings within rtol (last error {error:.3g}{seen}): "
                 "whole tissue"
             )
             r = path.run(tissue, edge)
