@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from intercalate import pathsteps as steps
 from intercalate import topology as topo
 from intercalate.energy import VertexModel
 from intercalate.generate import voronoi_tissue
@@ -223,20 +224,56 @@ def test_delicate_patch_paths_need_a_second_patch_or_the_whole_tissue(relaxed256
 
 
 # Edges of relaxed256 whose 2-ring patch path is fragile (found by scanning its allowed edges
-# at 2 rings; each test first checks that the edge still is what it stands for).
+# at 2 rings; each test first checks that the edge still is what it stands for). PAST_EDGE and
+# TRAP_EDGE run past the four-fold point only with the saddle test comparing vertex ids
+# (match_by_cells=False: what every patch path did before the rim was matched by id).
 SPLIT_EDGE = 223  # a closed edge reopens on the 2-ring patch; larger patches are not fragile
-PAST_EDGE = 45  # the saddle runs past the four-fold point on 2 rings, not on 3 and 4
-TRAP_EDGE = 478  # past the four-fold point on 2..4 rings, where 3 and 4 agree 30% too high
+PAST_EDGE = 45  # by ids, past the four-fold point on 2 rings, not on 3 and 4
+TRAP_EDGE = 478  # by ids, past the four-fold point on 2..4 rings, 3 and 4 agree 30% too high
+BY_IDS = T1Path(MODEL, match_by_cells=False)
 
 
 def _kind(r):
     return "past" if past_four_fold(r) else "split" if fragile_path(r) else "-"
 
 
-@pytest.mark.parametrize("e, kind", [(SPLIT_EDGE, "split"), (PAST_EDGE, "past")])
-def test_fragile_patch_path_escalates_to_the_whole_tissues_barrier(relaxed256, e, kind):
+def test_saddle_test_matches_a_patch_by_cells_with_the_rim_by_id(relaxed256):
     t = relaxed256
+    p = edge_patch(t, TRAP_EDGE, 2)
+    a = State(p.tissue.vertices, p.tissue.cells, p.tissue.box)
+    a.frozen = frozenset(p.held.tolist())
+    assert steps.vertex_keys(a) is None  # outer rim vertices share their one or two cells
+    b = a.copy()
+    assert steps.same_by_cells(a, b)
+    b.x[p.held[0]] += 1e-3  # a held vertex moved
+    assert not steps.same_by_cells(a, b)
+    b = a.copy()
+    free = np.setdiff1d(np.arange(len(a.x)), p.held)
+    b.x[free[0]] += 1e-3
+    assert not steps.same_by_cells(a, b)
+    b = a.copy()
+    b.frozen = frozenset()
+    assert not steps.same_by_cells(a, b)
+    # so a patch's release is found in C although merges and splits renumbered vertices: the
+    # saddle is the four-fold point, as on the whole tissue, not a later, higher state
     path = T1Path(MODEL)
+    tables = TissueTables(t, MODEL)
+    full = path.run(t, TRAP_EDGE)
+    assert full.saddle_step == full.flip_index
+    for rings in (2, 3):
+        assert _kind(patch_barrier(t, TRAP_EDGE, rings, BY_IDS, tables=tables).result) == "past"
+        pb = patch_barrier(t, TRAP_EDGE, rings, path, tables=tables)
+        assert pb.ok and pb.result.saddle_step == pb.result.flip_index
+        corrected = pb.barrier - tables.far_field.energy(pb.rim_vertices, pb.rim_forces)
+        assert abs(corrected - full.barrier) <= 0.02 * full.barrier
+
+
+@pytest.mark.parametrize(
+    "e, kind, path", [(SPLIT_EDGE, "split", None), (PAST_EDGE, "past", BY_IDS)]
+)
+def test_fragile_patch_path_escalates_to_the_whole_tissues_barrier(relaxed256, e, kind, path):
+    t = relaxed256
+    path = path or T1Path(MODEL)
     tables = TissueTables(t, MODEL)
     assert e in _allowed_edges(t)
     assert _kind(patch_barrier(t, e, 2, path, tables=tables).result) == kind
@@ -246,21 +283,20 @@ def test_fragile_patch_path_escalates_to_the_whole_tissues_barrier(relaxed256, e
     assert r.reason.startswith("ok after fragile patch paths at 2 rings")
     assert r.attempts == r.rings - 1  # patches 2..rings, no whole tissue
     assert not fragile_path(r.result)
-    full = path.run(t, e).barrier
+    full = T1Path(MODEL).run(t, e).barrier
     assert abs(r.barrier - full) <= rtol * full
     # without room to escalate, the whole tissue, as before
     r = local_barrier(
         t, MODEL, e, rings=2, rtol=rtol, tables=tables, path=path, max_rings=2, fragile_rings=2
     )
-    assert r.whole and "fragile" in r.reason and r.barrier == full
+    assert r.whole and "fragile" in r.reason and r.barrier == path.run(t, e).barrier
 
 
 def test_patches_agreeing_past_the_four_fold_point_are_not_trusted(relaxed256):
     t = relaxed256
-    e, rtol = TRAP_EDGE, 1e-2
-    path = T1Path(MODEL)
+    e, rtol, path = TRAP_EDGE, 1e-2, BY_IDS
     tables = TissueTables(t, MODEL)
-    full = path.run(t, e).barrier
+    full = T1Path(MODEL).run(t, e).barrier
     corrected = []
     for rings in (2, 3, 4):
         pb = patch_barrier(t, e, rings, path, tables=tables)
@@ -270,7 +306,7 @@ def test_patches_agreeing_past_the_four_fold_point_are_not_trusted(relaxed256):
     assert abs(corrected[2] - corrected[1]) <= rtol * corrected[2]
     assert corrected[2] > (1 + 10 * rtol) * full
     r = local_barrier(t, MODEL, e, rings=2, rtol=rtol, tables=tables, path=path, fragile_rings=4)
-    assert r.whole and r.barrier == full
+    assert r.whole and r.barrier == path.run(t, e).barrier
     assert "4 rings: the saddle past the four-fold point" in r.reason
     assert r.attempts == 4  # 2, 3 and 4 rings, then the whole tissue
     with pytest.raises(ValueError, match="fragile_rings"):

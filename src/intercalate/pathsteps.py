@@ -299,14 +299,20 @@ def same_positions(s1: State, s2: State, x2: np.ndarray, tol: float = 1e-4) -> b
     return bool(np.max(np.abs(d)) < tol)
 
 
-def vertex_keys(state: State) -> dict | None:
-    """Each live vertex by the cells around it (sorted tuple); None if two share a key."""
+def vertex_keys(state: State, skip: Collection[int] = ()) -> dict | None:
+    """Each live vertex by the cells around it (sorted tuple); None if two share a key.
+
+    Vertices in ``skip`` are left out (the held rim of a patch, whose outer vertices touch
+    one or two of its cells, so that several share a key).
+    """
     cv, cc, _, _, _ = state.corners
     order = np.lexsort((cc, cv))
     v, c = cv[order], cc[order]
     starts = np.flatnonzero(np.r_[True, v[1:] != v[:-1]])
     keys = {}
     for s0, s1 in zip(starts, np.r_[starts[1:], len(v)], strict=True):
+        if skip and int(v[s0]) in skip:
+            continue
         k = tuple(c[s0:s1].tolist())
         if k in keys:
             return None
@@ -319,13 +325,24 @@ def same_by_cells(s1: State, s2: State, tol: float = 1e-4) -> bool:
 
     Merges and splits on the way renumber vertices, so the same configuration can carry other
     vertex ids (a state released from another point of the path, say). Same cells around
-    every vertex, and the same positions up to a rigid translation, within ``tol``.
+    every vertex, and the same positions up to a rigid translation, within ``tol``. Frozen
+    vertices (``State.frozen``, the held rim of a patch: never renumbered, and on an open
+    tiling several of them share the cells around them) are matched by id.
     """
-    k1, k2 = vertex_keys(s1), vertex_keys(s2)
+    held = frozenset(getattr(s1, "frozen", ()))
+    if held != frozenset(getattr(s2, "frozen", ())):
+        return False
+    k1, k2 = vertex_keys(s1, held), vertex_keys(s2, held)
     if k1 is None or k2 is None or k1.keys() != k2.keys():
         return False
     keys = list(k1)
-    d = s1.x[[k1[k] for k in keys]] - s2.x[[k2[k] for k in keys]]
+    i1, i2 = [k1[k] for k in keys], [k2[k] for k in keys]
+    if held:
+        h = sorted(held)
+        if not (np.isin(h, s1.live()).all() and np.isin(h, s2.live()).all()):
+            return False
+        i1, i2 = i1 + h, i2 + h
+    d = s1.x[i1] - s2.x[i2]
     d -= s1.box * np.round(d / s1.box)
     d -= d.mean(axis=0)
     return bool(np.max(np.abs(d)) < tol)
