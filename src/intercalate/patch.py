@@ -36,18 +36,20 @@ and not the tissue's:
 A patch path on which an edge between two rim cells closes (a topological event that may
 move a held vertex) or a relaxation fails is never trusted: the whole tissue is used. A path
 whose outcome hangs on a decision the held rim can tip (:func:`fragile_path`) is never
-trusted either, but larger patches are tried before the whole tissue:
+returned by itself either, but larger patches are tried before the whole tissue:
 
-* the saddle side past the four-fold point (:func:`past_four_fold`): measured, successive
-  patches can agree with each other on another branch than the whole tissue's (barriers 60%
-  above it at 1024 cells, from 3 to 10 rings; 1-90% above it at 4096 cells), while the whole
-  tissue's saddle was at the four-fold point in all of 390 such edges. Such a patch is
-  neither returned nor compared with; the rings grow up to ``fragile_rings``, and a barrier
-  needs two successive patches past it that are not past the four-fold point;
+* the saddle side past the four-fold point (:func:`past_four_fold`): successive patches can
+  agree with each other on another branch than the whole tissue's. Measured before the
+  saddle test matched a patch's states by cells (its outer rim vertices share their cells,
+  so releases were compared by vertex ids, which merges and splits renumber): barriers 60%
+  above the whole tissue's at 1024 cells from 3 to 10 rings, up to 98% (median 18%) at 4096,
+  while the whole tissue's saddle was at the four-fold point (or C unstable) on all 390 such
+  edges. Such a patch is neither returned nor compared with; the rings grow up to
+  ``fragile_rings``, and a barrier needs two successive patches that are not past the
+  four-fold point;
 * a closed edge reopened, the saddle at the four-fold point: as accurate as any other patch
-  path (measured: largest error of the corrected barrier 2.6% at 3 rings, as on paths with no
-  event), so it only needs, as any path with an event (:func:`delicate_path`), a second patch
-  that agrees and ends the same way.
+  path, so it needs only, as any path with an event (:func:`delicate_path`), a second
+  patch that agrees and ends the same way.
 """
 
 from __future__ import annotations
@@ -559,8 +561,8 @@ def fragile_path(r: T1Result) -> bool:
 
 def past_four_fold(r: T1Result) -> bool:
     """Whether a path's saddle side runs past the four-fold point (the saddle test found the
-    first state falling into C after the flip): the fragile kind that patches, measured, get
-    wrong at every size (:func:`local_barrier`)."""
+    first state falling into C after the flip): the fragile kind on which successive patches
+    were seen to agree on another branch than the whole tissue's (:func:`local_barrier`)."""
     return r.saddle_step not in (None, r.flip_index)
 
 
@@ -629,9 +631,9 @@ def local_barrier(
     max_rings : int, default 12
         Largest patch tried before the whole tissue.
     fragile_rings : int, default 6
-        Largest patch tried after patch paths past the four-fold point (at 4096 cells, those
-        that settled at the four-fold point did so by 6 rings in most cases; beyond, the
-        patches cost about as much as the whole tissue).
+        Largest patch tried after a patch path past the four-fold point, before the whole
+        tissue (beyond 6 rings the patches tried cost about as much as the whole tissue of
+        4096 cells).
     correct : bool, default True
         Return the corrected barrier (two patches) rather than the patch barrier.
     tables : TissueTables, optional
