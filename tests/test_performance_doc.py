@@ -91,10 +91,32 @@ def test_local_patch_numbers_are_those_of_the_saved_outputs():
     text = section(PAGE.read_text(), "## Barriers on local patches")
     saved = "\n".join(
         (ROOT / "docs" / "guide" / name).read_text()
-        for name in ("patch_output.txt", "patch_output_64_1024.txt", "patch_survey_4096.txt")
+        for name in (
+            "patch_output.txt",
+            "patch_output_64_1024.txt",
+            "patch_output_64_1024_before.txt",
+            "patch_survey_4096.txt",
+            "patch_survey_4096_before.txt",
+            "patch_recheck_4096.txt",
+            "patch_against_whole_4096.txt",
+        )
     )
     settings = {"0.01", "0.001", "1.5"}  # rtol values and the decay law's offset
     numbers = set(re.findall(r"(?<![\w.])\d+\.\d+(?![\w.])", text)) - settings
     assert len(numbers) >= 15
     missing = sorted(n for n in numbers if not re.search(rf"(?<![\d.]){re.escape(n)}(?!\d)", saved))
+    assert not missing, missing
+
+
+def test_readme_large_survey_numbers_are_those_of_the_saved_survey():
+    """The README's sentence on the 4096-cell survey quotes only numbers of its saved output."""
+    import re
+
+    text = (ROOT / "README.md").read_text()
+    start = text.index("<!-- numbers of: docs/guide/patch_survey_4096.txt -->")
+    block = text[start : text.index("<!-- end: numbers -->", start)].split("-->", 1)[1]
+    saved = (ROOT / "docs" / "guide" / "patch_survey_4096.txt").read_text()
+    numbers = re.findall(r"(?<![\w.:])\d[\d:.]*\d|(?<![\w.:])\d(?![\w.:])", block)
+    assert len(numbers) >= 5
+    missing = [n for n in numbers if n not in saved]
     assert not missing, missing
