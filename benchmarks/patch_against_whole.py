@@ -22,8 +22,8 @@ import time
 
 import numpy as np
 
-from intercalate.recipe import TissueSpec, model_for, relax
-from intercalate.task import SurveySettings
+from intercalate.recipe import model_for, relax
+from intercalate.survey.store import SurveyStore
 
 KINDS = {
     "patches at once": "json_extract(extra, '$.local_reason') = 'ok'",
@@ -37,11 +37,9 @@ def main(argv=None) -> None:
     ap.add_argument("--sample", type=int, default=20, help="rows of each kind")
     ap.add_argument("--seed", type=int, default=5)
     args = ap.parse_args(argv)
+    with SurveyStore(args.store) as store:  # one tissue and one settings row
+        (spec,), (settings,) = store.specs(), store.settings()
     db = sqlite3.connect(f"file:{args.store}?mode=ro", uri=True)
-    (spec,) = db.execute("select spec from tissues").fetchone()
-    (settings,) = db.execute("select settings from settings").fetchone()
-    spec = TissueSpec.from_dict(json.loads(spec))
-    settings = SurveySettings.from_dict(json.loads(settings))
     rtol = settings.local_rtol
     tissue = relax(spec, settings.accuracy).tissue
     path = settings.path(model_for(spec))

@@ -17,14 +17,13 @@ Usage::
 from __future__ import annotations
 
 import argparse
-import json
 import sqlite3
 
 import numpy as np
 
 from intercalate.patch import TissueTables, local_barrier
-from intercalate.recipe import TissueSpec, model_for, relax
-from intercalate.task import SurveySettings
+from intercalate.recipe import model_for, relax
+from intercalate.survey.store import SurveyStore
 
 
 def _rows(db, ok: bool) -> list[tuple]:
@@ -36,11 +35,9 @@ def _rows(db, ok: bool) -> list[tuple]:
 
 
 def main(path: str, sample: int) -> None:
+    with SurveyStore(path) as store:  # one tissue and one settings row
+        (spec,), (settings,) = store.specs(), store.settings()
     db = sqlite3.connect(f"file:{path}?mode=ro", uri=True)
-    (spec,) = db.execute("select spec from tissues").fetchone()
-    (settings,) = db.execute("select settings from settings").fetchone()
-    spec = TissueSpec.from_dict(json.loads(spec))
-    settings = SurveySettings.from_dict(json.loads(settings))
     rtol = settings.local_rtol
     tissue = relax(spec, settings.accuracy).tissue
     model = model_for(spec)
@@ -56,10 +53,8 @@ def main(path: str, sample: int) -> None:
     rescued = [(lb, b) for lb, b in out if not lb.whole]
     err = [abs(lb.barrier / b - 1) / rtol for lb, b in rescued]
     cpu = [lb.cpu_seconds for lb, _ in out]
-    print(
-        f"rows on the whole tissue in the store: {len(out)} "
-        f"(mean {np.mean([r[2] for r in whole_rows]):.2f} CPU s)"
-    )
+    stored = f" (mean {np.mean([r[2] for r in whole_rows]):.2f} CPU s)" if whole_rows else ""
+    print(f"rows on the whole tissue in the store: {len(out)}{stored}")
     print(
         f"now from patches: {len(rescued)}, of which after fragile patch paths "
         f"{sum(lb.reason.startswith('ok after') for lb, _ in rescued)}; "
@@ -70,7 +65,8 @@ def main(path: str, sample: int) -> None:
             f"error / rtol against the stored whole-tissue barrier: median {np.median(err):.3f}, "
             f"max {max(err):.3f}; {sum(x > 1 for x in err)} above 1"
         )
-    print(f"mean CPU s now: {np.mean(cpu):.3f}")
+    if cpu:
+        print(f"mean CPU s now: {np.mean(cpu):.3f}")
     rng = np.random.default_rng(22)
     pick = sorted(rng.choice(len(ok_rows), size=min(sample, len(ok_rows)), replace=False))
     same = sum(run(ok_rows[i][0]).barrier == ok_rows[i][1] for i in pick)
