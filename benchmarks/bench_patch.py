@@ -1,8 +1,9 @@
 """Accuracy and cost of T1 barriers on local patches (:mod:`intercalate.patch`).
 
 For relaxed RSA tissues (``recipe.relax(TissueSpec(N, seed))``, default preset, ``kappa = 1``,
-``p0 = 3.722``) of each size, a few random edges whose T1 is allowed: the full barrier
-(``T1Path`` at the default preset on the whole tissue), then for each ring count ``R``:
+``p0 = 3.722`` unless ``--p0``) of each size, a few random edges whose T1 is allowed: the
+full barrier (``T1Path`` at the default preset on the whole tissue), then for each ring count
+``R``:
 
 * ``err``: the patch barrier's relative excess over the full barrier, mean and max;
 * ``est/err``: the far-field estimate (:class:`~intercalate.patch.FarField`) over the true
@@ -27,6 +28,7 @@ measurement.
 Usage::
 
     python benchmarks/bench_patch.py [--sizes 256=20,1024=20,4096=6] [--rings 1-6] [--seed 1]
+        [--p0 3.722]
 """
 
 from __future__ import annotations
@@ -59,9 +61,9 @@ def _range(v) -> str:
     return f"{v.min():.2f}-{v.max():.2f}" if len(v) else "-"
 
 
-def measure(n: int, n_edges: int, rings: list[int], seed: int) -> None:
+def measure(n: int, n_edges: int, rings: list[int], seed: int, p0: float = 3.722) -> None:
     """Print the tables of one tissue size."""
-    spec = TissueSpec(n, seed=seed, params={"p0": 3.722, "kappa": 1.0})
+    spec = TissueSpec(n, seed=seed, params={"p0": p0, "kappa": 1.0})
     c0 = time.process_time()
     t = relax(spec).tissue
     c_relax = time.process_time() - c0
@@ -75,7 +77,7 @@ def measure(n: int, n_edges: int, rings: list[int], seed: int) -> None:
     rng = np.random.default_rng(seed)
     edges = sorted(rng.choice(_allowed(t), n_edges, replace=False).tolist())
     print(
-        f"\n## N = {n} (seed {seed}, {t.n_edges} edges, {len(edges)} sampled): relax "
+        f"\n## N = {n} (seed {seed}, p0 {p0}, {t.n_edges} edges, {len(edges)} sampled): relax "
         f"{c_relax:.1f} s CPU, TissueTables (graph, FarField factorisation) {c_ff:.2f} s CPU"
     )
     full, fcpu, fev = {}, [], []
@@ -155,12 +157,13 @@ def main() -> None:
     ap.add_argument("--sizes", default="256=20,1024=20,4096=6")
     ap.add_argument("--rings", default="1-6")
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--p0", type=float, default=3.722, help="target shape index")
     args = ap.parse_args()
     lo, _, hi = args.rings.partition("-")
     rings = list(range(int(lo), int(hi or lo) + 1))
     for item in args.sizes.split(","):
         n, _, k = item.partition("=")
-        measure(int(n), int(k or 20), rings, args.seed)
+        measure(int(n), int(k or 20), rings, args.seed, args.p0)
 
 
 if __name__ == "__main__":

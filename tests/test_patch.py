@@ -336,3 +336,24 @@ def test_patches_agreeing_past_the_four_fold_point_are_not_trusted(relaxed256):
     assert r.attempts == 4  # 2, 3 and 4 rings, then the whole tissue
     with pytest.raises(ValueError, match="fragile_rings"):
         local_barrier(t, MODEL, e, tables=tables, path=path, fragile_rings=-1)
+
+
+@pytest.mark.parametrize("p0, edge", [(3.84, 0), (3.95, 100)], ids=["nearly-floppy", "floppy"])
+def test_local_barrier_near_and_past_the_rigidity_transition_is_never_silently_wrong(p0, edge):
+    # soft tissues: the far field is large and slow to decay, and the floppy one has zero
+    # barriers; a local barrier is either within rtol of the whole tissue's, or that barrier
+    from intercalate.recipe import TissueSpec, model_for, relax
+
+    spec = TissueSpec(256, seed=2, params={"kappa": 1.0, "p0": p0})
+    t, model = relax(spec, "default").tissue, model_for(spec)
+    path = T1Path.from_accuracy(model, "default")
+    rtol = 1e-2
+    r = local_barrier(t, model, edge, rings=2, max_rings=4, rtol=rtol, path=path)
+    full = path.run(t, edge)
+    assert full.converged and r.trusted and np.isfinite(r.barrier) and np.isfinite(r.error)
+    if r.whole:
+        assert r.barrier == full.barrier and r.error == 0.0
+    else:
+        assert abs(r.barrier - full.barrier) <= rtol * full.barrier + 10 * path.minimizer.ftol
+    if p0 == 3.95:  # floppy: a zero barrier, not noise
+        assert r.barrier < 1e-10
