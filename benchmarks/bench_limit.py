@@ -31,8 +31,8 @@ Usage::
     python benchmarks/bench_limit.py [--quick] [--survey]
 
 ``--survey`` also times the paper's six-tissue survey (1152 barriers, seeds 1-6, all edges)
-with ``intercalate survey ... -j 2`` at the CLI's settings (``K = 20``, ``1e-9``, the
-``T1Path`` defaults) and, through the Python API, at each preset.
+with ``intercalate survey ... -j 2`` at the CLI's settings (the default preset, as
+``SurveySettings()``) and, through the Python API, at each preset.
 """
 
 from __future__ import annotations
@@ -780,8 +780,8 @@ def main(argv=None) -> int:
         ]
         wall = _survey_cli(tmp)
         lines.append(
-            "| `intercalate survey --cells 64 --seeds 1-6 -j 2` (reference protocol, K=20, "
-            f"1e-9; tissue relaxation and store included) | {wall:.1f} | - |"
+            "| `intercalate survey --cells 64 --seeds 1-6 -j 2` (the default preset; process "
+            f"start, tissue relaxation and store included) | {wall:.1f} | - |"
         )
         for n in PRESETS:
             wall, cpu = _survey_preset(n)

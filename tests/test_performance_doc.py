@@ -120,3 +120,22 @@ def test_readme_large_survey_numbers_are_those_of_the_saved_survey():
     assert len(numbers) >= 5
     missing = [n for n in numbers if n not in saved]
     assert not missing, missing
+
+
+def test_six_tissue_survey_times_are_those_of_the_saved_output():
+    """The survey times at the top of the page and in the presets' docstring are printed by
+    ``bench_limit.py --survey`` (its saved output)."""
+    import re
+
+    from intercalate import presets
+
+    text = PAGE.read_text()
+    start = text.index("With the accuracy presets")
+    para = text[start : text.index("## Cost against N")]
+    saved = (ROOT / "docs" / "guide" / "survey_times_output.txt").read_text()
+    doc = presets.__doc__[presets.__doc__.index("On the AMD EPYC") :].split("\n\n")[0]
+    for block in (para, doc):
+        times = re.findall(r"(?<![\d.])\d+\.\d(?![\d.])", block)
+        assert len(times) >= 3
+        missing = [t for t in times if f"| {t} |" not in saved]
+        assert not missing, missing

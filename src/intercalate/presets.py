@@ -29,6 +29,9 @@ default   10   1e-9   8            2e-15           24         1,773         17 s
 precise   20   1e-10  16           3e-15           32         2,268         22 s
 ========  ===  =====  ===========  ==============  =========  ============  ==================
 
+On the AMD EPYC of 2026-12-18 the six-tissue survey took 14.2 / 20.8 / 27.4 s at the three
+presets (``benchmarks/bench_limit.py --survey``, docs/guide/survey_times_output.txt).
+
 (The reference protocol, ``K = 20``, ``1e-9``, every step at full tolerance, the saddle test
 by vertex ids: 8,902 evaluations, 101 ms, largest error 2e-2, from the saddle test.) Over all
 11,520 barriers of 60 tissues, fast and default agree with precise to 7e-13 and 5e-15
