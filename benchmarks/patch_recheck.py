@@ -27,10 +27,11 @@ from intercalate.survey.store import SurveyStore
 
 
 def _rows(db, ok: bool) -> list[tuple]:
-    op = "=" if ok else "!="
+    """The store's patch rows (``ok``) or its whole-tissue rows, by ``extra.local_whole``."""
+    want = 0 if ok else 1
     return db.execute(
         "select edge_id, barrier, cpu_seconds from transitions where "
-        f"json_extract(extra, '$.local_reason') {op} 'ok' order by edge_id"
+        f"coalesce(json_extract(extra, '$.local_whole'), 0) = {want} order by edge_id"
     ).fetchall()
 
 

@@ -357,3 +357,7 @@ def test_local_barrier_near_and_past_the_rigidity_transition_is_never_silently_w
         assert abs(r.barrier - full.barrier) <= rtol * full.barrier + 10 * path.minimizer.ftol
     if p0 == 3.95:  # floppy: a zero barrier, not noise
         assert r.barrier < 1e-10
+    else:  # soft: the far-field estimate is not small, so the whole tissue at once
+        assert r.whole and r.attempts == 2 and "far-field estimate" in r.reason
+    with pytest.raises(ValueError, match="far_field_limit"):
+        local_barrier(t, model, edge, far_field_limit=0.0, path=path)

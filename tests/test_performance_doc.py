@@ -99,6 +99,7 @@ def test_local_patch_numbers_are_those_of_the_saved_outputs():
             "patch_survey_4096_before.txt",
             "patch_recheck_4096.txt",
             "patch_against_whole_4096.txt",
+            "patch_soft.txt",
         )
     )
     settings = {"0.01", "0.001", "1.5"}  # rtol values and the decay law's offset

@@ -34,7 +34,10 @@ and not the tissue's:
   patch barrier costs the patch's size.
 
 A patch path on which an edge between two rim cells closes (a topological event that may
-move a held vertex) or a relaxation fails is never trusted: the whole tissue is used. A path
+move a held vertex) or a relaxation fails is never trusted: the whole tissue is used. So is a
+patch whose far-field estimate is not small against its barrier (``far_field_limit``): a soft
+tissue near its rigidity transition, which does not respond linearly from A, and where no
+two patches agree (measured at 256 cells, ``p0 = 3.84``). A path
 whose outcome hangs on a decision the held rim can tip (:func:`fragile_path`) is never
 returned by itself either, but larger patches are tried before the whole tissue:
 
@@ -607,6 +610,7 @@ def local_barrier(
     rtol: float = 1e-2,
     max_rings: int = 12,
     fragile_rings: int = 6,
+    far_field_limit: float = 0.5,
     correct: bool = True,
     tables: TissueTables | None = None,
     path: T1Path | None = None,
@@ -649,6 +653,12 @@ def local_barrier(
         Largest patch tried after a patch path past the four-fold point, before the whole
         tissue (beyond 6 rings the patches tried cost about as much as the whole tissue of
         4096 cells).
+    far_field_limit : float, default 0.5
+        A patch whose far-field estimate exceeds this fraction of its barrier sends the edge
+        to the whole tissue at once: the linear response at A does not hold there (measured
+        at 256 cells: at most 0.11 of the barrier from 2 rings at ``p0 = 3.722``, 0.33 to 10
+        near the rigidity transition at 3.84, where successive patches never agree and only
+        cost time).
     correct : bool, default True
         Return the corrected barrier (two patches) rather than the patch barrier.
     tables : TissueTables, optional
@@ -678,6 +688,8 @@ def local_barrier(
         raise ValueError(f"max_rings must be an integer >= rings, got {max_rings}")
     if int(fragile_rings) != fragile_rings or fragile_rings < 0:
         raise ValueError(f"fragile_rings must be an integer >= 0, got {fragile_rings}")
+    if not (np.isfinite(far_field_limit) and far_field_limit > 0):
+        raise ValueError(f"far_field_limit must be positive, got {far_field_limit}")
     if path is not None and options:
         raise ValueError("give a path or T1Path options, not both")
     t0 = time.process_time()
@@ -717,11 +729,22 @@ def local_barrier(
             evals += r.evaluations
             attempts += 1
             break
+        excess = tables.far_field.energy(pb.rim_vertices, pb.rim_forces)
+        if pb.barrier > zero and not excess <= far_field_limit * pb.barrier:
+            # the second-order estimate is not small: the tissue does not respond linearly
+            # from A (a soft tissue near its rigidity transition); no patch will be trusted
+            reason = (
+                f"the far-field estimate is {excess / pb.barrier:.3g} times the patch barrier "
+                f"({R} rings): a soft tissue, whole tissue"
+            )
+            r = path.run(tissue, edge)
+            evals += r.evaluations
+            attempts += 1
+            break
         if past:  # never trusted, nor compared with: a larger patch may settle at the flip
             prev = None
             R += 1
             continue
-        excess = tables.far_field.energy(pb.rim_vertices, pb.rim_forces)
         corrected = pb.barrier - excess
         sig = _signature(r)
         if correct:
