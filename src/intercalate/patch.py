@@ -708,7 +708,7 @@ def local_barrier(
         evals += pb.result.evaluations
         attempts += 1
         r = pb.result
-        if pb.patch.whole:
+        if pb.patch.whole:  # the patch path was the whole tissue's
             reason = "the patch reaches around the box: whole tissue"
             break
         fragile = fragile_path(r)
@@ -725,9 +725,6 @@ def local_barrier(
             )
             seen = f"; fragile patch paths at {', '.join(notes)}" if notes else ""
             reason = f"{why} ({R} rings{seen}): whole tissue"
-            r = path.run(tissue, edge)
-            evals += r.evaluations
-            attempts += 1
             break
         excess = tables.far_field.energy(pb.rim_vertices, pb.rim_forces)
         if pb.barrier > zero and not excess <= far_field_limit * pb.barrier:
@@ -737,9 +734,6 @@ def local_barrier(
                 f"the far-field estimate is {excess / pb.barrier:.3g} times the patch barrier "
                 f"({R} rings): a soft tissue, whole tissue"
             )
-            r = path.run(tissue, edge)
-            evals += r.evaluations
-            attempts += 1
             break
         if past:  # never trusted, nor compared with: a larger patch may settle at the flip
             prev = None
@@ -779,15 +773,16 @@ def local_barrier(
                 f"no patch up to {max_rings} rings within rtol (last error {error:.3g}{seen}): "
                 "whole tissue"
             )
-            r = path.run(tissue, edge)
-            evals += r.evaluations
-            attempts += 1
             break
         prev = (corrected, sig)
         if correct or error <= tol:
             R += 1
         else:
             R = _next_rings(R, error / tol, int(max_rings))
+    if not pb.patch.whole:  # every other way out of the loop: the whole tissue, exact
+        r = path.run(tissue, edge)
+        evals += r.evaluations
+        attempts += 1
     return LocalBarrier(
         barrier=float(r.barrier),
         error=0.0,
