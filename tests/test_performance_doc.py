@@ -123,9 +123,19 @@ def test_readme_large_survey_numbers_are_those_of_the_saved_survey():
     assert not missing, missing
 
 
+def _starts(text: str, phrase: str) -> list[int]:
+    """Where each sentence holding ``phrase`` starts (after the previous ``". "`` or line)."""
+    out, i = [], text.find(phrase)
+    while i >= 0:
+        out.append(max(text.rfind(". ", 0, i) + 2, text.rfind("\n\n", 0, i) + 2))
+        i = text.find(phrase, i + 1)
+    return out
+
+
 def test_six_tissue_survey_times_are_those_of_the_saved_output():
-    """The survey times at the top of the page and in the presets' docstring are printed by
-    ``bench_limit.py --survey`` (its saved output)."""
+    """The survey times at the top of the page, in the presets' docstring and in the
+    accuracy page's notes on them are printed by ``bench_limit.py --survey`` (its saved
+    output)."""
     import re
 
     from intercalate import presets
@@ -135,7 +145,10 @@ def test_six_tissue_survey_times_are_those_of_the_saved_output():
     para = text[start : text.index("## Cost against N")]
     saved = (ROOT / "docs" / "guide" / "survey_times_output.txt").read_text()
     doc = presets.__doc__[presets.__doc__.index("On the AMD EPYC") :].split("\n\n")[0]
-    for block in (para, doc):
+    acc = (ROOT / "docs" / "guide" / "accuracy.md").read_text()
+    notes = [acc[i : acc.index("\n\n", i)] for i in _starts(acc, "on the AMD EPYC")]
+    assert len(notes) == 2
+    for block in (para, doc, *notes):
         times = re.findall(r"(?<![\d.])\d+\.\d(?![\d.])", block)
         assert len(times) >= 3
         missing = [t for t in times if f"| {t} |" not in saved]
