@@ -38,6 +38,7 @@ __all__ = [
     "barrier_row",
     "barrier_task",
     "local_barrier_row",
+    "local_summary",
     "check_spec",
     "enumerate_edges",
     "failed_row",
@@ -442,6 +443,67 @@ def local_barrier_row(
     if trace:
         _add_trace(row, r, shift)
     return row
+
+
+def local_summary(extras: Iterable[Any], rtol: float) -> str:
+    """How a survey's barriers were computed, when it asked for local patches (one line).
+
+    The survey summary (:class:`intercalate.survey.SurveySummary`), a scene's survey stages
+    and its report all state it in these words: the ``rtol``, how many barriers came from
+    patches (at once, or after fragile patch paths grew the patch), how many went to the
+    whole tissue, and the largest estimated error of a patch barrier in units of ``rtol``.
+
+    Parameters
+    ----------
+    extras : iterable of dict or str
+        The rows' ``extra`` fields (dicts, or their JSON text as a survey table holds them);
+        rows without ``local_*`` fields (a refused flip, a row of another task) are not
+        counted.
+    rtol : float
+        The ``local_rtol`` of the survey.
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> line = local_summary(
+    ...     [{"local_whole": False, "local_reason": "ok", "local_error": 0.002},
+    ...      {"local_whole": True, "local_reason": "a rim event (4 rings): whole tissue"}],
+    ...     0.01,
+    ... )
+    >>> print(*line.split("; "), sep=";\\n")
+    barriers from local patches at rtol 0.01: 1 of 2 (1 at once, 0 after fragile patch paths;
+    largest estimated error 0.2 of rtol), 1 on the whole tissue
+    """
+    import json
+
+    n = at_once = after = whole = 0
+    worst = 0.0
+    for x in extras:
+        if isinstance(x, str):
+            x = json.loads(x) if x else {}
+        if not isinstance(x, Mapping) or "local_whole" not in x:
+            continue
+        n += 1
+        if x["local_whole"]:
+            whole += 1
+            continue
+        if str(x.get("local_reason", "")).startswith("ok after"):
+            after += 1
+        else:
+            at_once += 1
+        err = x.get("local_error")
+        if err is not None and np.isfinite(err):
+            worst = max(worst, abs(float(err)) / float(rtol))
+    patches = at_once + after
+    err_text = f"; largest estimated error {worst:.2g} of rtol" if patches else ""
+    return (
+        f"barriers from local patches at rtol {float(rtol):g}: {patches} of {n} "
+        f"({at_once} at once, {after} after fragile patch paths{err_text}), "
+        f"{whole} on the whole tissue"
+    )
 
 
 def check_spec(spec: TissueSpec, settings: SurveySettings | None = None) -> None:

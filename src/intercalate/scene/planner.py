@@ -186,6 +186,28 @@ def path_settings(scene: Scene) -> SurveySettings:
     )
 
 
+def survey_settings(scene: Scene) -> SurveySettings:
+    """The recipe's settings of the scene's surveyed barriers: :func:`path_settings` and, when
+    the scene asks for it, ``local_rtol`` (barriers on local patches).
+
+    The single T1 path (``trace``, ``render``, ``paraview``) keeps :func:`path_settings`: it
+    is a whole-tissue path whatever ``local_rtol`` says. Without ``local_rtol`` these are
+    :func:`path_settings` (the same key).
+
+    Parameters
+    ----------
+    scene : Scene
+
+    Returns
+    -------
+    SurveySettings
+    """
+    settings = path_settings(scene)
+    if scene.local_rtol is None:
+        return settings
+    return SurveySettings.from_dict({**settings.to_dict(), "local_rtol": scene.local_rtol})
+
+
 def _mesh_cells(path: str, box) -> int:
     from .. import io as tio
 
@@ -249,7 +271,7 @@ class _Builder:
                 "task": barrier_task.task_name,
             }
             return self.add("sweep_point", "survey", params, [self.sweep_run()])
-        settings = path_settings(self.s)
+        settings = survey_settings(self.s)
         edges = self.s.transitions["edges"]
         plain = edges == "all" or (
             isinstance(edges, list) and all(isinstance(x, int) for x in edges)

@@ -475,6 +475,7 @@ class SceneReader:
             outputs=outputs,
             sweep=None,
             text=text,
+            local_rtol=head["local_rtol"],
         )
         self.check_run(scene)
         self.check_tissue(scene, raw.get("tissue") or {}, base_dir)

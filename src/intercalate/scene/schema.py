@@ -3,7 +3,8 @@
 A scene names a tissue, the physics effects to include, the transitions to study and the
 outputs wanted; :mod:`intercalate.scene.planner` works out what to compute. The sections::
 
-    [scene]        name, description, accuracy ("fast" | "default" | "precise" | {K, tolerance})
+    [scene]        name, description, accuracy ("fast" | "default" | "precise" | {K, tolerance}),
+                   local_rtol
     [run]          jobs, scheduler, chunk_size (how, never what: not part of any cache key)
     [tissue]       cells, seed | seeds, method, packing_fraction, relax | mesh, box
     [effects]      area_elasticity, perimeter_elasticity, line_tension,
@@ -99,6 +100,15 @@ SCHEMA: dict[str, dict] = {
             "accuracy preset, or explicit K and tolerance (and, optionally, the minimiser "
             "`method` and the path options of `intercalate.presets.Accuracy`); options not "
             "given are the default preset's",
+        ),
+        "local_rtol": Key(
+            v_float(0.0, 1.0, lo_open=True, hi_open=True),
+            None,
+            "compute the surveyed barriers (barrier_statistics, the measured barrier model, "
+            "the mean field's traces, a sweep) on local patches of the tissue, to this "
+            "relative accuracy (`intercalate.patch.local_barrier`, as `intercalate survey "
+            "--setting local_rtol=...`); the single T1 path (trace, render, paraview) stays "
+            "on the whole tissue; default: every barrier on the whole tissue",
         ),
     },
     "run": {
@@ -400,6 +410,9 @@ class Scene:
         Folder of relative paths (the scene file's).
     accuracy : Accuracy
         Its ``method`` is the minimiser of every relaxation (:attr:`minimizer`).
+    local_rtol : float or None
+        The relative accuracy of surveyed barriers computed on local patches (``None``: on
+        the whole tissue).
     run : dict
         ``jobs``, ``scheduler``, ``chunk_size``.
     tissue : dict
@@ -430,6 +443,7 @@ class Scene:
     sweep: dict | None = None
     text: str = ""
     overrides: dict = field(default_factory=dict)
+    local_rtol: float | None = None
 
     @property
     def minimizer(self) -> str:
@@ -470,6 +484,8 @@ class Scene:
                 "description": self.description,
                 "accuracy": self.accuracy.to_dict(),
                 "minimizer": self.minimizer,
+                # only when set, so the report keys of whole-tissue scenes stay as they were
+                **({} if self.local_rtol is None else {"local_rtol": self.local_rtol}),
             },
             "run": {k: v for k, v in self.run.items() if v is not None},
             "tissue": {k: v for k, v in self.tissue.items() if v is not None},

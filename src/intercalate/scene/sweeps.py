@@ -14,7 +14,7 @@ scene                                          ``Sweep``
 ``tissue.cells``, ``seeds``, ``method``,       ``n_cells``, ``seeds``, ``method``,
 ``packing_fraction``, ``relax``                ``packing_fraction``, ``relax``
 the energy effects                             ``params`` (:func:`spec_params`)
-``accuracy``, ``passive_t1``                   ``settings`` (``path_settings``)
+``accuracy``, ``local_rtol``, ``passive_t1``   ``settings`` (``survey_settings``)
 ``transitions.edges``                          ``edges`` (``"all"``: every edge)
 ``sweep.edges_per_tissue``                     ``edges_per_tissue``
 ``sweep.parameter``                            the axis (:data:`SWEEP_AXES`)
@@ -113,7 +113,7 @@ def scene_sweep(scene: Scene) -> Sweep:
     SceneError
         For a scene without ``[sweep]``, or whose tissues are read from a mesh file.
     """
-    from .planner import path_settings
+    from .planner import survey_settings
 
     if not scene.sweep:
         raise SceneError("the scene has no [sweep]")
@@ -121,7 +121,7 @@ def scene_sweep(scene: Scene) -> Sweep:
     if t["mesh"]:
         raise SceneError("tissue.mesh: a [sweep] needs generated tissues (cells and seeds)")
     axis = _axis(scene)
-    settings: SurveySettings = path_settings(scene)
+    settings: SurveySettings = survey_settings(scene)
     if axis == "threshold" and not settings.passive_t1:  # pragma: no cover - schema refuses
         raise SceneError("sweeping effects.passive_t1.threshold needs the passive_t1 effect")
     edges: Any = scene.transitions["edges"]

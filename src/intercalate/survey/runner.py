@@ -61,7 +61,7 @@ from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 
 from ..recipe import TissueSpec
-from ..task import SurveySettings, failed_row
+from ..task import SurveySettings, failed_row, local_summary
 from .executors import Executor, WorkerCrashed, make_executor, raise_if_interrupted
 from .progress import Progress, format_duration
 from .store import STATUSES, StoreError, SurveyStore, Table
@@ -284,6 +284,9 @@ class SurveySummary:
     executor: str = ""
     store: str = ""
     interrupted: bool = False
+    #: how the barriers were computed when the settings ask for local patches
+    #: (:func:`intercalate.task.local_summary`); "" on the whole tissue
+    local: str = ""
 
     def __str__(self) -> str:
         head = "survey interrupted" if self.interrupted else "survey done"
@@ -295,6 +298,7 @@ class SurveySummary:
             f"{format_duration(self.seconds)}{rate} on {self.executor}"
             + (f" ({format_duration(self.cpu_seconds)} CPU)" if self.computed else "")
             + f"; store {self.store}"
+            + (f"\n{self.local}" if self.local else "")
         )
 
 
@@ -572,6 +576,8 @@ def survey(
     for s in STATUSES:
         setattr(summary, s, int((table["status"] == s).sum()) if table.n_rows else 0)
     summary.flagged = count_flagged(table)
+    if settings.local_rtol is not None and table.n_rows and "extra" in table:
+        summary.local = local_summary(table["extra"], settings.local_rtol)
     summary.seconds = time.monotonic() - t_start
     summary.interrupted = interrupted
     table.summary = summary
