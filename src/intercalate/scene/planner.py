@@ -580,7 +580,12 @@ class Plan:
         )
         lines = [
             f"scene {s.name} ({s.source}): {what}; accuracy {s.accuracy.name} "
-            f"(K = {s.accuracy.K}, tolerance {s.accuracy.tolerance:g})",
+            f"(K = {s.accuracy.K}, tolerance {s.accuracy.tolerance:g})"
+            + (
+                ""
+                if s.local_rtol is None
+                else f"; surveyed barriers on local patches at rtol {s.local_rtol:g}"
+            ),
             f"effects: {', '.join(s.effects) or 'none'}",
             f"outputs: {', '.join(s.outputs) or 'none'}",
             f"cache: {self.cache.root if self.cache.enabled else 'off'}",

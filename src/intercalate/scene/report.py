@@ -20,6 +20,7 @@ from typing import Any
 __all__ = [
     "build_report",
     "comparison_rows",
+    "local_lines",
     "aboav_a_error",
     "walks_shift",
     "data_uri",
@@ -501,7 +502,22 @@ def _notes(inputs: Sequence) -> list[str]:
     return out
 
 
-def _scene_lines(sc: dict) -> list[str]:
+def local_lines(inputs: Sequence) -> list[str]:
+    """How the surveyed barriers were computed, when on local patches: the
+    :func:`intercalate.task.local_summary` line of each statistics or sweep input (a sweep
+    point's prefixed with it), in input order, each once."""
+    out: list[str] = []
+    for r in inputs:
+        v = r.value if isinstance(r.value, dict) else {}
+        lines = v.get("local") or (v.get("summary") or {}).get("local") or []
+        for line in [lines] if isinstance(lines, str) else lines:
+            text = f"{r.point}: {line}" if r.point and r.kind != "sweep" else line
+            if text not in out:
+                out.append(text)
+    return out
+
+
+def _scene_lines(sc: dict, local: Sequence[str] = ()) -> list[str]:
     t = sc.get("tissue", {})
     acc = sc["scene"]["accuracy"]
     if t.get("mesh"):
@@ -528,6 +544,7 @@ def _scene_lines(sc: dict) -> list[str]:
             *lines,
             f"accuracy: {sc.get('accuracy_name')} (K = {acc['K']}, tolerance = "
             f"{acc['tolerance']:g}); minimiser {sc['scene'].get('minimizer')}",
+            *_barrier_lines(sc, local),
             f"transitions: edges {tr.get('edges')}, single path {tr.get('path')} of seed "
             f"{tr.get('path_seed')}",
         ]
@@ -536,6 +553,20 @@ def _scene_lines(sc: dict) -> list[str]:
     if sc.get("sweep"):
         lines.append(f"sweep: {sc['sweep']['parameter']} over {sc['sweep']['values']}")
     return lines
+
+
+def _barrier_lines(sc: dict, local: Sequence[str]) -> list[str]:
+    """The scene's ``local_rtol``, if any, with how many barriers went to the whole tissue."""
+    rtol = sc["scene"].get("local_rtol")
+    if rtol is None:
+        return []
+    head = (
+        f"barriers: surveyed barriers from local patches at rtol {rtol:g} "
+        "(intercalate.patch.local_barrier; the single T1 path on the whole tissue)"
+    )
+    if not local:
+        return [head + "; no barrier statistics in this report to count them"]
+    return [head, *local]
 
 
 def build_report(params: dict, inputs: Sequence) -> tuple[str, str]:
@@ -556,7 +587,8 @@ def build_report(params: dict, inputs: Sequence) -> tuple[str, str]:
     if desc:
         md += [desc, ""]
     md += [f"intercalate {version}. Reproducing {PAPER['reference']}.", ""]
-    md += [f"* {line}" for line in _scene_lines(sc)] + [""]
+    local = local_lines(inputs)
+    md += [f"* {line}" for line in _scene_lines(sc, local)] + [""]
     if rows:
         md += ["## Our numbers beside the paper's", ""]
         head = ["point"] if has_points else []
@@ -638,7 +670,7 @@ def build_report(params: dict, inputs: Sequence) -> tuple[str, str]:
     if desc:
         h.append(f"<p>{e(desc)}</p>")
     h.append(f"<p>intercalate {e(version)}. Reproducing {e(PAPER['reference'])}.</p><ul>")
-    h += [f"<li>{e(line)}</li>" for line in _scene_lines(sc)] + ["</ul>"]
+    h += [f"<li>{e(line)}</li>" for line in _scene_lines(sc, local)] + ["</ul>"]
     if rows:
         h.append(
             "<h2>Our numbers beside the paper's</h2><table><tr>"

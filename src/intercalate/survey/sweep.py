@@ -603,6 +603,11 @@ class Sweep:
             f"{self.n_cells} cells ({self.method}) x {edges} per point; base params "
             f"{self.params}; settings K={self.settings.K}, ftol={self.settings.tolerance}, "
             f"passive_t1={self.settings.passive_t1}"
+            + (
+                ""
+                if self.settings.local_rtol is None
+                else f", local_rtol={self.settings.local_rtol:g} (barriers on local patches)"
+            )
         )
 
     # ------------------------------------------------------------------ running
@@ -840,6 +845,8 @@ class SweepResult:
                 f"{p.energy_per_cell:>10.3g} {p.shape_index:>7.4f} {p.n_floppy:>6d} "
                 f"{p.n_frustrated:>5d} {p.counts['failed']:>5d} {p.counts['refused']:>5d}"
             )
+        # barriers from local patches: how many, as the survey summary says it
+        lines += [s.local for s in self.surveys if getattr(s, "local", "")]
         return "\n".join(lines)
 
     def __repr__(self) -> str:

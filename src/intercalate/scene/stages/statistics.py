@@ -15,6 +15,7 @@ from ...task import SurveySettings
 from .base import TASK, Context, Result, StageNotAvailable, finite_or_none, json_bytes, png
 
 __all__ = [
+    "LOCAL_COLUMNS",
     "stage_aboav_weaire",
     "stage_edge_lengths",
     "stage_fig2b",
@@ -63,7 +64,8 @@ def survey_result(
     -------
     Result
         ``value``: ``table`` (column arrays), ``n``, ``counts`` (``ok``, ``failed``,
-        ``flagged``), ``tissues``.
+        ``flagged``), ``tissues``, and with ``settings.local_rtol`` ``local``
+        (:func:`intercalate.task.local_summary` of its rows, also a note).
     """
     from ...survey import survey
 
@@ -89,9 +91,11 @@ def survey_result(
             f"{counts['failed']} of {len(status)} transitions failed (refused flips "
             "or non-convergence); they are left out of the statistics"
         )
-    return Result(
-        {"table": cols, "n": int(len(status)), "counts": counts, "tissues": len(specs)}, notes=notes
-    )
+    value = {"table": cols, "n": int(len(status)), "counts": counts, "tissues": len(specs)}
+    if table.summary.local:  # barriers from local patches: how, in the survey summary's words
+        value["local"] = table.summary.local
+        notes.append(table.summary.local)
+    return Result(value, notes=notes)
 
 
 def survey_arrays_of(survey_value: dict) -> dict:
@@ -133,6 +137,7 @@ def stage_statistics(params: dict, inputs: list[Result], ctx: Context) -> Result
         msg = str(w.message)
         if msg not in notes:
             notes.append(msg)
+    local = inputs[0].value.get("local")  # how local barriers were computed (the report says)
     rep, qs, lengths, ldist = num["report"], num["qs"], num["vs_length"], num["lengths"]
     all_ = rep["all"]
     f, b = all_.fit, all_.bootstrap
@@ -178,6 +183,9 @@ def stage_statistics(params: dict, inputs: list[Result], ctx: Context) -> Result
             n_clean=int(cf.n),
         )
     text = str(rep) + "\n\nbarriers by Q_S = (6 - Z_S1) + (6 - Z_S2):\n" + qs.table() + "\n"
+    if local:
+        summary["local"] = local
+        text = local + "\n\n" + text
     return Result(
         {"summary": summary, "numbers": num, "text": text},
         notes=notes,
@@ -235,19 +243,30 @@ def stage_edge_lengths(params: dict, inputs: list[Result], ctx: Context) -> Resu
     return Result({}, files={"figures/edge_lengths.png": png(fig)})
 
 
+#: The ``extra`` fields of a local-patch barrier that the survey CSV adds as columns.
+LOCAL_COLUMNS = ("local_whole", "local_reason", "local_error", "local_rings", "local_raw")
+
+
 def stage_survey_csv(params: dict, inputs: list[Result], ctx: Context) -> Result:
-    """The survey table as CSV (one row per transition)."""
+    """The survey table as CSV (one row per transition); barriers from local patches add
+    :data:`LOCAL_COLUMNS` (from the rows' ``extra``)."""
     import csv
 
     table = inputs[0].value["table"]
     skip = {"extra", "host", "finished_at"}
     names = [k for k in table if k not in skip]
+    n = len(next(iter(table.values()))) if table else 0
+    local = []
+    if inputs[0].value.get("local") and "extra" in table:
+        extras = [json.loads(x) if isinstance(x, str) and x else {} for x in table["extra"]]
+        local = [[x.get(k) for k in LOCAL_COLUMNS] for x in extras]
     buf = _io.StringIO()
     w = csv.writer(buf)
-    w.writerow(names)
-    n = len(next(iter(table.values()))) if table else 0
+    w.writerow(names + (list(LOCAL_COLUMNS) if local else []))
     for i in range(n):
-        w.writerow([csv_cell(table[k][i]) for k in names])
+        w.writerow(
+            [csv_cell(v) for v in [*(table[k][i] for k in names), *(local[i] if local else [])]]
+        )
     return Result({"rows": n}, files={"data/survey.csv": buf.getvalue().encode()})
 
 

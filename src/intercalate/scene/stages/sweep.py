@@ -49,7 +49,8 @@ def stage_sweep_run(params: dict, inputs: list[Result], ctx: Context) -> Result:
         ``value``: ``records`` (one
         :meth:`~intercalate.survey.sweep_results.PointSummary.as_dict` per sweep point),
         ``surveys`` (``computed`` and ``reused`` rows of each survey the run made),
-        ``store`` and ``text`` (the plain-text table).
+        ``store`` and ``text`` (the plain-text table); with ``local_rtol`` settings,
+        ``local`` (:func:`intercalate.task.local_summary` of each barrier survey).
     """
     sw = _sweep(params)
     ex = ctx.executor
@@ -67,14 +68,16 @@ def stage_sweep_run(params: dict, inputs: list[Result], ctx: Context) -> Result:
     computed = sum(s["computed"] for s in surveys)
     reused = sum(s["reused"] for s in surveys)
     ctx.log(f"  sweep: computed {computed} rows, reused {reused} from {ctx.sweep_store()}")
-    return Result(
-        {
-            "records": [_plain_record(r) for r in res.records()],
-            "surveys": surveys,
-            "store": str(ctx.sweep_store()),
-            "text": res.text(),
-        }
-    )
+    value = {
+        "records": [_plain_record(r) for r in res.records()],
+        "surveys": surveys,
+        "store": str(ctx.sweep_store()),
+        "text": res.text(),
+    }
+    local = [s.local for s in res.surveys if s.local]
+    if local:  # barriers from local patches: how (intercalate.task.local_summary)
+        value["local"] = local
+    return Result(value)
 
 
 def _plain_record(r: dict) -> dict:
@@ -164,8 +167,8 @@ def stage_sweep(params: dict, inputs: list[Result], ctx: Context) -> Result:
     Returns
     -------
     Result
-        ``value``: ``parameter`` and ``rows`` (:data:`SWEEP_COLUMNS`); files
-        ``figures/sweep.png`` and ``data/sweep.csv``.
+        ``value``: ``parameter`` and ``rows`` (:data:`SWEEP_COLUMNS`), and ``local`` as the
+        ``sweep_run``'s; files ``figures/sweep.png`` and ``data/sweep.csv``.
     """
     values = params["values"]
     records = inputs[0].value["records"]
@@ -182,7 +185,10 @@ def stage_sweep(params: dict, inputs: list[Result], ctx: Context) -> Result:
     w = csv.DictWriter(buf, fieldnames=list(SWEEP_COLUMNS))
     w.writeheader()
     w.writerows(rows)
+    value = {"parameter": name, "rows": rows}
+    if inputs[0].value.get("local"):
+        value["local"] = list(inputs[0].value["local"])
     return Result(
-        {"parameter": name, "rows": rows},
+        value,
         files={"figures/sweep.png": png(fig), "data/sweep.csv": buf.getvalue().encode()},
     )
