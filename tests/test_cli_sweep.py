@@ -136,3 +136,24 @@ def test_verify_bad_requests_are_one_line(tmp_path, capsys, extra, match):
     assert cli_main(["sweep", *extra, "-q", "--store", str(tmp_path / "empty.sqlite")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and match in err[0]
+
+
+def test_local_rtol_reaches_the_barrier_rows_and_the_text_says_so(tmp_path, capsys):
+    import sqlite3
+
+    store = tmp_path / "s.sqlite"
+    argv = ["sweep", "--param", "p0=3.7", "--set", "kappa=1", "--cells", "16", "--seeds", "1",
+            "--edges-per-tissue", "2", "--setting", "K=4", "--setting", "local_rtol=0.01",
+            "--store", str(store), "--executor", "serial", "-q"]  # fmt: skip
+    assert cli_main(argv) == 0
+    out = capsys.readouterr().out
+    with sqlite3.connect(store) as db:
+        rows = db.execute(
+            "select extra from transitions where task = 'barrier/v3' and status = 'ok'"
+        ).fetchall()
+    extra = [json.loads(x) for (x,) in rows]
+    assert len(extra) == 2 and all(x["local_rings"] >= 1 and "local_reason" in x for x in extra)
+    n_whole = sum(x["local_whole"] for x in extra)  # 16 cells: patches reach around the box
+    assert "local_rtol=0.01 (barriers on local patches)" in out
+    assert f"barriers from local patches at rtol 0.01: {2 - n_whole} of 2" in out
+    assert f"{n_whole} on the whole tissue" in out

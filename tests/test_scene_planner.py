@@ -74,3 +74,46 @@ def test_the_plan_counts_what_is_cached_and_what_is_no_longer_needed(tmp_path):
     assert p2.counts() == {"run": 0, "cached": 1, "unneeded": len(p.stages) - 1,
                            "skipped": len(p2.skipped)}  # fmt: skip
     assert "survey" in p2.skipped
+
+
+def test_without_local_rtol_survey_settings_are_the_path_settings_and_no_key_names_it():
+    """The builtin scenes' keys are those of before ``local_rtol`` existed: their survey
+    settings are the path settings (same dict, same key) and no stage parameter names it."""
+    from intercalate.keys import canonical_json
+    from intercalate.scene.planner import survey_settings
+    from intercalate.scene.reading import builtin_scenes, load_scene
+
+    for name in builtin_scenes():
+        s = load_scene(name)
+        assert s.local_rtol is None and "local_rtol" not in s.to_dict()["scene"]
+        assert survey_settings(s).to_dict() == path_settings(s).to_dict()
+        assert survey_settings(s).key == path_settings(s).key
+        stages, _ = build_stages(s)
+        assert not any("local_rtol" in canonical_json(st.params) for st in stages.values())
+
+
+def test_local_rtol_changes_the_survey_and_what_reads_it_never_the_path_or_tissues():
+    from intercalate.scene.planner import survey_settings
+
+    text = "[transitions]\nedges = [0, 1]\n"
+    outputs = "trace = true\nbarrier_statistics = true\nreport = true"
+    whole = scene(outputs=outputs, extra=text)
+    local = parse_scene(
+        BASE.format(effects="", outputs=outputs).replace(
+            'accuracy = "fast"', 'accuracy = "fast"\nlocal_rtol = 0.01'
+        )
+        + text
+    )
+    assert local.local_rtol == 0.01 and survey_settings(local).local_rtol == 0.01
+    assert path_settings(local).local_rtol is None  # the single path: the whole tissue
+    a, _ = build_stages(whole)
+    b, _ = build_stages(local)
+    assert set(a) == set(b)
+    same = {i for i in a if a[i].key == b[i].key}
+    assert {"path", "trace", "tissue[seed=1]"} <= same
+    assert b["path"].params == a["path"].params
+    changed = set(a) - same
+    assert {"survey", "statistics", "fig2b", "survey_csv", "report"} <= changed
+    assert b["survey"].params["settings"]["local_rtol"] == 0.01
+    assert "local_rtol" not in a["survey"].params["settings"]
+    assert "rtol 0.01" in plan(local, cache=False).format().splitlines()[0]

@@ -76,3 +76,29 @@ def test_reading_functions_are_reachable_from_here_and_other_names_are_not():
         assert getattr(S, name) is getattr(reading, name)
     with pytest.raises(AttributeError, match="'intercalate.scene.schema' has no attribute 'nope'"):
         S.nope  # noqa: B018
+
+
+@pytest.mark.parametrize(
+    ("value", "message"),
+    [
+        ("0", "must be > 0, got 0"),
+        ("-0.01", "must be > 0, got -0.01"),
+        ("1", "must be < 1, got 1"),
+        ("1.5", "must be < 1, got 1.5"),
+        ("true", "must be a number, got true (a boolean)"),
+        ('"0.01"', 'must be a number, got "0.01" (a string)'),
+    ],
+)
+def test_a_bad_local_rtol_is_one_problem_naming_the_key_and_line(value, message):
+    text = f'[scene]\naccuracy = "fast"\nlocal_rtol = {value}\n'
+    with pytest.raises(S.SceneError) as err:
+        reading.parse_scene(text)
+    assert err.value.keys == ["scene.local_rtol"]
+    assert str(err.value.problems[0]) == f"<string>:3: scene.local_rtol: {message}"
+
+
+def test_local_rtol_is_read_and_absent_means_the_whole_tissue():
+    s = reading.parse_scene("[scene]\nlocal_rtol = 0.005\n")
+    assert s.local_rtol == 0.005 and s.to_dict()["scene"]["local_rtol"] == 0.005
+    assert reading.parse_scene("[scene]\n").local_rtol is None
+    assert "| `local_rtol` |" in S.schema_markdown()

@@ -238,3 +238,38 @@ def test_a_study_scene_plans_one_sweep_into_the_given_store(tmp_path):
     p = plan(load_scene("rigidity_N1024", overrides={"run.store": str(store)}), cache=False)
     assert [st.kind for st in p.stages.values()] == ["sweep_run", "sweep", "report"]
     assert all(st == "run" for st in p.status.values())
+
+
+def test_a_scene_sweep_with_local_rtol_is_the_command_line_sweeps_and_its_rows_are_local(
+    tmp_path,
+):
+    import json
+    import sqlite3
+
+    text = SCENE.format(store=tmp_path / "sweep.sqlite").replace(
+        'name = "tiny_sweep"', 'name = "tiny_sweep"\nlocal_rtol = 0.01'
+    )
+    s = parse_scene(text + "report = true\n")
+    sw = scene_sweep(s)
+    ref = Sweep(
+        {"p0": [3.7, 3.8]},
+        n_cells=16,
+        seeds=2,
+        params={"kappa": 1},
+        settings={"K": 4, "tolerance": 1e-7, "local_rtol": 0.01},
+        edges_per_tissue=2,
+    )
+    assert [p.settings.key for p in sw.points] == [p.settings.key for p in ref.points]
+    assert sw.points[0].settings.key != cli_sweep().points[0].settings.key
+    r = run_scene(s, out=tmp_path / "out", cache=False, jobs=1, progress=False)
+    assert r.exit_code == 0, r.failures
+    with sqlite3.connect(tmp_path / "sweep.sqlite") as db:
+        rows = db.execute("select extra from transitions where task = 'barrier/v3'").fetchall()
+    extra = [json.loads(x) for (x,) in rows]
+    assert len(extra) == 8 and all("local_whole" in x and "local_rings" in x for x in extra)
+    n_whole = sum(x["local_whole"] for x in extra)
+    [line] = r.results["sweep"].value["local"]
+    assert line.startswith(f"barriers from local patches at rtol 0.01: {8 - n_whole} of 8 ")
+    assert line.endswith(f"{n_whole} on the whole tissue")
+    md = (tmp_path / "out" / "report.md").read_text()
+    assert "surveyed barriers from local patches at rtol 0.01" in md and line in md

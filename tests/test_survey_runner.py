@@ -658,3 +658,20 @@ def test_a_store_made_before_cpu_seconds_gains_the_column(tmp_path):
         got = dict(db.execute("select edge_id, cpu_seconds from transitions").fetchall())
     assert set(cols) == {name for name, _ in ALL_FIELDS}
     assert got[0] is None and got[1] is not None and got[1] >= 0
+
+
+def test_the_summary_says_how_local_barriers_were_computed_and_only_then():
+    import json
+
+    from intercalate.recipe import TissueSpec
+    from intercalate.survey import survey
+
+    spec = [TissueSpec(16, seed=1)]
+    loc = survey(spec, [0, 3], {"K": 4, "local_rtol": 0.05}, executor="serial", progress=False)
+    n_whole = sum(json.loads(x)["local_whole"] for x in loc["extra"])
+    text = str(loc.summary).splitlines()
+    assert len(text) == 2 and text[1] == loc.summary.local
+    assert text[1].startswith(f"barriers from local patches at rtol 0.05: {2 - n_whole} of 2 ")
+    assert text[1].endswith(f", {n_whole} on the whole tissue")
+    plain = survey(spec, [0, 3], {"K": 4}, executor="serial", progress=False)
+    assert plain.summary.local == "" and len(str(plain.summary).splitlines()) == 1
