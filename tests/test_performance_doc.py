@@ -153,3 +153,17 @@ def test_six_tissue_survey_times_are_those_of_the_saved_output():
         assert len(times) >= 3
         missing = [t for t in times if f"| {t} |" not in saved]
         assert not missing, missing
+
+
+def test_soft_path_numbers_are_those_of_the_saved_output():
+    """Every number of the section on whole-tissue barriers near the rigidity transition is
+    printed by ``bench_soft_paths.py`` (its saved output)."""
+    import re
+
+    text = section(PAGE.read_text(), "## Near the rigidity transition")
+    saved = (ROOT / "docs" / "guide" / "soft_paths_output.txt").read_text()
+    numbers = set(re.findall(r"(?<![\w.,-])\d[\d,.]*\d(?![\w])", text))
+    numbers -= {"1024", "3.722,3.84", "20000"}  # the command's arguments, the quoted reason
+    assert len(numbers) >= 15
+    missing = sorted(n for n in numbers if n not in saved)
+    assert not missing, missing
