@@ -105,3 +105,25 @@ def test_a_local_rtol_scene_gives_local_rows_within_rtol_of_the_whole_tissue(tmp
         rows = list(csv.DictReader(fh))
     assert [r["local_whole"] for r in rows] == [str(x["local_whole"]) for x in extra]
     assert [float(r["local_raw"]) for r in rows] == pytest.approx([x["local_raw"] for x in extra])
+
+
+def test_the_statistics_and_the_report_say_which_transitions_were_left_out():
+    """The survey's note on failed transitions reaches the statistics' notes, which the
+    report lists (the report reads the statistics stage, not the survey's)."""
+    from intercalate.recipe import TissueSpec
+    from intercalate.scene.report import build_report
+    from intercalate.scene.stages.statistics import stage_statistics, survey_result
+    from intercalate.task import SurveySettings
+
+    ctx = Context(progress=False, jobs=1)
+    survey = survey_result([TissueSpec(64, seed=1)], list(range(24)), SurveySettings(), None, ctx)
+    assert survey.value["counts"]["failed"] == 0 and survey.notes == []
+    left_out = "2 of 26 transitions failed (refused flips or non-convergence); left out"
+    survey = Result(survey.value, notes=[left_out])  # as if two more rows had failed
+    params = {"n_boot": 20, "n_sim": 10, "seed": 0}
+    stats = stage_statistics(params, [survey], ctx)
+    assert left_out in stats.notes
+    stats.kind, stats.stage_id = "statistics", "statistics"
+    scene = {"scene": {"accuracy": {"K": 10, "tolerance": 1e-9}}, "tissue": {}, "effects": {}}
+    md, html = build_report({"title": "t", "scene": scene, "outputs": {}}, [stats])
+    assert f"statistics: {left_out}" in md and left_out in html

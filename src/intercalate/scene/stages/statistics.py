@@ -126,7 +126,10 @@ def stage_statistics(params: dict, inputs: list[Result], ctx: Context) -> Result
             f"the barrier statistics need at least 10 valid barriers; the "
             f"survey has {n_valid} (make the tissues larger or add seeds)"
         )
-    notes = []
+    # the survey's notes (transitions that failed and are left out), which the report reads
+    # from here: the local-patch line is the report's own (``report.local_lines``)
+    local = inputs[0].value.get("local")  # how local barriers were computed (the report says)
+    notes = [n for n in inputs[0].notes if n != local]
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         num = paper_numbers(
@@ -137,7 +140,6 @@ def stage_statistics(params: dict, inputs: list[Result], ctx: Context) -> Result
         msg = str(w.message)
         if msg not in notes:
             notes.append(msg)
-    local = inputs[0].value.get("local")  # how local barriers were computed (the report says)
     rep, qs, lengths, ldist = num["report"], num["qs"], num["vs_length"], num["lengths"]
     all_ = rep["all"]
     f, b = all_.fit, all_.bootstrap
