@@ -120,12 +120,12 @@ def test_list_scenes(capsys):
     assert "paper" in out and "trap_only" in out
 
 
-def test_a_bad_local_rtol_exits_2_with_one_problem_line_and_no_traceback(tmp_path, capsys):
+def test_a_bad_local_rtol_exits_2_with_one_line_and_no_traceback(tmp_path, capsys):
     for value in ("0", "1", "true", '"fast"'):
         assert main(["plan", "--no-cache", "--set", f"scene.local_rtol={value}"]) == 2
         err = capsys.readouterr().err.strip().splitlines()
-        assert "Traceback" not in "\n".join(err)
-        problems = [line.strip() for line in err[1:]]  # under the "invalid scene" head
-        assert len(problems) == 1 and problems[0].startswith("override: scene.local_rtol: must")
+        assert len(err) == 1 and "Traceback" not in err[0]
+        assert err[0].startswith("intercalate: invalid scene ")
+        assert ": override: scene.local_rtol: must" in err[0]
     assert main(["plan", "--no-cache", "--set", "scene.local_rtol=0.01"]) == 0
     assert "surveyed barriers on local patches at rtol 0.01" in capsys.readouterr().out

@@ -59,7 +59,13 @@ class Problem:
 class SceneError(ValueError):
     """A scene that cannot run. ``problems`` lists each one (key, line, message).
 
-    ``str(error)`` names the file, and for each problem its line, key and what is wrong.
+    ``str(error)`` names the file, and for each problem its line, key and what is wrong: one
+    line for one problem, a head line and a line per problem for several.
+
+    Examples
+    --------
+    >>> print(SceneError([Problem("tissue.cells", "must be >= 4, got 2", 3, "a.toml")], "a.toml"))
+    invalid scene a.toml: a.toml:3: tissue.cells: must be >= 4, got 2
     """
 
     def __init__(self, problems: list[Problem] | str, source: str = "<scene>"):
@@ -69,7 +75,8 @@ class SceneError(ValueError):
         self.source = source
         n = len(self.problems)
         head = f"invalid scene {source}" + (f" ({n} problems)" if n > 1 else "")
-        super().__init__(head + ":\n  " + "\n  ".join(str(p) for p in self.problems))
+        sep = ":\n  " if n > 1 else ": "
+        super().__init__(head + sep + "\n  ".join(str(p) for p in self.problems))
 
     @property
     def keys(self) -> list[str]:
