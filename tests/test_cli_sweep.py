@@ -46,6 +46,7 @@ def test_a_grid_runs_into_the_store_and_resumes_from_it(tmp_path, capsys):
     "argv, match",
     [
         (["sweep", "--param", "gama=1"], "unknown sweep parameter 'gama'"),
+        (["sweep", "--param", "local_rtol=0.01,0"], "local_rtol must be a number in (0, 1)"),
         (["sweep", "--study", "sizes", "--tissues", "64=x", "--no-compute"], "--tissues"),
         (["sweep", "--study", "sizes", "--edges", "64=0", "--no-compute"], "N=EDGES with"),
         (["sweep", "--study", "protocol", "--only", "nothing", "--no-compute"], "no sweep"),

@@ -62,6 +62,18 @@ def test_names_are_routed_to_specs_params_and_settings():
         Sweep({"kappa": [1, 2], "p0": [3.7]}, zip_axes=True)
 
 
+def test_local_rtol_is_a_sweep_axis_of_the_settings():
+    """Swept ``local_rtol``: one point per value, the same tissues, settings keyed apart
+    from each other and from the whole-tissue settings (so no row is shared by mistake)."""
+    sw = Sweep({"local_rtol": [0.01, 0.001]}, n_cells=16, seeds=[1, 2])
+    assert [p.settings.local_rtol for p in sw.points] == [0.01, 0.001]
+    assert len(sw.specs) == 2  # settings do not make new tissues
+    keys = {p.settings.key for p in sw.points} | {SurveySettings().key}
+    assert len(keys) == 3
+    with pytest.raises(ValueError, match="local_rtol must be a number in"):
+        _ = Sweep({"local_rtol": [1.5]}, n_cells=16, seeds=1).points
+
+
 def test_edge_subsets_are_deterministic_and_shared_across_points():
     sw = Sweep({"p0": [3.7, 3.9]}, n_cells=64, seeds=3, edges_per_tissue=16)
     a, b = sw.points[0].specs[0], sw.points[1].specs[0]

@@ -25,7 +25,8 @@ name                                           goes to
 ``n_cells``, ``method``, ``packing_fraction``  the ``TissueSpec`` fields (generation)
 ``K``, ``tolerance``, ``minimizer``, the       the ``SurveySettings`` (its accuracy
 other ``Accuracy`` fields, ``passive_t1``,     and the path options of the barrier
-``threshold``, ``max_iterations``, ``trace``   computation)
+``threshold``, ``max_iterations``, ``trace``,  computation; ``local_rtol``: barriers on
+``local_rtol``                                 local patches, :mod:`intercalate.patch`)
 ``relax``                                      ``TissueSpec.relax`` (``passive``/``fixed``)
 ``extra.NAME``                                 ``TissueSpec.extra`` (custom tasks)
 ``settings.NAME``                              ``SurveySettings.extra``
@@ -93,7 +94,8 @@ __all__ = [
 
 SPEC_FIELDS = ("n_cells", "method", "packing_fraction", "relax")
 SETTINGS_FIELDS = (
-    *ACCURACY_KEYS, "minimizer", "passive_t1", "threshold", "max_iterations", "trace"
+    *ACCURACY_KEYS, "minimizer", "passive_t1", "threshold", "max_iterations", "trace",
+    "local_rtol",
 )  # fmt: skip
 MODEL_PARAMS = ("kappa", "p0", "a0_spread", "area_k", "a0", "gamma")
 
