@@ -376,3 +376,29 @@ def test_unsorted_factor_columns_change_no_bit_of_a_relaxation(monkeypatch):
         got[name] = (r.energy, r.iterations, r.tissue.vertices.copy())
     assert got["unsorted"][:2] == got["sorted"][:2]
     np.testing.assert_array_equal(got["unsorted"][2], got["sorted"][2])
+
+
+def test_a_plbfgs_barrier_does_not_depend_on_the_paths_run_before_it():
+    """One T1Path for several edges (as a survey worker runs a chunk) gives each edge the
+    barrier a fresh T1Path gives it, bitwise. On this flat landscape (64 cells, p0 3.84) the
+    factors a path reuses decide its branch: edge 18 had 1.1e-3 after another edge and
+    1.7e-4 alone, when the paths after the first shared one cache between the minimiser
+    and its step copy."""
+    from intercalate.presets import PRESETS
+    from intercalate.recipe import TissueSpec, model_for, relax
+
+    spec = TissueSpec(64, seed=1, params={"p0": 3.84, "kappa": 1.0})
+    t, model = relax(spec).tissue, model_for(spec)
+
+    def path():
+        mini = PRESETS["default"].minimizer(model)
+        mini.method = "plbfgs"
+        return T1Path(model, minimizer=mini)
+
+    alone = path().run(t, 18)
+    shared = path()
+    first = shared.run(t, 0)
+    after = shared.run(t, 18)
+    assert alone.converged and after.converged and first.converged
+    assert after.barrier == alone.barrier
+    assert after.evaluations == alone.evaluations

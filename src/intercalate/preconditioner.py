@@ -17,14 +17,15 @@ and both ends of a constrained edge), without the constraint. The minimiser's co
 (:meth:`intercalate.preconditioner.HessianPreconditioner.solve`), one solve with the factor per
 iteration plus two per constrained edge. One factor therefore serves every constrained length
 of an edge and the free relaxations of the same cells. It is kept in a small cache on the
-minimiser (shared by its shallow copies, as :class:`~intercalate.transition.T1Path` makes
-them), keyed by the cells (the very corner arrays of the state) and the movable vertices: along
-a T1 path, A and every shrink step share one factor, the four-fold state has one, and the grow
-steps, C, the releases of the saddle test and its bisections share one (factorisation reuse
-along a path). A factor is rebuilt at the current state when a stretch has taken
-``refresh_iterations`` iterations since it was built (it has become a poor model of the current
-Hessian, e.g. in a relaxation that starts far from its minimum): the stretch restarts its
-history there, and the next stretch of that layout rebuilds it as well.
+minimiser, keyed by the cells (the very corner arrays of the state) and the movable vertices;
+every T1 path starts without one (:func:`forget`), and its minimiser and the copy for its
+steps each keep their own, so that a path's result never depends on the paths run before it
+with the same minimiser. Along a T1 path the relaxations of one layout by one of the two
+share a factor: the shrink steps one, the four-fold state one, the grow steps another
+(factorisation reuse along a path). A factor is rebuilt at the current state when a stretch
+has taken ``refresh_iterations`` iterations since it was built (it has become a poor model of
+the current Hessian, e.g. in a relaxation that starts far from its minimum): the stretch
+restarts its history there, and the next stretch of that layout rebuilds it as well.
 
 The preconditioner changes the iterates, not the convergence test: a stretch ends on the
 same criteria as the other methods' (``max |g_z| < ftol``, an edge closing, the iteration
@@ -75,6 +76,7 @@ __all__ = [
     "strict_triangle",
     "HessianPreconditioner",
     "preconditioner_for",
+    "forget",
     "plbfgs_stretch",
     "plbfgs_stretch_compiled",
     "plbfgs_stretch_python",
@@ -322,6 +324,23 @@ class _Entry:
         self.corners, self.movable = corners, movable
         self.model, self.pre = model, pre
         self.stale = False
+
+
+def forget(mini: Minimizer) -> None:
+    """Drop the preconditioners kept on ``mini`` (start the next T1 path without any).
+
+    :class:`~intercalate.transition_run.T1Run` calls it before it copies the minimiser for
+    the path's steps, so that every path starts the same way: the copies then keep caches of
+    their own, whatever paths this minimiser ran before. (Before, the first path of a
+    minimiser did, and the later ones shared one cache between the copies: another sequence
+    of factors, so on a flat landscape another trajectory, and a barrier that depended on
+    the edges computed before it.)
+
+    Parameters
+    ----------
+    mini : Minimizer
+    """
+    mini.__dict__.pop("preconditioner_cache", None)
 
 
 def _cache(mini) -> OrderedDict:

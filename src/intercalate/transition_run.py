@@ -26,6 +26,7 @@ from .minimize import (
     in_two_stages,
     two_stage_minimize,
 )
+from .preconditioner import forget as forget_preconditioners
 from .presets import FLOPPY_ENERGY_TOL
 from .tissue import Tissue
 
@@ -245,6 +246,9 @@ class T1Run:
         self.iters = self.evals = 0
         self.ok = True
         self.reason = "ok"
+        # every path starts without preconditioners, its minimiser and step copy keeping
+        # their own (not those of the paths run before with this minimiser)
+        forget_preconditioners(mini)
         self.step_mini = (None if path_ftol is None else path.step_minimizer(path_ftol)) or mini
         self.loose = self.step_mini is not mini
         self.stepper = steps.EdgeStepper(
