@@ -12,6 +12,7 @@ measurement (docs/guide/performance.md, "Near the rigidity transition").
 Usage::
 
     python benchmarks/bench_soft_paths.py [--cells 1024] [--p0 3.722,3.84] [--edges 4]
+        [--methods lbfgs,plbfgs]
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ import numpy as np
 
 from intercalate import topology as topo
 from intercalate.minimize import Minimizer
+from intercalate.presets import DEFAULT_PRESET, PRESETS
 from intercalate.recipe import TissueSpec, model_for, relax
 from intercalate.transition import T1Path
 
@@ -34,14 +36,20 @@ def _kind(kw: dict) -> str:
     return "pinned" if kw.get("pinned") else "free"
 
 
-def measure(n: int, p0: float, n_edges: int) -> list[str]:
-    """The table of one tissue, as lines."""
+def measure(n: int, p0: float, n_edges: int, method: str = "lbfgs") -> tuple[list[str], dict]:
+    """The table of one tissue, as lines, and the barriers by edge (NaN: not converged).
+
+    ``method`` is the minimiser of the path (the default preset's otherwise, fallbacks
+    included).
+    """
     spec = TissueSpec(n, seed=1, params={"p0": p0, "kappa": 1.0})
     c0 = time.process_time()
     t = relax(spec).tissue
     c_relax = time.process_time() - c0
     model = model_for(spec)
-    path = T1Path(model)
+    mini = PRESETS[DEFAULT_PRESET].minimizer(model)
+    mini.method = method
+    path = T1Path(model, minimizer=mini)
     rng = np.random.default_rng(1)
     allowed = topo.allowed_t1_edges(t.cells, t.edges)
     edges = sorted(rng.choice(allowed, n_edges, replace=False).tolist())
@@ -56,14 +64,14 @@ def measure(n: int, p0: float, n_edges: int) -> list[str]:
         return r
 
     lines = [
-        f"\n## N = {n}, p0 {p0} (seed 1): relaxation (recipe.relax, cached ones included) "
-        f"{c_relax:.1f} s CPU, {len(edges)} edges",
+        f"\n## N = {n}, p0 {p0} (seed 1), method {method}: relaxation (recipe.relax, cached "
+        f"ones included) {c_relax:.1f} s CPU, {len(edges)} edges",
         "",
         "| edge | barrier | CPU s | evals | minimisations: method, kind: calls / evals / CPU s "
         "(failed) |",
         "|---:|---:|---:|---:|---|",
     ]
-    cpu, ev = [], []
+    cpu, ev, barriers = [], [], {}
     Minimizer.minimize = minimize
     try:
         for e in edges:
@@ -85,6 +93,7 @@ def measure(n: int, p0: float, n_edges: int) -> list[str]:
                 for (m, k), (c, v, f, sec) in groups.items()
             ]
             tail = f"; failed: {', '.join(why)}" if why else ""
+            barriers[e] = r.barrier if r.converged else float("nan")
             value = f"{r.barrier:.4g}" if r.converged else "not converged"
             lines.append(
                 f"| {e} | {value} | {cpu[-1]:.1f} | {r.evaluations:,} | {'; '.join(parts)}{tail} |"
@@ -92,7 +101,7 @@ def measure(n: int, p0: float, n_edges: int) -> list[str]:
     finally:
         Minimizer.minimize = orig
     lines.append(f"\nmean {np.mean(cpu):.2f} s CPU and {np.mean(ev):,.0f} evaluations per barrier")
-    return lines
+    return lines, barriers
 
 
 def main(argv=None) -> None:
@@ -100,9 +109,19 @@ def main(argv=None) -> None:
     ap.add_argument("--cells", type=int, default=1024)
     ap.add_argument("--p0", default="3.722,3.84")
     ap.add_argument("--edges", type=int, default=4)
+    ap.add_argument("--methods", default="lbfgs", help="minimisers of the path, e.g. lbfgs,plbfgs")
     args = ap.parse_args(argv)
+    methods = args.methods.split(",")
     for p0 in (float(v) for v in args.p0.split(",")):
-        print("\n".join(measure(args.cells, p0, args.edges)), flush=True)
+        first = None
+        for method in methods:
+            lines, barriers = measure(args.cells, p0, args.edges, method)
+            print("\n".join(lines), flush=True)
+            if first is None:
+                first = barriers
+                continue
+            diff = max(abs(barriers[e] - first[e]) for e in first)
+            print(f"largest barrier difference against {methods[0]}: {diff:.3g}", flush=True)
 
 
 if __name__ == "__main__":
