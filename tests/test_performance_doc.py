@@ -17,15 +17,17 @@ def section(text: str, title: str) -> str:
 
 
 def test_scaling_table_rows_are_lines_of_the_saved_output():
-    rows = [
-        line
-        for line in section(PAGE.read_text(), "## Cost against N").splitlines()
-        if line.startswith("| ")
-    ]
-    saved = set(OUTPUT.read_text().splitlines())
-    assert len(rows) >= 10  # header and the rows of four sizes
-    missing = [r for r in rows if r not in saved]
-    assert not missing, missing
+    text = section(PAGE.read_text(), "## Cost against N")
+    first, again = text.split("### Re-measured on a quiet machine")
+    for block, output, n_rows in (
+        (first, OUTPUT, 10),  # header and the rows of four sizes
+        (again, ROOT / "docs" / "guide" / "scaling_output_64_1024.txt", 7),
+    ):
+        rows = [line for line in block.splitlines() if line.startswith("| ")]
+        saved = set(output.read_text().splitlines())
+        assert len(rows) >= n_rows
+        missing = [r for r in rows if r not in saved]
+        assert not missing, missing
 
 
 def test_flat_landscape_table_is_the_saved_output_and_has_no_failure():
