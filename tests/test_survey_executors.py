@@ -282,3 +282,18 @@ def test_dask_cancel_noise_is_dropped_and_nothing_else():
     assert noise.filter(record_of(other, "/x/site-packages/distributed/utils.py"))
     plain = logging.LogRecord("tornado.application", logging.ERROR, "", 0, "x", (), None)
     assert noise.filter(plain)
+    # a comm closed under the client by a SIGTERM to the process group: distributed's INFO
+    # record with the traceback is dropped; another error on that logger, or the same one
+    # on another logger, passes
+    from distributed.comm.core import CommClosedError
+
+    def record_with(name: str, exc: BaseException) -> logging.LogRecord:
+        try:
+            raise exc
+        except BaseException:
+            info = sys.exc_info()
+        return logging.LogRecord(name, logging.INFO, "", 0, "Batched Comm Closed", (), info)
+
+    assert not noise.filter(record_with("distributed.batched", CommClosedError("gone")))
+    assert noise.filter(record_with("distributed.batched", ValueError("x")))
+    assert noise.filter(record_with("distributed.core", CommClosedError("gone")))

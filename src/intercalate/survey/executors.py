@@ -399,21 +399,38 @@ class ProcessExecutor(Executor):
 # --------------------------------------------------------------------------------------------
 
 
-class DaskCancelNoise(logging.Filter):
-    """Drops the traceback ``distributed`` logs when Ctrl-C lands in one of its waits.
+#: The loggers :class:`DaskCancelNoise` is installed on while a Dask executor is open.
+DASK_NOISY_LOGGERS = ("tornado.application", "distributed.batched")
 
-    ``distributed.utils.sync`` answers a ``KeyboardInterrupt`` by scheduling a ``cancel``
-    callback on the event loop. If the interrupt arrived before the awaited future existed,
-    that callback raises ``NameError`` (a bug of ``distributed`` 2026.11), and tornado logs it
-    with a full traceback on ``tornado.application``. The survey then ends correctly (exit
-    130, finished rows kept), but the user sees a traceback. This filter drops exactly that
-    record: a ``NameError`` raised in a function named ``cancel`` of ``distributed/utils.py``.
-    Every other record passes.
+
+class DaskCancelNoise(logging.Filter):
+    """Drops the tracebacks ``distributed`` logs when a survey is interrupted.
+
+    Two records, both after the survey has ended correctly (exit 130, finished rows kept):
+
+    * ``distributed.utils.sync`` answers a ``KeyboardInterrupt`` by scheduling a ``cancel``
+      callback on the event loop. If the interrupt arrived before the awaited future
+      existed, that callback raises ``NameError`` (a bug of ``distributed`` 2026.11), and
+      tornado logs it with a full traceback on ``tornado.application``.
+    * A SIGTERM to the whole process group (``timeout``, a batch scheduler) kills the
+      cluster's processes while the client still writes to them: ``distributed.batched``
+      logs "Batched Comm Closed" at level INFO *with* the ``CommClosedError``'s traceback
+      (which distributed's own logging configuration prints to stderr).
+
+    This filter drops exactly those: a ``NameError`` raised in a function named ``cancel``
+    of ``distributed/utils.py``, and a record of the ``distributed.batched`` logger whose
+    exception is a ``CommClosedError``. Every other record passes.
     """
 
     def filter(self, record: logging.LogRecord) -> bool:
-        """``False`` for the ``cancel`` callback's ``NameError``, ``True`` otherwise."""
+        """``False`` for the two records above, ``True`` otherwise."""
         exc_info = record.exc_info
+        if (
+            exc_info
+            and record.name == "distributed.batched"
+            and type(exc_info[1]).__name__ == "CommClosedError"
+        ):
+            return False
         if not exc_info or not isinstance(exc_info[1], NameError):
             return True
         tb = exc_info[2]
@@ -485,7 +502,8 @@ class DaskExecutor(Executor):
             raise TypeError(f"address must be None, a string, a Client or a cluster: {address!r}")
         self._max_in_flight = max_in_flight
         self._noise = DaskCancelNoise()
-        logging.getLogger("tornado.application").addFilter(self._noise)
+        for name in DASK_NOISY_LOGGERS:
+            logging.getLogger(name).addFilter(self._noise)
 
     @property
     def n_workers(self) -> int:
@@ -560,7 +578,8 @@ class DaskExecutor(Executor):
                 obj.close()
             except Exception:
                 pass
-        logging.getLogger("tornado.application").removeFilter(self._noise)
+        for name in DASK_NOISY_LOGGERS:
+            logging.getLogger(name).removeFilter(self._noise)
 
 
 # --------------------------------------------------------------------------------------------
