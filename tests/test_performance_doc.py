@@ -163,9 +163,13 @@ def test_soft_path_numbers_are_those_of_the_saved_output():
     import re
 
     text = section(PAGE.read_text(), "## Near the rigidity transition")
-    saved = (ROOT / "docs" / "guide" / "soft_paths_output.txt").read_text()
+    saved = "\n".join(
+        (ROOT / "docs" / "guide" / name).read_text()
+        for name in ("soft_paths_output.txt", "soft_paths_mid_output.txt")
+    )
     numbers = set(re.findall(r"(?<![\w.,-])\d[\d,.]*\d(?![\w])", text))
-    numbers -= {"1024", "3.722,3.84", "20000"}  # the command's arguments, the quoted reason
+    # the commands' arguments, the quoted reason
+    numbers -= {"1024", "3.722,3.84", "3.78,3.80,3.82", "20000", "3.80"}
     assert len(numbers) >= 15
     missing = sorted(n for n in numbers if n not in saved)
     assert not missing, missing
