@@ -42,7 +42,7 @@ import json
 import os
 from collections import Counter
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 from .. import __version__
@@ -205,7 +205,7 @@ def survey_settings(scene: Scene) -> SurveySettings:
     settings = path_settings(scene)
     if scene.local_rtol is None:
         return settings
-    return SurveySettings.from_dict({**settings.to_dict(), "local_rtol": scene.local_rtol})
+    return replace(settings, local_rtol=scene.local_rtol)
 
 
 def _mesh_cells(path: str, box) -> int:

@@ -65,7 +65,7 @@ def survey_result(
     Result
         ``value``: ``table`` (column arrays), ``n``, ``counts`` (``ok``, ``failed``,
         ``flagged``), ``tissues``, and with ``settings.local_rtol`` ``local``
-        (:func:`intercalate.task.local_summary` of its rows, also a note).
+        (:func:`intercalate.task.local_summary` of its rows; the report states it).
     """
     from ...survey import survey
 
@@ -94,7 +94,6 @@ def survey_result(
     value = {"table": cols, "n": int(len(status)), "counts": counts, "tissues": len(specs)}
     if table.summary.local:  # barriers from local patches: how, in the survey summary's words
         value["local"] = table.summary.local
-        notes.append(table.summary.local)
     return Result(value, notes=notes)
 
 
@@ -127,9 +126,9 @@ def stage_statistics(params: dict, inputs: list[Result], ctx: Context) -> Result
             f"survey has {n_valid} (make the tissues larger or add seeds)"
         )
     # the survey's notes (transitions that failed and are left out), which the report reads
-    # from here: the local-patch line is the report's own (``report.local_lines``)
+    # from here
+    notes = list(inputs[0].notes)
     local = inputs[0].value.get("local")  # how local barriers were computed (the report says)
-    notes = [n for n in inputs[0].notes if n != local]
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         num = paper_numbers(
